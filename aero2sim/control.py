@@ -1,0 +1,156 @@
+"""LQR control of the Aero 2 (paper section II-C), with feedforward and integral variants.
+
+All controllers are designed on a continuous model (default: the paper's published
+A, B) with python-control and run at the control rate with a zero-order hold on
+their output, acting on *measured* states. Batched: every call handles many runs.
+
+Controller kinds (``docs/model.md``, *Control*):
+
+``"lqr"``
+    ``U = K (r - x)`` exactly as in the paper (``r = [pitch_ref, yaw_ref, 0, 0]``).
+    On the published model this leaves a 10.8 % pitch steady-state error, since
+    the pitch axis has a spring (``A[2, 0] != 0``).
+``"lqr_ff"``
+    ``U = U_ss(r) + K (x_ss(r) - x)`` where ``(x_ss, U_ss)`` is the model's
+    equilibrium at the reference: zero steady-state error on the design model
+    only.
+``"lqi"`` (default)
+    ``lqr_ff`` plus integral action on the angle errors, the integral gains
+    from an LQR on the plant augmented with the error integrals (``Q`` extended
+    by :data:`LQI_WEIGHTS`), with conditional-integration anti-windup: the
+    integrators hold whenever the output saturates in the direction the error
+    would push it. Zero steady-state error on the real (mismatched, nonlinear)
+    plant, like the real rig's Table 2.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from ._validation import check_option
+from .errors import ParameterError
+from .params import CONTROL_RATE, LQR_Q, LQR_R, PUBLISHED_A, PUBLISHED_B
+
+__all__ = ["CONTROLLER_KINDS", "LQI_WEIGHTS", "lqr_gain", "equilibrium", "LQRController"]
+
+CONTROLLER_KINDS = ("lqr", "lqr_ff", "lqi", "off")
+#: weights on the integrals of the pitch and yaw angle errors in the LQI design
+LQI_WEIGHTS = (100.0, 300.0)
+
+
+def lqr_gain(A=PUBLISHED_A, B=PUBLISHED_B, Q=LQR_Q, R=LQR_R) -> np.ndarray:
+    """Continuous LQR gain ``K`` (2 x n) from python-control's ``lqr``."""
+    K, _, _ = ct.lqr(np.asarray(A, float), np.asarray(B, float), np.asarray(Q, float), np.asarray(R, float))
+    return np.asarray(K)
+
+
+def equilibrium(A=PUBLISHED_A, B=PUBLISHED_B) -> np.ndarray:
+    """Matrix ``M`` (2 x 2) with ``U_ss = M @ [pitch_ref, yaw_ref]``.
+
+    Solves ``0 = A x_ss + B U_ss`` for ``x_ss = [r_p, r_y, 0, 0]``: only the rate
+    rows constrain ``U``, ``B[2:] U = -A[2:, :2] r``.
+    """
+    A = np.asarray(A, float)
+    B = np.asarray(B, float)
+    try:
+        return -np.linalg.solve(B[2:], A[2:, :2])
+    except np.linalg.LinAlgError:
+        raise ParameterError("B[2:, :] is singular: no equilibrium input for a reference") from None
+
+
+class LQRController:
+    """Batched discrete LQR / LQR+feedforward / LQI controller with saturation.
+
+    Parameters
+    ----------
+    kind : {"lqr", "lqr_ff", "lqi", "off"}
+        See the module docstring. ``"off"`` outputs zero volts (open loop).
+    A, B : array_like
+        Design model (default: the paper's published matrices).
+    Q, R : array_like
+        LQR weights (default: the paper's).
+    dt : float
+        Control period [s] (default 1/500).
+    v_max : float or None
+        Output saturation [V] (default 24, the amplifier's maximum); None = none.
+    lqi_weights : (float, float)
+        Extra ``Q`` entries for the pitch and yaw error integrals (``lqi`` only).
+
+    Attributes
+    ----------
+    K_ : ndarray (2, 4)
+        State-feedback gain (the paper's ``K`` for ``lqr``/``lqr_ff``; the
+        proportional part of the LQI gain for ``lqi``).
+    Ki_ : ndarray (2, 2)
+        Integral gain (zeros unless ``lqi``).
+    M_ : ndarray (2, 2)
+        Feedforward ``U_ss = M_ r`` (zeros for ``lqr``).
+    """
+
+    def __init__(self, kind="lqi", A=PUBLISHED_A, B=PUBLISHED_B, Q=LQR_Q, R=LQR_R,
+                 dt=1.0 / CONTROL_RATE, v_max: float | None = 24.0, lqi_weights=LQI_WEIGHTS):
+        self.kind = check_option("controller", kind, CONTROLLER_KINDS)
+        self.dt = float(dt)
+        self.v_max = None if v_max is None else float(v_max)
+        A = np.asarray(A, float)
+        B = np.asarray(B, float)
+        self.Ki_ = np.zeros((2, 2))
+        self.M_ = np.zeros((2, 2))
+        if kind == "lqi":
+            Aa = np.zeros((6, 6))
+            Aa[:4, :4] = A
+            Aa[4, 0] = Aa[5, 1] = 1.0  # d/dt xi = angle - ref
+            Ba = np.vstack([B, np.zeros((2, 2))])
+            Qa = np.zeros((6, 6))
+            Qa[:4, :4] = Q
+            Qa[4, 4], Qa[5, 5] = lqi_weights
+            Ka = lqr_gain(Aa, Ba, Qa, R)
+            self.K_, self.Ki_ = Ka[:, :4], Ka[:, 4:]
+        elif kind == "off":
+            self.K_ = np.zeros((2, 4))
+        else:
+            self.K_ = lqr_gain(A, B, Q, R)
+        if kind in ("lqr_ff", "lqi"):
+            self.M_ = equilibrium(A, B)
+        self._xi = np.zeros((1, 2))
+        self._G = np.concatenate([self.K_[:, :2], self.K_[:, 2:], self.M_, self.Ki_], 1)  # (2, 8)
+
+    def reset(self, n_runs: int) -> None:
+        """Clear the integrators for ``n_runs`` runs."""
+        self._xi = np.zeros((n_runs, 2))
+
+    def step(self, r: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """One control period.
+
+        Parameters
+        ----------
+        r : ndarray (runs, 2)
+            Pitch and yaw references [rad].
+        y : ndarray (runs, 4)
+            Measured ``[pitch, yaw, pitch_rate, yaw_rate]``.
+
+        Returns
+        -------
+        u : ndarray (runs, 2)
+            Commanded voltages [V], saturated to ``+-v_max``.
+        """
+        if self.kind == "off":
+            return np.zeros((y.shape[0], 2))
+        e = r - y[:, :2]
+        # u = K (x_ss - x) + M r - Ki xi as one gain on z = [e, -rates, r, -xi]; einsum (not BLAS)
+        # keeps each run's arithmetic independent of the batch size
+        z = np.concatenate([e, -y[:, 2:], r, -self._xi], 1)
+        u = np.einsum("ri,ji->rj", z, self._G)
+        us = u if self.v_max is None else np.clip(u, -self.v_max, self.v_max)
+        if self.kind == "lqi":
+            dxi = -e * self.dt  # xi' = angle - ref
+            if self.v_max is None:
+                self._xi += dxi
+            else:
+                # conditional integration: hold both integrators of a run whose output
+                # is saturated and would be pushed further into saturation
+                du = -np.einsum("ri,ji->rj", dxi, self.Ki_)
+                sat = (us != u) & (np.sign(du) == np.sign(u))
+                self._xi += np.where(sat.any(axis=1, keepdims=True), 0.0, dxi)
+        return us

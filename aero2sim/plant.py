@@ -1,0 +1,241 @@
+"""Plants: the paper's linear model and a hardware-like nonlinear Aero 2, both batched.
+
+Both step many runs at once over one control period with the applied voltages
+held (zero-order hold). Formulas: ``docs/model.md``.
+
+:class:`PaperPlant`
+    ``x' = A x + B (1 - gamma) u`` with the published (or Table-1) matrices,
+    discretised exactly (matrix exponential, ZOH).
+:class:`HardwarePlant`
+    State per run: pitch, yaw, their rates, rotor speeds ``Omega_i`` and rotor
+    angles ``phi_i``. DC-motor electromechanics with propeller drag
+    ``c Omega|Omega|``, thrust ``~ Omega|Omega|`` scaled to agree with the
+    paper's gains at ``v_op``, rotor reaction torques, gravity ``Ksp sin(pitch)``,
+    viscous and Coulomb friction, a mechanical pitch stop, blade-break mass and
+    inertia changes, 1P imbalance forces and hub moments. Integrated with
+    semi-implicit Euler at ``n_sub`` substeps per control period.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from .faults import BladeBreakEffects
+from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams
+
+__all__ = ["PaperPlant", "HardwarePlant", "RotorForces", "G"]
+
+G = 9.80665  # [m/s^2]
+
+
+def zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact ZOH discretisation ``(Ad, Bd)`` via the block matrix exponential."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = expm(M * dt)
+    return E[:n, :n], E[:n, n:]
+
+
+class PaperPlant:
+    """The linear model of eq. 3-4 (published matrices by default), batched.
+
+    Parameters
+    ----------
+    n_runs : int
+    A, B : array_like, or sequences of them (one per run) for varied parameters
+    dt : float
+        Control period [s].
+    """
+
+    n_states = 4
+
+    def __init__(self, n_runs: int, A=PUBLISHED_A, B=PUBLISHED_B, dt: float = 1.0 / CONTROL_RATE):
+        A = np.asarray(A, float)
+        B = np.asarray(B, float)
+        if A.ndim == 2:
+            A = np.broadcast_to(A, (n_runs, 4, 4))
+            B = np.broadcast_to(B, (n_runs, 4, 2))
+        pairs = [zoh(A[i], B[i], dt) for i in range(n_runs)]
+        self.AdT = np.stack([p[0].T for p in pairs])  # (runs, 4, 4)
+        self.BdT = np.stack([p[1].T for p in pairs])  # (runs, 2, 4)
+        self._same = bool(np.all(A == A[:1]) and np.all(B == B[:1]))
+        if self._same:
+            self.AdT, self.BdT = self.AdT[0], self.BdT[0]
+        self.x = np.zeros((n_runs, 4))
+
+    def set_state(self, x0) -> None:
+        self.x = np.array(np.broadcast_to(x0, self.x.shape), dtype=float)
+
+    def step(self, u: np.ndarray, gamma: np.ndarray, tau_d: np.ndarray | None = None) -> None:
+        """Advance one period with input ``(1 - gamma) u`` held; ``tau_d`` is ignored."""
+        ue = (1.0 - gamma) * u
+        if self._same:  # einsum, not BLAS: a run's arithmetic must not depend on the batch size
+            self.x = np.einsum("ri,ij->rj", self.x, self.AdT) + np.einsum("ri,ij->rj", ue, self.BdT)
+        else:
+            self.x = np.einsum("ri,rij->rj", self.x, self.AdT) + np.einsum("ri,rij->rj", ue, self.BdT)
+
+    @property
+    def states(self) -> np.ndarray:
+        """True ``[pitch, yaw, pitch_rate, yaw_rate]``, shape (runs, 4)."""
+        return self.x
+
+
+@dataclass
+class RotorForces:
+    """Forces of both rotors at one instant, shapes (..., 2) (per rotor)."""
+
+    thrust: np.ndarray  # [N]
+    current: np.ndarray  # [A]
+    omega_dot: np.ndarray  # [rad/s^2]
+    imbalance_force: np.ndarray  # complex, rotating 1P force in rotor frame [N]
+
+
+def _stack(params: list[HardwareParams], name: str) -> np.ndarray:
+    return np.array([getattr(p, name) for p in params], dtype=float)
+
+
+class HardwarePlant:
+    """Hardware-like nonlinear Aero 2, batched over runs.
+
+    Parameters
+    ----------
+    params : list of HardwareParams, length runs
+        One parameter set per run (varied per run by the scenario).
+    breaks : list of (BladeBreakEffects, BladeBreakEffects), length runs
+        Blade-break effects per run and motor.
+    imbalance_phase : ndarray (runs, 2)
+        Phase [rad] of each rotor's residual (healthy) imbalance.
+    dt : float
+        Control period [s].
+    n_sub : int
+        Integration substeps per control period (2 -> 1 kHz at 500 Hz control).
+    """
+
+    n_states = 8
+
+    def __init__(self, params: list[HardwareParams], breaks=None, imbalance_phase=None,
+                 dt: float = 1.0 / CONTROL_RATE, n_sub: int = 2):
+        n = len(params)
+        breaks = breaks or [(BladeBreakEffects(), BladeBreakEffects())] * n
+        ph = np.zeros((n, 2)) if imbalance_phase is None else np.asarray(imbalance_phase, float)
+        S = lambda k: _stack(params, k)[:, None]  # noqa: E731  (runs, 1)
+        bb = lambda k: np.array([[getattr(b, k) for b in pair] for pair in breaks])  # noqa: E731
+        self.n_runs, self.dt, self.n_sub = n, float(dt), int(n_sub)
+        self.h = self.dt / self.n_sub
+        km, Rm = S("km"), S("Rm")
+        eta_t, eta_q = bb("thrust_retention"), bb("drag_retention")
+        self.Jr = S("Jr") - bb("inertia_removed")  # (runs, 2)
+        # motor: i = clip((V - km Omega)/Rm, +-i_max); dOmega = (km i - c Omega|Omega|)/Jr
+        self.km, self.Rm = km, Rm
+        self.inv_Rm = 1.0 / Rm
+        self.i_max = S("i_max")
+        self.kt_J = km / self.Jr
+        self.kd = S("motor_drag") * eta_q / self.Jr
+        self.v_max = S("v_max")
+        w_op = np.array([p.omega_op for p in params])[:, None]
+        # thrust-equivalent voltage g = v_op (Omega/Omega_op)|Omega/Omega_op| * eta_T * (1 - gamma)
+        self.g_coef = S("v_op") / w_op**2 * eta_t  # (runs, 2)
+        Dt = S("Dt")
+        # torque [pitch, yaw] = g0 * Kt0 + g1 * Kt1
+        self.Kt0 = Dt * np.concatenate([S("Kpp"), S("Kyp")], 1)
+        self.Kt1 = Dt * np.concatenate([S("Kpy"), S("Kyy")], 1)
+        self.thrust_gain = np.concatenate([S("Kpp"), S("Kyy")], 1)  # N per thrust-equivalent volt
+        # reaction torque of rotor acceleration: rotor1 about pitch, rotor0 about yaw,
+        # with the sense of the steady (drag) reaction gains Kpy, Kyp (order: [pitch, yaw])
+        self.react = np.concatenate([np.sign(S("Kpy")) * self.Jr[:, 1:], np.sign(S("Kyp")) * self.Jr[:, :1]], 1)
+        dm = bb("mass_removed").sum(1, keepdims=True)
+        self.J = np.concatenate([S("Jp"), S("Jy")], 1) - dm * Dt**2
+        self.D = np.concatenate([S("Dp"), S("Dy")], 1)
+        self.coulomb = np.concatenate([S("coulomb_pitch"), S("coulomb_yaw")], 1)
+        self.eps_c = 0.01  # Coulomb smoothing speed [rad/s]: friction saturates beyond it
+        self.Ksp = S("Ksp")[:, 0]
+        # front mass loss -> nose up: + dm0 g Dt cos(pitch); rear loss -> nose down
+        dmm = bb("mass_removed")
+        self.grav_offset = (dmm[:, 0] - dmm[:, 1]) * G * Dt[:, 0]
+        self.pitch_limit = S("pitch_limit")[:, 0]
+        U = bb("imbalance") + S("residual_imbalance") * np.exp(1j * ph)  # (runs, 2) complex [kg m]
+        H = bb("hub_moment_arm") * self.thrust_gain  # hub moment per thrust-equivalent volt [N m/V]
+        self.imbalance = U
+        # rotating force X = U Omega^2 e^{i phi} and hub moment M = H g e^{i phi}, both (runs, 2)
+        self.Ur, self.Ui = U.real.copy(), U.imag.copy()
+        self.Hr, self.Hi = H.real.copy(), H.imag.copy()
+        self.hub_height = S("hub_height")[:, 0]
+        self.Dt = Dt[:, 0]
+        self.q = np.zeros((n, 2))  # pitch, yaw
+        self.w = np.zeros((n, 2))  # pitch_rate, yaw_rate
+        self.om = np.zeros((n, 2))  # rotor speeds
+        self.phi = np.zeros((n, 2))  # rotor angles (unwrapped)
+
+    def set_state(self, x0) -> None:
+        x0 = np.broadcast_to(np.asarray(x0, float), (self.n_runs, 4))
+        self.q = x0[:, :2].copy()
+        self.w = x0[:, 2:].copy()
+
+    def set_rotor_angles(self, phi0) -> None:
+        self.phi = np.array(np.broadcast_to(phi0, (self.n_runs, 2)), dtype=float)
+
+    # ---- physics ---------------------------------------------------------
+    def derivatives(self, q, w, om, phi, V, gamma, tau_d=0.0):
+        """Accelerations ``(dw, dom)``.
+
+        Arrays have shape (runs, 2) or (T, runs, 2) (time-major, for whole records):
+        ``q, w`` (pitch, yaw) angles [rad] and rates [rad/s], ``om, phi`` rotor
+        speeds [rad/s] and angles [rad], ``V`` applied voltages [V], ``gamma`` LOE
+        per rotor, ``tau_d`` disturbance torque (pitch, yaw) [N m].
+        """
+        aom = np.abs(om)
+        om2 = om * aom
+        i = np.clip((V - self.km * om) * self.inv_Rm, -self.i_max, self.i_max)
+        dom = self.kt_J * i - self.kd * om2
+        g = (self.g_coef * (1.0 - gamma)) * om2
+        tau = g[..., :1] * self.Kt0 + g[..., 1:] * self.Kt1 + self.react * dom[..., ::-1]
+        tau -= self.D * w + self.coulomb * np.clip(w * (1.0 / self.eps_c), -1.0, 1.0)
+        pitch = q[..., 0]
+        # 1P: rotor0 spins about body z (plane x-y), rotor1 about body y (plane z-x)
+        c, s = np.cos(phi), np.sin(phi)
+        u = om * om
+        Fr = u * (self.Ur * c - self.Ui * s)  # Re X
+        Fi = u * (self.Ur * s + self.Ui * c)  # Im X
+        Mr = g * (self.Hr * c - self.Hi * s)
+        Mi = g * (self.Hr * s + self.Hi * c)
+        tau[..., 0] += (self.grav_offset * np.cos(pitch) - self.Ksp * np.sin(pitch)
+                        + self.hub_height * Fr[..., 0] + Mi[..., 0] - self.Dt * Fr[..., 1])
+        tau[..., 1] += self.Dt * Fi[..., 0] + Mr[..., 1]
+        if tau_d is not None:
+            tau += tau_d
+        return tau / self.J, dom
+
+    def rotor_forces(self, om, phi, V, gamma) -> RotorForces:
+        """Thrust, current, 1P imbalance force of both rotors; shapes as :meth:`derivatives`."""
+        om2 = om * np.abs(om)
+        g = (self.g_coef * (1.0 - gamma)) * om2
+        current = np.clip((V - self.km * om) * self.inv_Rm, -self.i_max, self.i_max)
+        dom = self.kt_J * current - self.kd * om2
+        return RotorForces(self.thrust_gain * g, current, dom, self.imbalance * (om * om) * np.exp(1j * phi))
+
+    def step(self, V: np.ndarray, gamma: np.ndarray, tau_d: np.ndarray | None = None) -> None:
+        """Advance one control period with ``V`` (runs, 2) held."""
+        h = self.h
+        q, w, om, phi = self.q, self.w, self.om, self.phi
+        for _ in range(self.n_sub):
+            dw, dom = self.derivatives(q, w, om, phi, V, gamma, tau_d)
+            w = w + h * dw
+            om = om + h * dom
+            q = q + h * w
+            phi = phi + h * om
+        # mechanical pitch stop: inelastic
+        lim = self.pitch_limit
+        hit = np.abs(q[:, 0]) > lim
+        if hit.any():
+            q[:, 0] = np.clip(q[:, 0], -lim, lim)
+            w[hit, 0] = 0.0
+        self.q, self.w, self.om, self.phi = q, w, om, phi
+
+    @property
+    def states(self) -> np.ndarray:
+        """True ``[pitch, yaw, pitch_rate, yaw_rate]``, shape (runs, 4)."""
+        return np.concatenate([self.q, self.w], 1)

@@ -1,0 +1,320 @@
+"""Batched closed-loop simulation: plant + sensors + controller (+ estimator) for many runs.
+
+:func:`simulate` steps every run of a batch together as arrays (runs x states), at
+the control rate (500 Hz), the plant integrated at ``n_sub`` substeps per period.
+Signals only logged (motor channels, IMU) are computed after the loop from the
+recorded trajectory, vectorised over time and runs.
+
+Order of one control period ``k`` (time ``t_k = k dt``)::
+
+    y_k      = sensors(x_k)                      measured states
+    g_hat_k  = estimator.step(u_{k-1}, y_k)      (optional)
+    u_k      = sat(accommodate(controller(r_k, y_k), g_hat_k))
+    x_{k+1}  = plant(x_k, u_k held, gamma(t_k))
+
+and the log at ``t_k`` holds ``y_k``, ``r_k`` and ``u_k``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+
+from ._validation import check_option
+from .control import LQRController
+from .errors import ParameterError
+from .faults import blade_break_effects, broken_blade_indices, loe_profile
+from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams, table1_matrices
+from .plant import HardwarePlant, PaperPlant
+from .result import SimulationResult
+from .scenarios import Scenario, reference_signal, vary_params
+from .sensors import EncoderTach, MotorTach, imu_channels
+
+__all__ = ["MODELS", "simulate", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
+
+log = logging.getLogger("aero2sim")
+
+#: time block of the post-loop signal computation [samples]; fixed, since the
+#: per-run noise streams are drawn block by block
+_BLOCK = 512
+
+MODELS = ("paper", "table1", "hardware")
+STATE = ("pitch", "yaw", "pitch_rate", "yaw_rate")
+LOGGED_PAPER = STATE + ("pitch_ref", "yaw_ref", "voltage0", "voltage1")
+LOGGED_HARDWARE = LOGGED_PAPER + (
+    "speed0", "speed1", "current0", "current1", "angle0", "angle1",
+    "accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z",
+)
+
+
+def _ou(rng: np.random.Generator, n: int, dt: float, sd: float, tau: float = 0.5) -> np.ndarray:
+    """Ornstein-Uhlenbeck disturbance (n, 2) with stationary SD ``sd`` and time constant ``tau``."""
+    from scipy.signal import lfilter
+
+    a = np.exp(-dt / tau)
+    w = rng.standard_normal((n, 2)) * sd * np.sqrt(1 - a * a)
+    return lfilter([1.0], [1.0, -a], w, axis=0)
+
+
+def _labels(sc: Scenario, blade_gamma: tuple[float, float]) -> dict:
+    g = tuple(float(1.0 - (1.0 - sc.gamma[i]) * (1.0 - blade_gamma[i])) for i in range(2))
+    sf = [s.to_dict() for s in sc.sensor_faults]
+    return {
+        "blades": list(sc.blades),
+        "break_fraction": [sc.break_fraction if b > 0 else 0.0 for b in sc.blades],
+        "gamma": list(g),
+        "onset": float(sc.onset) if any(x > 0 for x in sc.gamma) else None,
+        "pattern": sc.pattern if any(sc.blades) else None,
+        "profile": sc.profile,
+        "sensor_fault": None if not sf else (sf[0] if len(sf) == 1 else {"faults": sf}),
+    }
+
+
+def simulate(
+    scenarios: Scenario | Sequence[Scenario],
+    *,
+    model: str = "hardware",
+    controller: str | LQRController = "lqi",
+    params: HardwareParams | None = None,
+    saturate: bool = True,
+    estimator=None,
+    accommodate: bool = False,
+    gamma_cap: float = 0.9,
+    n_sub: int = 2,
+    rate: float = CONTROL_RATE,
+    progress: bool = False,
+) -> SimulationResult:
+    """Simulate a batch of runs in closed loop.
+
+    Parameters
+    ----------
+    scenarios : Scenario or sequence of Scenario
+        One per run; all must share ``duration``.
+    model : {"hardware", "paper", "table1"}
+        ``paper``: the published linear A, B; ``table1``: the linear model derived
+        from Table 1; ``hardware``: :class:`aero2sim.plant.HardwarePlant`.
+    controller : {"lqi", "lqr_ff", "lqr", "off"} or LQRController
+        See :mod:`aero2sim.control`; by name, designed on the published A, B.
+        ``freedecay`` scenarios run open loop whatever this says.
+    params : HardwareParams, optional
+        Base hardware parameters (e.g. a calibrated rig); varied per run by
+        ``Scenario.variation``.
+    saturate : bool
+        Saturate commands at ``+-v_max`` (24 V). The paper-model reproduction of
+        the published step figures uses ``False``.
+    estimator : object with ``reset(n_runs)`` and ``step(u_prev, y) -> gamma_hat``, optional
+        Online fault estimator (e.g. :class:`aero2sim.estimator.AugmentedKalmanFilter`);
+        its estimates are logged as ``gamma0``, ``gamma1``.
+    accommodate : bool
+        Scale the command by ``1/(1 - gamma_hat)`` (paper eq. 19); needs ``estimator``.
+    gamma_cap : float
+        Largest ``gamma_hat`` accommodation will act on (keeps the command bounded).
+    n_sub : int
+        Plant integration substeps per control period (hardware model).
+    rate : float
+        Control and logging rate [Hz].
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    SimulationResult
+        Signals (runs, T, S) with ``T = round(duration * rate)``.
+    """
+    if isinstance(scenarios, Scenario):
+        scenarios = [scenarios]
+    scenarios = list(scenarios)
+    if not scenarios:
+        raise ParameterError("scenarios must hold at least one Scenario")
+    check_option("model", model, MODELS)
+    durations = {sc.duration for sc in scenarios}
+    if len(durations) != 1:
+        raise ParameterError(f"all scenarios of a batch must share one duration; got {sorted(durations)}")
+    if accommodate and estimator is None:
+        raise ParameterError("accommodate=True needs an estimator")
+    n = len(scenarios)
+    dt = 1.0 / rate
+    T = int(round(scenarios[0].duration * rate))
+    t = np.arange(T) * dt
+    base = params or HardwareParams()
+    v_max = base.v_max if saturate else None
+    rngs = [np.random.default_rng(sc.seed) for sc in scenarios]
+
+    # ---- per-run setup (all random draws in a fixed order per run) ----
+    run_params, factors, breaks, ref = [], [], [], np.empty((n, T, 2))
+    phase, enc_off, rotor0 = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    res = np.array([2 * np.pi / base.pitch_counts, 2 * np.pi / base.yaw_counts])
+    x0 = np.zeros((n, 4))
+    for i, (sc, rng) in enumerate(zip(scenarios, rngs)):
+        p, f = vary_params(base, sc.variation, rng)
+        p = p.replace(residual_imbalance=p.residual_imbalance * rng.uniform(0.5, 1.5))
+        phase[i] = rng.uniform(0, 2 * np.pi, 2)
+        enc_off[i] = rng.uniform(0, 1, 2) * res
+        rotor0[i] = rng.uniform(0, 2 * np.pi, 2)
+        ref[i] = reference_signal(sc, t, rng)
+        run_params.append(p)
+        factors.append(f)
+        breaks.append(tuple(
+            blade_break_effects(broken_blade_indices(sc.blades[m], sc.pattern, p.n_blades), sc.break_fraction, p)
+            for m in range(2)))
+        if sc.initial is not None:
+            x0[i] = sc.initial
+        elif sc.reference == "freedecay":
+            x0[i, 0] = 0.35
+    gust = None
+    if any(sc.gust > 0 for sc in scenarios):
+        gust = np.stack([_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2))
+                         for sc, rng in zip(scenarios, rngs)], 1)  # (T, runs, 2)
+
+    # LOE fault activation, (T, runs, 2), computed once
+    gam = np.stack([np.asarray(sc.gamma)[None, :] * loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period,
+                                                                   sc.duty)[:, None]
+                    for sc in scenarios], 1)
+
+    # ---- plant, sensors, controller ----
+    if model == "hardware":
+        plant = HardwarePlant(run_params, breaks, phase, dt=dt, n_sub=n_sub)
+        plant.set_rotor_angles(rotor0)
+        sensors = EncoderTach(n, res, enc_off, fc=base.tach_cutoff, dt=dt)
+    else:
+        if model == "paper":
+            A0, B0 = PUBLISHED_A, PUBLISHED_B
+        else:
+            A0, B0 = table1_matrices()[:2]
+        As, Bs = [], []
+        for f in factors:  # paper-type models: scale the A, B rows the factors touch
+            A, B = A0.copy(), B0.copy()
+            if f:
+                A[2, 0] = A0[2, 0] * f["Ksp"] / f["Jp"]
+                A[2, 2] = A0[2, 2] * f["Dp"] / f["Jp"]
+                A[3, 3] = A0[3, 3] * f["Dy"] / f["Jy"]
+                B[2] = B0[2] * np.array([f["Kpp"], f["Kpy"]]) / f["Jp"]
+                B[3] = B0[3] * np.array([f["Kyp"], f["Kyy"]]) / f["Jy"]
+            As.append(A)
+            Bs.append(B)
+        plant = PaperPlant(n, np.stack(As), np.stack(Bs), dt=dt)
+        sensors = EncoderTach(n, exact=True)
+    plant.set_state(x0)
+    open_loop = np.array([sc.reference == "freedecay" for sc in scenarios])
+    ctrl = controller if isinstance(controller, LQRController) else LQRController(controller, dt=dt, v_max=v_max)
+    controller = ctrl.kind
+    ctrl.reset(n)
+    if estimator is not None:
+        estimator.reset(n)
+
+    # in-loop sensor faults (on the measured states); others are applied after the loop
+    loop_faults = [(i, STATE.index(sf.signal), sf) for i, sc in enumerate(scenarios)
+                   for sf in sc.sensor_faults if sf.signal in STATE]
+
+    # ---- records (time-major in the loop: contiguous writes) ----
+    Y = np.empty((T, n, 4))
+    U = np.empty((T, n, 2))
+    GH = np.empty((T, n, 2)) if estimator is not None else None
+    hw = model == "hardware"
+    XR = np.empty((T, n, 8 if hw else 4))  # true state: q, w (, om, phi)
+    ref_tm = np.ascontiguousarray(ref.transpose(1, 0, 2))  # (T, runs, 2)
+    u_prev = np.zeros((n, 2))
+    steps = range(T)
+    if progress:
+        from tqdm.auto import tqdm
+
+        steps = tqdm(steps, total=T, unit="step", desc=f"simulating {n} run(s)", leave=False)
+    zero_u = np.zeros((n, 2))
+    any_open = bool(open_loop.any())
+    for k in steps:
+        if hw:
+            xr = XR[k]
+            xr[:, 0:2], xr[:, 2:4], xr[:, 4:6], xr[:, 6:8] = plant.q, plant.w, plant.om, plant.phi
+            y = sensors.measure(plant.q, plant.w)
+        else:
+            XR[k] = plant.x
+            y = sensors.measure(plant.x[:, :2], plant.x[:, 2:])
+        for i, j, sf in loop_faults:
+            y[i, j] = _fault_value(sf, y[i, j], t[k], dt, rngs[i], Y[:k, i, j])
+        Y[k] = y
+        u = ctrl.step(ref_tm[k], y)
+        if estimator is not None:
+            gh = estimator.step(u_prev, y)
+            GH[k] = gh
+            if accommodate:
+                u = u / (1.0 - np.minimum(gh, gamma_cap))
+                if v_max is not None:
+                    u = np.clip(u, -v_max, v_max)
+        if any_open:
+            u = np.where(open_loop[:, None], zero_u, u)
+        U[k] = u
+        u_prev = u
+        plant.step(u, gam[k], None if gust is None else gust[k])
+
+    # ---- logged signals: computed in time blocks (small temporaries), stored run-major ----
+    names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
+    if GH is not None:
+        names += ["gamma0", "gamma1"]
+    signals = np.empty((n, T, len(names)))
+    # truth as run-major views of the time-major records (no copies)
+    truth = {"gamma": gam.transpose(1, 0, 2), "states": XR.transpose(1, 0, 2)[..., :4]}
+    if hw:
+        truth["speed"] = XR.transpose(1, 0, 2)[..., 4:6]
+        noise = np.array([sc.noise for sc in scenarios])[:, None]
+        menc = np.stack([rng.uniform(0, 2 * np.pi / base.motor_counts, 2) for rng in rngs])
+        tach = MotorTach(n, base.motor_counts, menc, dt, base.tach_cutoff)
+    for k0 in range(0, T, _BLOCK):
+        b = slice(k0, min(T, k0 + _BLOCK))
+        parts = [Y[b], ref_tm[b], U[b]]
+        if hw:
+            xr = XR[b]
+            q, w, om, phi = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8]
+            dw, _ = plant.derivatives(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b])
+            forces = plant.rotor_forces(om, phi, U[b], gam[b])
+            tb = q.shape[0]
+            # per-run noise streams, (tb, runs, 8): current (2), accel (3), gyro (3)
+            z = np.stack([rng.standard_normal((tb, 8)) for rng in rngs], 1)
+            angle, speed = tach.step(phi)
+            cur = forces.current + z[..., 0:2] * (base.current_noise * noise)
+            acc, gyro = imu_channels(q, w, dw, forces.imbalance_force, base,
+                                     z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise))
+            parts += [speed, cur, angle, acc, gyro]
+        if GH is not None:
+            parts.append(GH[b])
+        signals[:, b] = np.concatenate(parts, -1).transpose(1, 0, 2)
+    # sensor faults on logged-only signals
+    for i, sc in enumerate(scenarios):
+        for sf in sc.sensor_faults:
+            if sf.signal not in STATE:
+                if sf.signal not in names:
+                    raise ParameterError(f"sensor fault on {sf.signal!r}, which model {model!r} does not log")
+                j = names.index(sf.signal)
+                signals[i, :, j] = sf.apply(signals[i, :, j], t, rngs[i])
+
+    meta, labels = [], []
+    for i, sc in enumerate(scenarios):
+        meta.append({
+            "seed": int(sc.seed), "scenario": sc.name, "model": model,
+            "controller": "off" if open_loop[i] else controller,
+            "reference": sc.reference, "variation": factors[i], "noise": sc.noise, "gust": sc.gust,
+            "accommodation": bool(accommodate), "n_sub": int(n_sub), "saturate": bool(saturate),
+            "blade_effects": [b.to_dict() for b in breaks[i]] if hw else None,
+        })
+        labels.append(_labels(sc, tuple(b.gamma for b in breaks[i]) if hw else (0.0, 0.0)))
+        if not hw and any(sc.blades):
+            log.warning("model %r has no blade-break physics; run %d's blades are labels only", model, i)
+    return SimulationResult(t=t, signals=signals, names=tuple(names), sample_rate=float(rate),
+                            meta=meta, labels=labels, truth=truth)
+
+
+def _fault_value(sf, value, tk, dt, rng, history):
+    """Faulty value of one in-loop measurement at time ``tk``."""
+    if tk < sf.onset:
+        return value
+    if sf.kind == "bias":
+        return value + sf.value
+    if sf.kind == "drift":
+        return value + sf.value * (tk - sf.onset)
+    if sf.kind == "stuck":
+        k0 = int(np.ceil(sf.onset / dt - 1e-9))
+        return history[k0] if k0 < len(history) else value
+    if rng.random() < sf.rate * dt:
+        return value + sf.value * rng.choice([-1.0, 1.0])
+    return value

@@ -1,0 +1,1 @@
+"""One module per ``aero2`` subcommand; each defines ``register(subparsers)``."""

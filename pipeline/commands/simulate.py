@@ -1,0 +1,180 @@
+"""``aero2 simulate``: one simulated run, or a named scenario set, written as logs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from aero2sim.faults import LOE_PROFILES, PATTERNS, SENSOR_FAULT_KINDS, SensorFault
+from aero2sim.params import HardwareParams
+from aero2sim.scenarios import REFERENCES, Scenario, paper_scenarios, random_scenarios
+from aero2sim.simulate import MODELS, simulate
+
+from ..errors import InputError
+from ..run import runs_from_simulation
+
+__all__ = ["register", "run", "load_params", "SCENARIO_SETS"]
+
+log = logging.getLogger("pipeline")
+
+SCENARIO_SETS = ("paper", "random")
+_SUFFIXES = (".mcap", ".csv", ".parquet")
+
+
+def _pair(kind):
+    def parse(text: str):
+        parts = [p.strip() for p in text.split(",")]
+        if len(parts) == 1:
+            parts = parts * 2
+        if len(parts) != 2:
+            raise argparse.ArgumentTypeError(f"expected one value or two separated by a comma, got {text!r}")
+        try:
+            return tuple(kind(p) for p in parts)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {kind.__name__} values, got {text!r}") from None
+    parse.__name__ = f"{kind.__name__} pair"
+    return parse
+
+
+def _sensor_fault(text: str) -> SensorFault:
+    parts = text.split(":")
+    if len(parts) not in (3, 4):
+        raise argparse.ArgumentTypeError(f"expected SIGNAL:KIND:VALUE[:ONSET], got {text!r}")
+    if parts[1] not in SENSOR_FAULT_KINDS:
+        raise argparse.ArgumentTypeError(f"sensor fault kind must be one of {', '.join(SENSOR_FAULT_KINDS)}; "
+                                         f"got {parts[1]!r}")
+    try:
+        return SensorFault(parts[0], parts[1], float(parts[2]), float(parts[3]) if len(parts) == 4 else 0.0)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"VALUE and ONSET must be numbers, got {text!r}") from None
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="simulate runs of the Aero 2 and write them as logs",
+        description="Simulate one run (--out FILE) or a named scenario set (--scenario NAME --out DIR). "
+                    "The log format follows the suffix: .mcap (default for sets), .csv or .parquet.",
+    )
+    p.add_argument("--out", required=True, help="output file (one run) or directory (--scenario)")
+    p.add_argument("--scenario", choices=SCENARIO_SETS,
+                   help="named set: 'paper' = the paper's five propeller conditions; 'random' = --runs random "
+                        "faulty/healthy runs for training")
+    p.add_argument("--runs", type=int, default=20, help="number of runs of --scenario random (default 20)")
+    p.add_argument("--duration", type=float, default=60.0, help="seconds (default 60)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    p.add_argument("--model", choices=MODELS, default="hardware", help="plant model (default hardware)")
+    p.add_argument("--controller", choices=("lqi", "lqr_ff", "lqr", "off"), default="lqi",
+                   help="lqi = LQR + feedforward + integral (default); lqr = the paper's U = K(r - x)")
+    p.add_argument("--reference", choices=REFERENCES, default="square",
+                   help="square: pitch +-20 deg every 10 s, yaw +-45 deg every 12.5 s (default); "
+                        "freedecay: open loop release")
+    p.add_argument("--gamma", type=_pair(float), default=(0.0, 0.0), metavar="G0,G1",
+                   help="loss of effectiveness per motor, 0..1")
+    p.add_argument("--onset", type=float, default=0.0, help="fault start [s] (default 0)")
+    p.add_argument("--profile", choices=LOE_PROFILES, default="abrupt", help="time shape of --gamma")
+    p.add_argument("--blades", type=_pair(int), default=(0, 0), metavar="N0,N1",
+                   help="broken blades per motor, 0..8")
+    p.add_argument("--pattern", choices=PATTERNS, default="spread",
+                   help="spread = as evenly round the rotor as the count allows; adjacent = side by side")
+    p.add_argument("--break-fraction", type=float, default=0.5, help="share of each broken blade's span lost")
+    p.add_argument("--sensor-fault", type=_sensor_fault, action="append", default=[],
+                   metavar="SIGNAL:KIND:VALUE[:ONSET]", help="e.g. pitch:bias:0.02:30 (repeatable)")
+    p.add_argument("--variation", type=float, default=0.0, help="relative spread of plant parameters (0.1 = 10%%)")
+    p.add_argument("--noise", type=float, default=1.0, help="sensor noise multiplier (default 1)")
+    p.add_argument("--gust", type=float, default=0.0, help="disturbance torque SD [N m] (default 0)")
+    p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
+    p.add_argument("--no-saturate", action="store_true", help="do not saturate commands at +-24 V")
+    p.add_argument("--accommodate", action="store_true",
+                   help="close the loop with the fault estimator and accommodation (paper eq. 19)")
+    p.add_argument("--estimate", action="store_true", help="run the fault estimator online and log gamma0/1")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.set_defaults(func=run)
+
+
+def load_params(path: Path | None) -> HardwareParams | None:
+    """Hardware parameters from a YAML file (``{params: {...}}`` or a flat mapping)."""
+    if path is None:
+        return None
+    import yaml
+
+    try:
+        with open(path) as f:
+            doc = yaml.safe_load(f)
+    except yaml.YAMLError as e:
+        raise InputError(f"{path}: not valid YAML ({e.__class__.__name__})") from None
+    if isinstance(doc, dict) and isinstance(doc.get("params"), dict):
+        doc = doc["params"]
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: expected a mapping of hardware parameters")
+    try:
+        return HardwareParams.from_dict(doc)
+    except (TypeError, ValueError) as e:
+        raise InputError(f"{path}: {e}") from None
+
+
+def _scenarios(args) -> list[Scenario]:
+    common = dict(duration=args.duration, reference=args.reference, variation=args.variation,
+                  noise=args.noise, gust=args.gust)
+    if args.scenario == "paper":
+        return paper_scenarios(seed=args.seed, pattern=args.pattern, break_fraction=args.break_fraction, **common)
+    if args.scenario == "random":
+        if args.runs < 1:
+            raise InputError(f"--runs must be at least 1; got {args.runs}")
+        common.pop("reference")
+        common.pop("variation")
+        common.pop("noise")
+        return random_scenarios(args.runs, seed=args.seed, **common)
+    return [Scenario(gamma=args.gamma, onset=args.onset, profile=args.profile, blades=args.blades,
+                     pattern=args.pattern, break_fraction=args.break_fraction, sensor_faults=args.sensor_fault,
+                     seed=args.seed, name="custom", **common)]
+
+
+def run(args) -> int:
+    from ..logs import write_run
+
+    out = Path(args.out)
+    if args.scenario is None and out.suffix.lower() not in _SUFFIXES:
+        raise InputError(f"--out must end in {', '.join(_SUFFIXES)}; got {out.name!r}")
+    if args.scenario is not None and out.suffix.lower() in _SUFFIXES:
+        raise InputError(f"--scenario writes one log per run: --out must be a directory, got {out.name!r}")
+    params = load_params(args.params)
+    scenarios = _scenarios(args)
+    estimator = None
+    if args.accommodate or args.estimate:
+        from aero2sim.estimator import AugmentedKalmanFilter
+
+        estimator = AugmentedKalmanFilter()
+    res = simulate(scenarios, model=args.model, controller=args.controller, params=params,
+                   saturate=not args.no_saturate, estimator=estimator, accommodate=args.accommodate,
+                   progress=len(scenarios) > 1 and sys.stderr.isatty())
+    runs = runs_from_simulation(res)
+    written = []
+    if args.scenario is None:
+        written.append(write_run(runs[0], out))
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        width = len(str(len(runs)))
+        for i, (r, sc) in enumerate(zip(runs, scenarios)):
+            name = f"{sc.name}.mcap" if args.scenario == "paper" else f"run{i:0{width}d}-{sc.name}.mcap"
+            written.append(write_run(r, out / name))
+    summary = {
+        "written": [str(p) for p in written],
+        "runs": [{"file": str(p), "scenario": r.meta.scenario, "seed": r.meta.seed, "location": r.labels.location,
+                  "gamma": list(r.labels.gamma), "blades": list(r.labels.blades),
+                  "max_abs_voltage": float(np.abs(r.array(["voltage0", "voltage1"])).max())}
+                 for p, r in zip(written, runs)],
+        "model": args.model, "duration": args.duration, "sample_rate": res.sample_rate,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for item in summary["runs"]:
+            print(f"{item['file']}: {item['scenario']} (seed {item['seed']}), fault {item['location']}, "
+                  f"gamma {item['gamma'][0]:.3f},{item['gamma'][1]:.3f}")
+    return 0

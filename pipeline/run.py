@@ -1,0 +1,280 @@
+"""The :class:`Run`: the one in-memory currency of the pipeline.
+
+A Run is uniformly sampled signals -- a :class:`pandas.DataFrame` indexed by time
+in seconds (index name ``"time"``), one column per canonical signal in SI units
+and radians (see :data:`CANONICAL_SIGNALS`) -- plus typed metadata
+(:class:`RunMeta`) and fault labels (:class:`FaultLabels`). Everything in the
+pipeline produces or consumes Runs; file formats live at the edges
+(:mod:`pipeline.logs`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .errors import InputError, MissingSignalError
+
+__all__ = [
+    "STATE_SIGNALS",
+    "REFERENCE_SIGNALS",
+    "COMMAND_SIGNALS",
+    "MOTOR_SIGNALS",
+    "IMU_SIGNALS",
+    "DIAGNOSIS_SIGNALS",
+    "CANONICAL_SIGNALS",
+    "REQUIRED_SIGNALS",
+    "FaultLabels",
+    "RunMeta",
+    "Run",
+    "runs_from_simulation",
+]
+
+STATE_SIGNALS = ("pitch", "yaw", "pitch_rate", "yaw_rate")
+REFERENCE_SIGNALS = ("pitch_ref", "yaw_ref")
+COMMAND_SIGNALS = ("voltage0", "voltage1")
+MOTOR_SIGNALS = ("speed0", "speed1", "current0", "current1", "angle0", "angle1")
+IMU_SIGNALS = ("accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z")
+DIAGNOSIS_SIGNALS = ("gamma0", "gamma1", "detected")
+CANONICAL_SIGNALS = (
+    STATE_SIGNALS + REFERENCE_SIGNALS + COMMAND_SIGNALS + MOTOR_SIGNALS + IMU_SIGNALS + DIAGNOSIS_SIGNALS
+)
+#: Signals every Run must carry (state and command).
+REQUIRED_SIGNALS = STATE_SIGNALS + COMMAND_SIGNALS
+
+_LOCATIONS = ("none", "motor0", "motor1", "both")
+
+
+def _pair(name: str, value, typ=float) -> tuple:
+    v = tuple(typ(x) for x in value)
+    if len(v) != 2:
+        raise InputError(f"{name} needs one value per motor (2); got {value!r}")
+    return v
+
+
+@dataclass
+class FaultLabels:
+    """Ground-truth (or user-declared) fault labels of a run.
+
+    Attributes
+    ----------
+    blades : (int, int)
+        Broken-blade count per motor, 0-8.
+    break_fraction : (float, float)
+        Share of each broken blade's span lost, 0-1.
+    gamma : (float, float)
+        Effective loss of effectiveness per motor (0 healthy ... 1 dead).
+    onset : float or None
+        Fault start time [s]; None for a healthy run or a fault present from t=0.
+    pattern : str or None
+        Blade-break pattern (``"spread"``, ``"adjacent"`` or an explicit list).
+    profile : str
+        Time profile of the LOE fault: ``"abrupt"``, ``"incipient"``, ``"intermittent"``.
+    sensor_fault : dict or None
+        Optional sensor fault, e.g. ``{"signal": "pitch", "kind": "bias", "value": 0.02}``.
+    """
+
+    blades: tuple[int, int] = (0, 0)
+    break_fraction: tuple[float, float] = (0.0, 0.0)
+    gamma: tuple[float, float] = (0.0, 0.0)
+    onset: float | None = None
+    pattern: str | None = None
+    profile: str = "abrupt"
+    sensor_fault: dict | None = None
+
+    def __post_init__(self):
+        self.blades = _pair("blades", self.blades, int)
+        self.break_fraction = _pair("break_fraction", self.break_fraction)
+        self.gamma = _pair("gamma", self.gamma)
+        if any(not 0 <= b <= 8 for b in self.blades):
+            raise InputError(f"blades must be 0-8 per motor; got {self.blades}")
+        if any(not 0.0 <= g <= 1.0 for g in self.gamma):
+            raise InputError(f"gamma must lie in [0, 1] per motor; got {self.gamma}")
+        if self.onset is not None:
+            self.onset = float(self.onset)
+
+    @property
+    def faulty(self) -> tuple[bool, bool]:
+        """Per motor: is anything wrong (broken blades or gamma > 0)?"""
+        return tuple(bool(self.blades[i] > 0 or self.gamma[i] > 0) for i in range(2))
+
+    @property
+    def location(self) -> str:
+        """``"none"``, ``"motor0"``, ``"motor1"`` or ``"both"``."""
+        f0, f1 = self.faulty
+        return _LOCATIONS[int(f0) + 2 * int(f1)]
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["blades"], d["break_fraction"], d["gamma"] = map(list, (self.blades, self.break_fraction, self.gamma))
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> "FaultLabels":
+        if not d:
+            return cls()
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in known})
+
+
+@dataclass
+class RunMeta:
+    """Metadata of a run.
+
+    Attributes
+    ----------
+    sample_rate : float
+        Uniform sample rate of ``Run.data`` [Hz].
+    source : str
+        Where the run came from (``"simulation"``, ``"mcap"``, ``"mat"``, ``"csv"``...).
+    seed, scenario, controller, model : optional
+        Simulation provenance (seed of the run's random draws, scenario name,
+        controller name, plant model ``"paper"``/``"hardware"``/...).
+    extra : dict
+        Anything else (JSON-serialisable): parameter variations, resampling notes...
+    """
+
+    sample_rate: float
+    source: str = "unknown"
+    seed: int | None = None
+    scenario: str | None = None
+    controller: str | None = None
+    model: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "RunMeta":
+        known = {f.name for f in fields(cls)}
+        kw = {k: v for k, v in d.items() if k in known}
+        extra = dict(kw.pop("extra", {}) or {})
+        extra.update({k: v for k, v in d.items() if k not in known})
+        return cls(extra=extra, **kw)
+
+
+@dataclass
+class Run:
+    """Uniformly sampled signals plus metadata and labels.
+
+    Attributes
+    ----------
+    data : pandas.DataFrame
+        Index: time [s] named ``"time"``; columns: canonical signal names.
+    meta : RunMeta
+    labels : FaultLabels
+    warnings : list of str
+        Recoverable problems met while reading or building the run.
+    """
+
+    data: pd.DataFrame
+    meta: RunMeta
+    labels: FaultLabels = field(default_factory=FaultLabels)
+    warnings: list[str] = field(default_factory=list)
+
+    def __post_init__(self):
+        if not isinstance(self.data, pd.DataFrame):
+            raise InputError(f"Run.data must be a pandas DataFrame; got {type(self.data).__name__}")
+        self.data.index.name = "time"
+
+    # ---- convenience -------------------------------------------------
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times [s], shape (T,)."""
+        return self.data.index.to_numpy(dtype=float)
+
+    @property
+    def duration(self) -> float:
+        """Last minus first sample time [s]."""
+        t = self.t
+        return float(t[-1] - t[0]) if t.size else 0.0
+
+    @property
+    def signals(self) -> tuple[str, ...]:
+        return tuple(self.data.columns)
+
+    def has(self, *names: str) -> bool:
+        return all(n in self.data.columns for n in names)
+
+    def missing(self, names) -> list[str]:
+        return [n for n in names if n not in self.data.columns]
+
+    def require(self, names, what: str = "this operation") -> None:
+        """Raise :class:`MissingSignalError` listing any of ``names`` not present."""
+        miss = self.missing(names)
+        if miss:
+            raise MissingSignalError(f"{what} needs signal(s) {', '.join(miss)}, which the run lacks")
+
+    def array(self, names) -> np.ndarray:
+        """Signals as a float array of shape (T, len(names))."""
+        self.require(names)
+        return self.data.loc[:, list(names)].to_numpy(dtype=float)
+
+    def metadata_record(self) -> dict[str, str]:
+        """The ``aero2.run`` MCAP metadata record: string values, JSON where structured."""
+        m = self.meta
+        return {
+            "format_version": "1",
+            "sample_rate": repr(float(m.sample_rate)),
+            "source": str(m.source),
+            "seed": "" if m.seed is None else str(int(m.seed)),
+            "scenario": m.scenario or "",
+            "controller": m.controller or "",
+            "model": m.model or "",
+            "labels": json.dumps(self.labels.to_dict(), sort_keys=True),
+            "location": self.labels.location,
+            "extra": json.dumps(m.extra, sort_keys=True, default=_json_default),
+        }
+
+    @staticmethod
+    def parse_metadata_record(rec: dict[str, str]) -> tuple[RunMeta, FaultLabels]:
+        """Inverse of :meth:`metadata_record` (tolerant of missing keys)."""
+        def opt(k):
+            v = rec.get(k, "")
+            return v if v != "" else None
+
+        seed = opt("seed")
+        meta = RunMeta(
+            sample_rate=float(rec.get("sample_rate", "nan")),
+            source=rec.get("source", "unknown") or "unknown",
+            seed=None if seed is None else int(seed),
+            scenario=opt("scenario"),
+            controller=opt("controller"),
+            model=opt("model"),
+            extra=json.loads(rec["extra"]) if rec.get("extra") else {},
+        )
+        labels = FaultLabels.from_dict(json.loads(rec["labels"])) if rec.get("labels") else FaultLabels()
+        return meta, labels
+
+
+def _json_default(o: Any):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def runs_from_simulation(result) -> list[Run]:
+    """Split an :class:`aero2sim.simulate.SimulationResult` into one :class:`Run` per run."""
+    runs = []
+    index = pd.Index(np.asarray(result.t, dtype=float), name="time")
+    for i in range(result.signals.shape[0]):
+        df = pd.DataFrame(result.signals[i], index=index, columns=list(result.names))
+        meta = dict(result.meta[i])
+        rm = RunMeta(
+            sample_rate=float(result.sample_rate),
+            source="simulation",
+            seed=meta.pop("seed", None),
+            scenario=meta.pop("scenario", None),
+            controller=meta.pop("controller", None),
+            model=meta.pop("model", None),
+            extra=meta,
+        )
+        runs.append(Run(df, rm, FaultLabels.from_dict(result.labels[i])))
+    return runs
