@@ -1,0 +1,625 @@
+"""The project's own MCAP log: write a :class:`~pipeline.run.Run`, read it back exactly.
+
+Layout (``docs/log-format.md`` has the full description):
+
+* one channel per signal group (:data:`TOPICS`): ``/aero2/state``,
+  ``/aero2/reference``, ``/aero2/command`` (required: state and command) and the
+  optional ``/aero2/motor``, ``/aero2/imu``, ``/aero2/diagnosis``; a topic is
+  written only when the run has at least one of its columns, and its schema lists
+  only the columns present;
+* JSON message encoding, one message per sample, a JSON Schema (draft 2020-12)
+  per topic with a unit in every field's description, so Foxglove plots it;
+* every message carries ``"t"``, the sample time [s] as an exact float64;
+  ``log_time = publish_time = round(t * 1e9)`` ns, ``sequence`` = sample index;
+* floats are written with :func:`repr` (shortest exact form), so values round-trip
+  bit for bit; NaN is written by *leaving the field out* of that message (the
+  schema stays ``"type": "number"``) and ±inf as ``±1e999`` (a valid JSON number
+  that every parser reads as infinity); ``null`` is also read as NaN;
+* messages in time order, chunked (1 MiB) and zstd-compressed; the metadata
+  record ``aero2.run`` (:meth:`Run.metadata_record`) is written *before* the
+  first chunk so that a truncated file still carries it.
+
+Reading uses :func:`mcap.reader.make_reader` with a topic filter and decodes each
+topic's messages with one :func:`json.loads` over ``b"[" + b",".join(datas) + b"]"``.
+A file without a summary (unindexed, or cut short) is read sequentially; a cut-short
+file gives the readable prefix with a warning when state and command samples
+survive, else :class:`~pipeline.errors.LogFormatError`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import logging
+import os
+import struct
+from dataclasses import dataclass
+from operator import itemgetter
+from pathlib import Path
+from typing import IO, Iterable
+
+import numpy as np
+import pandas as pd
+from mcap.exceptions import EndOfFile, McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+from .._io import atomic_write
+from ..errors import InputError, LogFormatError, MissingSignalError
+from ..run import REQUIRED_SIGNALS, FaultLabels, Run, RunMeta
+from ._sniff import MCAP_MAGIC, canonical_order, estimate_sample_rate
+
+try:  # optional codecs of the mcap package; only their error classes are needed
+    import zstandard as _zstd
+except ImportError:  # pragma: no cover
+    _zstd = None
+
+__all__ = [
+    "TopicSpec",
+    "TOPICS",
+    "SIGNAL_UNITS",
+    "METADATA_NAME",
+    "NotNativeMcapError",
+    "write_mcap",
+    "read_mcap",
+]
+
+log = logging.getLogger("pipeline")
+
+#: Name of the MCAP metadata record holding :meth:`Run.metadata_record`.
+METADATA_NAME = "aero2.run"
+
+#: Unit and short description of every canonical signal (SI, radians).
+SIGNAL_UNITS: dict[str, tuple[str, str]] = {
+    "pitch": ("rad", "pitch angle"),
+    "yaw": ("rad", "yaw angle"),
+    "pitch_rate": ("rad/s", "pitch rate"),
+    "yaw_rate": ("rad/s", "yaw rate"),
+    "pitch_ref": ("rad", "pitch reference"),
+    "yaw_ref": ("rad", "yaw reference"),
+    "voltage0": ("V", "voltage sent to motor 0 (front/main rotor, pitch)"),
+    "voltage1": ("V", "voltage sent to motor 1 (back/tail rotor, yaw)"),
+    "speed0": ("rad/s", "rotor speed, motor 0"),
+    "speed1": ("rad/s", "rotor speed, motor 1"),
+    "current0": ("A", "motor current, motor 0"),
+    "current1": ("A", "motor current, motor 1"),
+    "angle0": ("rad", "rotor angle from the motor-0 encoder, wrapped to [0, 2pi)"),
+    "angle1": ("rad", "rotor angle from the motor-1 encoder, wrapped to [0, 2pi)"),
+    "accel_x": ("m/s^2", "IMU acceleration, x"),
+    "accel_y": ("m/s^2", "IMU acceleration, y"),
+    "accel_z": ("m/s^2", "IMU acceleration, z"),
+    "gyro_x": ("rad/s", "IMU angular rate, x"),
+    "gyro_y": ("rad/s", "IMU angular rate, y"),
+    "gyro_z": ("rad/s", "IMU angular rate, z"),
+    "gamma0": ("1", "estimated loss of effectiveness, motor 0 (0 healthy ... 1 dead)"),
+    "gamma1": ("1", "estimated loss of effectiveness, motor 1 (0 healthy ... 1 dead)"),
+    "detected": ("1", "fault detected flag (0 or 1)"),
+}
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """One native topic: its name, schema and the Run columns it carries.
+
+    Attributes
+    ----------
+    group : str
+        Signal group (``"state"``, ``"reference"``, ...).
+    topic : str
+        MCAP topic, e.g. ``"/aero2/state"``.
+    schema_name : str
+        Name of its JSON Schema record, e.g. ``"aero2.State"``.
+    description : str
+        Schema description.
+    fields : tuple of (str, str)
+        ``(message field, Run column)`` pairs; the reference topic maps ``pitch``
+        to ``pitch_ref`` and ``yaw`` to ``yaw_ref``.
+    required : bool
+        Whether every native log has this topic.
+    """
+
+    group: str
+    topic: str
+    schema_name: str
+    description: str
+    fields: tuple[tuple[str, str], ...]
+    required: bool = False
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return tuple(c for _, c in self.fields)
+
+
+def _same(*names: str) -> tuple[tuple[str, str], ...]:
+    return tuple((n, n) for n in names)
+
+
+#: The native topics, in canonical column order.
+TOPICS: tuple[TopicSpec, ...] = (
+    TopicSpec("state", "/aero2/state", "aero2.State",
+              "Measured attitude and rates of the Quanser Aero 2 (one message per sample)",
+              _same("pitch", "yaw", "pitch_rate", "yaw_rate"), required=True),
+    TopicSpec("reference", "/aero2/reference", "aero2.Reference",
+              "Attitude reference given to the controller",
+              (("pitch", "pitch_ref"), ("yaw", "yaw_ref"))),
+    TopicSpec("command", "/aero2/command", "aero2.Command",
+              "Voltages sent to the motor amplifiers",
+              _same("voltage0", "voltage1"), required=True),
+    TopicSpec("motor", "/aero2/motor", "aero2.Motor",
+              "Rotor speeds, motor currents and rotor angles",
+              _same("speed0", "speed1", "current0", "current1", "angle0", "angle1")),
+    TopicSpec("imu", "/aero2/imu", "aero2.Imu",
+              "IMU accelerations and angular rates",
+              _same("accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z")),
+    TopicSpec("diagnosis", "/aero2/diagnosis", "aero2.Diagnosis",
+              "Output of the fault estimator",
+              _same("gamma0", "gamma1", "detected")),
+)
+_BY_TOPIC = {s.topic: s for s in TOPICS}
+_BY_GROUP = {s.group: s for s in TOPICS}
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+_T_FIELD = "t"
+_MAX_T = 9.2e9  # [s]; log_time in ns must fit int64 (about 290 years)
+
+# Everything a damaged or cut-short file can make the mcap reader (or our decoding) raise.
+_DAMAGE: tuple[type[BaseException], ...] = (
+    McapError, struct.error, EOFError, ValueError, KeyError, IndexError, OverflowError,
+    RuntimeError,  # lz4.frame
+) + ((_zstd.ZstdError,) if _zstd is not None else ())
+
+
+class NotNativeMcapError(LogFormatError):
+    """A valid MCAP file without any ``/aero2/*`` topic (a foreign log)."""
+
+    def __init__(self, name: str, topics: Iterable[str]):
+        self.topics = sorted(set(topics))
+        shown = ", ".join(self.topics[:8]) + (" ..." if len(self.topics) > 8 else "")
+        super().__init__(f"{name} is an MCAP file without /aero2/* topics (it has: {shown or 'none'})")
+
+
+# --------------------------------------------------------------------------- writing
+def _schema(spec: TopicSpec, fields: list[tuple[str, str]]) -> bytes:
+    props = {_T_FIELD: {"type": "number", "description": "sample time [s] (exact float64; log_time = round(t*1e9) ns)"}}
+    for field, col in fields:
+        unit, what = SIGNAL_UNITS[col]
+        props[field] = {"type": "number", "description": f"{what} [{unit}]"}
+    doc = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": spec.schema_name,
+        "description": spec.description + ". A field left out of a message is NaN.",
+        "type": "object",
+        "properties": props,
+        "required": [_T_FIELD],
+    }
+    return json.dumps(doc, indent=None, separators=(",", ":")).encode()
+
+
+def _number(x: float) -> str | None:
+    """JSON text of one float: repr (exact), ±1e999 for ±inf, None for NaN."""
+    if x != x:
+        return None
+    if x in (float("inf"), float("-inf")):
+        return "1e999" if x > 0 else "-1e999"
+    return float.__repr__(x)
+
+
+def _encode_topic(keys: list[str], cols: list[np.ndarray], t_text: list[str]) -> list[bytes]:
+    """One JSON object per sample; ``cols[0]`` is the time column, ``t_text`` its repr."""
+    template = "{" + ",".join(f'"{k}":%s' for k in keys) + "}"
+    texts = [t_text] + [list(map(float.__repr__, c.tolist())) for c in cols[1:]]
+    out = "\n".join(map(template.__mod__, zip(*texts))).encode().split(b"\n")
+    bad = ~np.isfinite(np.column_stack(cols[1:])).all(axis=1)
+    for i in np.flatnonzero(bad).tolist():  # NaN left out, inf as 1e999
+        parts = []
+        for k, c in zip(keys, cols):
+            s = _number(float(c[i]))
+            if s is not None:
+                parts.append(f'"{k}":{s}')
+        out[i] = ("{" + ",".join(parts) + "}").encode()
+    return out
+
+
+def _check_times(t: np.ndarray) -> np.ndarray:
+    if t.size == 0:
+        raise InputError("the run has no samples; nothing to write")
+    if not np.isfinite(t).all():
+        raise InputError("the run's time index holds NaN or inf")
+    if t[0] < 0 or t[-1] > _MAX_T:
+        raise InputError(f"sample times must lie in [0, {_MAX_T:.3g}] s for MCAP log_time; "
+                         f"got {t[0]!r} ... {t[-1]!r}")
+    ns = np.rint(t * 1e9).astype(np.int64)
+    step = np.diff(ns)
+    if (step <= 0).any():
+        i = int(np.flatnonzero(step <= 0)[0])
+        raise InputError(f"sample times must increase by at least 1 ns; index {i + 1} "
+                         f"(t={t[i + 1]!r} s) follows t={t[i]!r} s")
+    return ns
+
+
+def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20,
+               compression: str = "zstd") -> None:
+    """Write ``run`` as a native MCAP log.
+
+    Parameters
+    ----------
+    run : Run
+        Must carry the state and command signals; other canonical signals are
+        written on their topics when present. Non-canonical columns are not
+        written (logged as a warning). Values are written as float64.
+    path_or_stream : str, path-like or binary file object
+        A path is written atomically (temporary file, then rename).
+    chunk_size : int, optional
+        Uncompressed chunk size [bytes]; smaller chunks lose less of a cut-short file.
+    compression : {"zstd", "lz4", "none"}, optional
+
+    Raises
+    ------
+    MissingSignalError
+        The run lacks a state or command signal.
+    InputError
+        Bad times (empty, non-finite, negative, not increasing by >= 1 ns),
+        non-numeric values, or a bad ``compression``.
+    """
+    if not isinstance(run, Run):
+        raise InputError(f"run must be a pipeline.run.Run; got {type(run).__name__}")
+    if compression not in _COMPRESSION:
+        raise InputError(f"compression must be one of {', '.join(_COMPRESSION)}; got {compression!r}")
+    run.require(REQUIRED_SIGNALS, "writing an MCAP log")
+    t = run.t
+    ns = _check_times(t)
+    known = {c for s in TOPICS for c in s.columns}
+    dropped = [c for c in run.data.columns if c not in known]
+    if dropped:
+        log.warning("not written to MCAP (not canonical signals): %s", ", ".join(map(str, dropped)))
+
+    channels = []  # (spec, fields, encoded messages)
+    t_text = list(map(float.__repr__, t.tolist()))
+    for spec in TOPICS:
+        fields = [(f, c) for f, c in spec.fields if c in run.data.columns]
+        if not fields:
+            continue
+        try:
+            cols = [run.data[c].to_numpy(dtype=np.float64) for _, c in fields]
+        except (TypeError, ValueError) as e:
+            raise InputError(f"{spec.topic}: signals must be numeric ({e})") from None
+        msgs = _encode_topic([_T_FIELD] + [f for f, _ in fields], [t] + cols, t_text)
+        channels.append((spec, fields, msgs))
+
+    with contextlib.ExitStack() as stack:
+        if isinstance(path_or_stream, (str, os.PathLike)):
+            stream = stack.enter_context(atomic_write(path_or_stream, "wb"))
+        else:
+            stream = path_or_stream
+        writer = Writer(stream, chunk_size=int(chunk_size), compression=_COMPRESSION[compression])
+        writer.start(profile="", library="aero2-fdd pipeline.logs.mcap_native")
+        writer.add_metadata(METADATA_NAME, run.metadata_record())
+        ids = []
+        for spec, fields, msgs in channels:
+            sid = writer.register_schema(spec.schema_name, "jsonschema", _schema(spec, fields))
+            ids.append((writer.register_channel(spec.topic, "json", sid), msgs))
+        add = writer.add_message
+        for i, lt in enumerate(ns.tolist()):
+            for cid, msgs in ids:
+                add(cid, lt, msgs[i], lt, i & 0xFFFFFFFF)  # sequence is uint32
+        writer.finish()
+
+
+# --------------------------------------------------------------------------- reading
+@dataclass
+class _Topic:
+    """Raw messages of one topic as collected from the file."""
+
+    spec: TopicSpec
+    schema: bytes | None
+    encoding: str
+    datas: list
+    times: list
+
+
+@dataclass
+class _Raw:
+    topics: dict[str, _Topic]
+    all_topics: set[str]
+    record: dict[str, str] | None
+    damage: str | None  # why the file could not be read to its end
+
+
+def _resolve_topics(topics) -> list[TopicSpec]:
+    if topics is None:
+        return list(TOPICS)
+    if isinstance(topics, str):
+        topics = [topics]
+    out = []
+    for name in topics:
+        spec = _BY_TOPIC.get(name) or _BY_GROUP.get(name)
+        if spec is None:
+            raise InputError(f"unknown topic {name!r}; choose from "
+                             f"{', '.join(s.topic for s in TOPICS)} (or their group names)")
+        if spec not in out:
+            out.append(spec)
+    return sorted(out, key=TOPICS.index)
+
+
+def _collect_indexed(f: IO[bytes], wanted: list[TopicSpec], name: str) -> _Raw | None:
+    """Read through the summary; None when the file has no usable index."""
+    reader = make_reader(f)
+    summary = reader.get_summary()
+    if summary is None or not summary.chunk_indexes:
+        return None
+    all_topics = {c.topic for c in summary.channels.values()}
+    if not any(t.startswith("/aero2/") for t in all_topics):
+        raise NotNativeMcapError(name, all_topics)
+    want = {s.topic for s in wanted}
+    raw = _Raw({}, all_topics, None, None)
+    sinks = {}
+    for cid, ch in summary.channels.items():
+        if ch.topic in want:
+            tp = raw.topics.get(ch.topic)
+            if tp is None:
+                schema = summary.schemas.get(ch.schema_id)
+                tp = raw.topics[ch.topic] = _Topic(_BY_TOPIC[ch.topic], schema.data if schema else None,
+                                                   ch.message_encoding, [], [])
+            sinks[cid] = (tp.datas.append, tp.times.append)
+    if sinks:
+        for _, _, msg in reader.iter_messages(topics=list(raw.topics), log_time_order=False):
+            put_data, put_time = sinks[msg.channel_id]
+            put_data(msg.data)
+            put_time(msg.log_time)
+    for rec in reader.iter_metadata():
+        if rec.name == METADATA_NAME:
+            raw.record = dict(rec.metadata)
+            break
+    return raw
+
+
+def _collect_stream(f: IO[bytes], wanted: list[TopicSpec]) -> _Raw:
+    """Read sequentially (no index needed); stop at the first damage and say why."""
+    want = {s.topic for s in wanted}
+    raw = _Raw({}, set(), None, None)
+    schemas: dict[int, bytes] = {}
+    sinks: dict[int, tuple] = {}
+    try:
+        for rec in StreamReader(f, skip_magic=True).records:
+            if isinstance(rec, Message):
+                sink = sinks.get(rec.channel_id)
+                if sink is not None:
+                    sink[0](rec.data)
+                    sink[1](rec.log_time)
+            elif isinstance(rec, Channel):
+                raw.all_topics.add(rec.topic)
+                if rec.topic in want and rec.id not in sinks:
+                    tp = raw.topics.get(rec.topic)
+                    if tp is None:
+                        tp = raw.topics[rec.topic] = _Topic(_BY_TOPIC[rec.topic], schemas.get(rec.schema_id),
+                                                            rec.message_encoding, [], [])
+                    sinks[rec.id] = (tp.datas.append, tp.times.append)
+            elif isinstance(rec, Schema):
+                schemas[rec.id] = rec.data
+            elif isinstance(rec, Metadata) and rec.name == METADATA_NAME and raw.record is None:
+                raw.record = dict(rec.metadata)
+    except _DAMAGE as e:
+        raw.damage = _why(e)
+    return raw
+
+
+def _why(e: BaseException) -> str:
+    if isinstance(e, (EndOfFile, EOFError, struct.error)):
+        return "it ends early"
+    return f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+
+
+def _collect(f: IO[bytes], wanted: list[TopicSpec], name: str) -> _Raw:
+    head = f.read(len(MCAP_MAGIC))
+    if not head:
+        raise LogFormatError(f"{name} is empty")
+    if head != MCAP_MAGIC:
+        raise LogFormatError(f"{name} is not an MCAP file (it starts with {head!r})")
+    if f.seekable():
+        f.seek(-len(MCAP_MAGIC), io.SEEK_END)
+        complete = f.read(len(MCAP_MAGIC)) == MCAP_MAGIC and f.tell() > 2 * len(MCAP_MAGIC)
+        if complete:
+            f.seek(0)
+            try:
+                raw = _collect_indexed(f, wanted, name)
+            except NotNativeMcapError:
+                raise
+            except _DAMAGE as e:  # damaged index or chunk: salvage what a linear read gives
+                log.debug("indexed read of %s failed (%s); reading sequentially", name, e)
+                raw = None
+            if raw is not None:
+                return raw
+        f.seek(len(MCAP_MAGIC))
+    return _collect_stream(f, wanted)
+
+
+def _fields_of(tp: _Topic, objs: list) -> list[str]:
+    """Message fields of a topic: from its JSON Schema, else from the messages."""
+    if tp.schema:
+        try:
+            props = json.loads(tp.schema).get("properties")
+            if isinstance(props, dict) and props:
+                return list(props)
+        except (ValueError, AttributeError):
+            pass
+    seen: dict[str, None] = {}
+    for d in objs:
+        if isinstance(d, dict):
+            seen.update(dict.fromkeys(d))
+    return list(seen)
+
+
+def _decode(tp: _Topic, name: str, warnings: list[str]):
+    """Return (log_time int64 (n,), t float (n,), values float (n, k), columns)."""
+    topic = tp.spec.topic
+    if tp.encoding != "json":
+        raise LogFormatError(f"{name}: {topic} uses message encoding {tp.encoding!r}; "
+                             "native aero2 logs use JSON")
+    try:
+        objs = json.loads(b"[" + b",".join(tp.datas) + b"]")
+    except ValueError as e:
+        raise LogFormatError(f"{name}: a message on {topic} is not valid JSON ({e})") from None
+    fields = _fields_of(tp, objs)
+    known = dict(tp.spec.fields)
+    unknown = [k for k in fields if k not in known and k != _T_FIELD]
+    if unknown:
+        warnings.append(f"{topic}: ignored unknown field(s) {', '.join(unknown)}")
+    keys = [k for k, _ in tp.spec.fields if k in fields]
+    has_t = _T_FIELD in fields
+    getkeys = ([_T_FIELD] if has_t else []) + keys
+    try:
+        if len(getkeys) == 1:
+            rows = [(d[getkeys[0]],) for d in objs]
+        else:
+            rows = list(map(itemgetter(*getkeys), objs))
+    except (KeyError, TypeError):  # left-out fields are NaN
+        try:
+            rows = [[d.get(k) for k in getkeys] for d in objs]
+        except AttributeError:
+            raise LogFormatError(f"{name}: a message on {topic} is not a JSON object") from None
+    try:
+        arr = np.array(rows, dtype=np.float64).reshape(len(objs), len(getkeys))
+    except (TypeError, ValueError):
+        raise LogFormatError(f"{name}: {topic} holds a non-numeric value") from None
+    lt = np.array(tp.times, dtype=np.int64)
+    if has_t:
+        t, vals = arr[:, 0].copy(), arr[:, 1:]
+        miss = np.isnan(t)
+        t[miss] = lt[miss] * 1e-9
+    else:
+        t, vals = lt * 1e-9, arr
+    if lt.size > 1 and (np.diff(lt) <= 0).any():
+        order = np.argsort(lt, kind="stable")
+        lt, t, vals = lt[order], t[order], vals[order]
+        last = np.append(lt[1:] != lt[:-1], True)
+        if not last.all():
+            warnings.append(f"{topic}: {int((~last).sum())} duplicate timestamp(s); kept the last")
+            lt, t, vals = lt[last], t[last], vals[last]
+    return lt, t, vals, [known[k] for k in keys]
+
+
+def _align(decoded: dict, warnings: list[str], trim: bool):
+    """Join the topics on log_time; returns (t, {column: values})."""
+    items = list(decoded.items())
+    if trim:  # cut-short file: end where the shortest topic ends
+        end = min(lt[-1] for _, (lt, *_rest) in items)
+        trimmed = []
+        for topic, (lt, t, vals, cols) in items:
+            keep = lt <= end
+            trimmed.append((topic, (lt[keep], t[keep], vals[keep], cols)))
+        items = trimmed
+    lt0 = items[0][1][0]
+    same = all(lt.shape == lt0.shape and np.array_equal(lt, lt0) for _, (lt, *_r) in items)
+    columns: dict[str, np.ndarray] = {}
+    if same:
+        t_all = items[0][1][1]
+        for _, (_, _, vals, cols) in items:
+            columns.update(zip(cols, vals.T))
+        return t_all, columns
+    union = np.unique(np.concatenate([lt for _, (lt, *_r) in items]))
+    t_all = np.full(union.size, np.nan)
+    for topic, (lt, t, vals, cols) in items:
+        pos = np.searchsorted(union, lt)
+        fill = np.isnan(t_all[pos])
+        t_all[pos[fill]] = t[fill]
+        if lt.size < union.size:
+            warnings.append(f"{topic} has {lt.size} of {union.size} samples; the others are NaN")
+        full = np.full((union.size, vals.shape[1]), np.nan)
+        full[pos] = vals
+        columns.update(zip(cols, full.T))
+    return t_all, columns
+
+
+def _open(source):
+    if isinstance(source, (str, os.PathLike)):
+        p = Path(source)
+        if p.is_dir():
+            raise InputError(f"{p} is a directory, not a log file")
+        if not p.exists():
+            raise InputError(f"no such file: {p}")
+        return open(p, "rb"), str(p)
+    if not hasattr(source, "read"):
+        raise InputError(f"expected a path or a binary file object; got {type(source).__name__}")
+    return contextlib.nullcontext(source), getattr(source, "name", "<stream>")
+
+
+def read_mcap(path_or_stream, topics=None) -> Run:
+    """Read a native MCAP log into a :class:`Run`.
+
+    Parameters
+    ----------
+    path_or_stream : str, path-like or binary file object
+        Seekable streams are read through the summary index; others sequentially.
+    topics : iterable of str, optional
+        Topics (``"/aero2/imu"``) or group names (``"imu"``) to read; default all.
+        Only these topics' messages are decoded.
+
+    Returns
+    -------
+    Run
+        Columns in canonical order, float64, indexed by the exact sample times [s].
+        Samples of different topics are joined on ``log_time``; a topic with fewer
+        samples is filled with NaN and a warning is added to ``Run.warnings``.
+
+    Raises
+    ------
+    LogFormatError
+        Not MCAP, empty, damaged with nothing usable, non-JSON messages.
+        :class:`NotNativeMcapError` (a subclass) for MCAP without ``/aero2/*`` topics.
+    MissingSignalError
+        ``/aero2/state`` or ``/aero2/command`` (when asked for) is absent.
+    InputError
+        No such file, or an unknown topic name.
+    """
+    wanted = _resolve_topics(topics)
+    opened, name = _open(path_or_stream)
+    with opened as f:
+        raw = _collect(f, wanted, name)
+    return _build(raw, wanted, explicit=topics is not None, name=name)
+
+
+def _build(raw: _Raw, wanted: list[TopicSpec], explicit: bool, name: str) -> Run:
+    warnings: list[str] = []
+    if raw.all_topics and not any(t.startswith("/aero2/") for t in raw.all_topics):
+        raise NotNativeMcapError(name, raw.all_topics)
+    have = {t for t, tp in raw.topics.items() if tp.datas}
+    hard = [s.topic for s in wanted if s.required and s.topic not in have]
+    if hard and raw.damage:
+        raise LogFormatError(f"{name} is truncated or damaged ({raw.damage}); "
+                             f"no complete {', '.join(hard)} samples could be read")
+    if hard or not have:
+        miss = hard or [s.topic for s in wanted]
+        raise MissingSignalError(f"{name} lacks required topic(s) {', '.join(miss)} "
+                                 f"(it has: {', '.join(sorted(raw.all_topics)) or 'none'})")
+    if explicit:  # an optional topic asked for by name and absent is worth a word
+        warnings.extend(f"{name} has no {s.topic} samples" for s in wanted if s.topic not in have)
+    decoded = {}
+    for spec in wanted:
+        if spec.topic in have:
+            decoded[spec.topic] = _decode(raw.topics[spec.topic], name, warnings)
+    t, columns = _align(decoded, warnings, trim=raw.damage is not None)
+    if raw.damage:
+        warnings.insert(0, f"{name} is truncated or damaged ({raw.damage}); read the readable prefix: "
+                           f"{t.size} samples, {t[-1] - t[0]:.6g} s")
+    index = pd.Index(t, name="time")
+    data = pd.DataFrame({c: columns[c] for c in canonical_order(columns)}, index=index)
+
+    if raw.record is not None:
+        try:
+            meta, labels = Run.parse_metadata_record(raw.record)
+        except (ValueError, TypeError, KeyError) as e:
+            raise LogFormatError(f"{name}: the {METADATA_NAME} metadata record is malformed ({e})") from None
+    else:
+        meta, labels = RunMeta(sample_rate=float("nan"), source="mcap"), FaultLabels()
+        warnings.append(f"{name} has no {METADATA_NAME} metadata record: no labels, sample rate estimated")
+    if meta.source in ("", "unknown"):
+        meta.source = "mcap"
+    if not np.isfinite(meta.sample_rate):
+        meta.sample_rate, why = estimate_sample_rate(t)
+        if why:
+            warnings.append(why)
+    for w in warnings:
+        log.info("%s", w)
+    return Run(data, meta, labels, warnings)
