@@ -114,7 +114,8 @@ class LQRController:
         if kind in ("lqr_ff", "lqi"):
             self.M_ = equilibrium(A, B)
         self._xi = np.zeros((1, 2))
-        self._G = np.concatenate([self.K_[:, :2], self.K_[:, 2:], self.M_, self.Ki_], 1)  # (2, 8)
+        # columns of [K_p | K_d | M | Ki] as rows: _G[j] is the gain on input j, shape (8, 2)
+        self._G = np.concatenate([self.K_[:, :2], self.K_[:, 2:], self.M_, self.Ki_], 1).T.copy()
 
     def reset(self, n_runs: int) -> None:
         """Clear the integrators for ``n_runs`` runs."""
@@ -138,19 +139,22 @@ class LQRController:
         if self.kind == "off":
             return np.zeros((y.shape[0], 2))
         e = r - y[:, :2]
-        # u = K (x_ss - x) + M r - Ki xi as one gain on z = [e, -rates, r, -xi]; einsum (not BLAS)
-        # keeps each run's arithmetic independent of the batch size
+        # u = K (x_ss - x) + M r - Ki xi, written as broadcast products (not BLAS), so a
+        # run's arithmetic does not depend on the batch size
         z = np.concatenate([e, -y[:, 2:], r, -self._xi], 1)
-        u = np.einsum("ri,ji->rj", z, self._G)
-        us = u if self.v_max is None else np.clip(u, -self.v_max, self.v_max)
+        u = np.einsum("ri,ij->rj", z, self._G)
+        if self.v_max is None:
+            us = u
+        else:
+            us = np.minimum(np.maximum(u, -self.v_max), self.v_max)
         if self.kind == "lqi":
             dxi = -e * self.dt  # xi' = angle - ref
             if self.v_max is None:
                 self._xi += dxi
             else:
-                # conditional integration: hold both integrators of a run whose output
-                # is saturated and would be pushed further into saturation
-                du = -np.einsum("ri,ji->rj", dxi, self.Ki_)
-                sat = (us != u) & (np.sign(du) == np.sign(u))
-                self._xi += np.where(sat.any(axis=1, keepdims=True), 0.0, dxi)
+                # conditional integration: hold both integrators of a run whose output is
+                # saturated and would be pushed further into saturation by the update
+                du = np.einsum("ri,ij->rj", dxi, self._G[6:])  # change of u = -Ki dxi, negated
+                pushing = (us != u) & ((du * u) < 0)
+                self._xi += np.where(pushing[:, :1] | pushing[:, 1:], 0.0, dxi)
         return us

@@ -12,13 +12,11 @@ held (zero-order hold). Formulas: ``docs/model.md``.
     ``c Omega|Omega|``, thrust ``~ Omega|Omega|`` scaled to agree with the
     paper's gains at ``v_op``, rotor reaction torques, gravity ``Ksp sin(pitch)``,
     viscous and Coulomb friction, a mechanical pitch stop, blade-break mass and
-    inertia changes, 1P imbalance forces and hub moments. Integrated with
-    semi-implicit Euler at ``n_sub`` substeps per control period.
+    inertia changes, 1P imbalance forces and hub moments. Integrated with the
+    explicit midpoint rule (RK2) at ``n_sub`` substeps per control period.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import expm
@@ -26,7 +24,7 @@ from scipy.linalg import expm
 from .faults import BladeBreakEffects
 from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams
 
-__all__ = ["PaperPlant", "HardwarePlant", "RotorForces", "G"]
+__all__ = ["PaperPlant", "HardwarePlant", "G", "zoh"]
 
 G = 9.80665  # [m/s^2]
 
@@ -84,16 +82,6 @@ class PaperPlant:
         return self.x
 
 
-@dataclass
-class RotorForces:
-    """Forces of both rotors at one instant, shapes (..., 2) (per rotor)."""
-
-    thrust: np.ndarray  # [N]
-    current: np.ndarray  # [A]
-    omega_dot: np.ndarray  # [rad/s^2]
-    imbalance_force: np.ndarray  # complex, rotating 1P force in rotor frame [N]
-
-
 def _stack(params: list[HardwareParams], name: str) -> np.ndarray:
     return np.array([getattr(p, name) for p in params], dtype=float)
 
@@ -112,13 +100,14 @@ class HardwarePlant:
     dt : float
         Control period [s].
     n_sub : int
-        Integration substeps per control period (2 -> 1 kHz at 500 Hz control).
+        Explicit-midpoint (RK2) substeps per control period (1 -> 500 Hz steps,
+        each with two evaluations of the dynamics).
     """
 
     n_states = 8
 
     def __init__(self, params: list[HardwareParams], breaks=None, imbalance_phase=None,
-                 dt: float = 1.0 / CONTROL_RATE, n_sub: int = 2):
+                 dt: float = 1.0 / CONTROL_RATE, n_sub: int = 1):
         n = len(params)
         breaks = breaks or [(BladeBreakEffects(), BladeBreakEffects())] * n
         ph = np.zeros((n, 2)) if imbalance_phase is None else np.asarray(imbalance_phase, float)
@@ -179,21 +168,28 @@ class HardwarePlant:
         self.phi = np.array(np.broadcast_to(phi0, (self.n_runs, 2)), dtype=float)
 
     # ---- physics ---------------------------------------------------------
-    def derivatives(self, q, w, om, phi, V, gamma, tau_d=0.0):
+    def derivatives(self, q, w, om, phi, V, gamma, tau_d=None):
         """Accelerations ``(dw, dom)``.
 
         Arrays have shape (runs, 2) or (T, runs, 2) (time-major, for whole records):
         ``q, w`` (pitch, yaw) angles [rad] and rates [rad/s], ``om, phi`` rotor
         speeds [rad/s] and angles [rad], ``V`` applied voltages [V], ``gamma`` LOE
-        per rotor, ``tau_d`` disturbance torque (pitch, yaw) [N m].
+        per rotor, ``tau_d`` disturbance torque (pitch, yaw) [N m] or None.
         """
-        aom = np.abs(om)
-        om2 = om * aom
-        i = np.clip((V - self.km * om) * self.inv_Rm, -self.i_max, self.i_max)
+        return self._accel(q, w, om, phi, V, self.g_coef * (1.0 - gamma), tau_d)
+
+    def _accel(self, q, w, om, phi, V, geff, tau_d, forces: bool = False):
+        """:meth:`derivatives` with the thrust coefficient ``g_coef (1 - gamma)`` precomputed.
+
+        With ``forces`` also returns the motor current [A] and the rotating 1P
+        imbalance force of each rotor as a complex number [N] (for the sensors).
+        """
+        om2 = om * np.abs(om)
+        i = np.minimum(np.maximum((V - self.km * om) * self.inv_Rm, -self.i_max), self.i_max)
         dom = self.kt_J * i - self.kd * om2
-        g = (self.g_coef * (1.0 - gamma)) * om2
+        g = geff * om2
         tau = g[..., :1] * self.Kt0 + g[..., 1:] * self.Kt1 + self.react * dom[..., ::-1]
-        tau -= self.D * w + self.coulomb * np.clip(w * (1.0 / self.eps_c), -1.0, 1.0)
+        tau -= self.D * w + self.coulomb * np.minimum(np.maximum(w * (1.0 / self.eps_c), -1.0), 1.0)
         pitch = q[..., 0]
         # 1P: rotor0 spins about body z (plane x-y), rotor1 about body y (plane z-x)
         c, s = np.cos(phi), np.sin(phi)
@@ -207,26 +203,33 @@ class HardwarePlant:
         tau[..., 1] += self.Dt * Fi[..., 0] + Mr[..., 1]
         if tau_d is not None:
             tau += tau_d
+        if forces:
+            return tau / self.J, dom, i, Fr + 1j * Fi
         return tau / self.J, dom
 
-    def rotor_forces(self, om, phi, V, gamma) -> RotorForces:
-        """Thrust, current, 1P imbalance force of both rotors; shapes as :meth:`derivatives`."""
-        om2 = om * np.abs(om)
-        g = (self.g_coef * (1.0 - gamma)) * om2
-        current = np.clip((V - self.km * om) * self.inv_Rm, -self.i_max, self.i_max)
-        dom = self.kt_J * current - self.kd * om2
-        return RotorForces(self.thrust_gain * g, current, dom, self.imbalance * (om * om) * np.exp(1j * phi))
+    def record_signals(self, q, w, om, phi, V, gamma, tau_d=None):
+        """Accelerations, motor currents and 1P forces along a recorded block (Tb, runs, 2).
+
+        Returns ``(dw, current, imbalance_force)``; see :meth:`_accel`.
+        """
+        dw, _, i, f = self._accel(q, w, om, phi, V, self.g_coef * (1.0 - gamma), tau_d, forces=True)
+        return dw, i, f
 
     def step(self, V: np.ndarray, gamma: np.ndarray, tau_d: np.ndarray | None = None) -> None:
         """Advance one control period with ``V`` (runs, 2) held."""
         h = self.h
         q, w, om, phi = self.q, self.w, self.om, self.phi
+        geff = self.g_coef * (1.0 - gamma)
+        hh = 0.5 * h
         for _ in range(self.n_sub):
-            dw, dom = self.derivatives(q, w, om, phi, V, gamma, tau_d)
+            # explicit midpoint (RK2): second order in h for every state, 1P phase included
+            dw, dom = self._accel(q, w, om, phi, V, geff, tau_d)
+            wm, omm = w + hh * dw, om + hh * dom
+            dw, dom = self._accel(q + hh * w, wm, omm, phi + hh * om, V, geff, tau_d)
+            q = q + h * wm
+            phi = phi + h * omm
             w = w + h * dw
             om = om + h * dom
-            q = q + h * w
-            phi = phi + h * om
         # mechanical pitch stop: inelastic
         lim = self.pitch_limit
         hit = np.abs(q[:, 0]) > lim

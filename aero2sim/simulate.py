@@ -38,7 +38,7 @@ log = logging.getLogger("aero2sim")
 
 #: time block of the post-loop signal computation [samples]; fixed, since the
 #: per-run noise streams are drawn block by block
-_BLOCK = 512
+_BLOCK = 1024
 
 MODELS = ("paper", "table1", "hardware")
 STATE = ("pitch", "yaw", "pitch_rate", "yaw_rate")
@@ -82,9 +82,10 @@ def simulate(
     estimator=None,
     accommodate: bool = False,
     gamma_cap: float = 0.9,
-    n_sub: int = 2,
+    n_sub: int = 1,
     rate: float = CONTROL_RATE,
     progress: bool = False,
+    workers: int = 1,
 ) -> SimulationResult:
     """Simulate a batch of runs in closed loop.
 
@@ -117,6 +118,10 @@ def simulate(
         Control and logging rate [Hz].
     progress : bool
         Show a tqdm progress bar.
+    workers : int
+        Processes to split the batch over (each steps its share of the runs as
+        arrays). Results are identical for any number of workers, since a run's
+        arithmetic does not depend on its batch.
 
     Returns
     -------
@@ -135,6 +140,13 @@ def simulate(
     if accommodate and estimator is None:
         raise ParameterError("accommodate=True needs an estimator")
     n = len(scenarios)
+    workers = int(workers)
+    if workers < 1:
+        raise ParameterError(f"workers must be at least 1; got {workers}")
+    if workers > 1 and n > 1:
+        return _simulate_parallel(scenarios, min(workers, n), dict(
+            model=model, controller=controller, params=params, saturate=saturate, estimator=estimator,
+            accommodate=accommodate, gamma_cap=gamma_cap, n_sub=n_sub, rate=rate))
     dt = 1.0 / rate
     T = int(round(scenarios[0].duration * rate))
     t = np.arange(T) * dt
@@ -266,14 +278,13 @@ def simulate(
         if hw:
             xr = XR[b]
             q, w, om, phi = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8]
-            dw, _ = plant.derivatives(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b])
-            forces = plant.rotor_forces(om, phi, U[b], gam[b])
+            dw, current, f1p = plant.record_signals(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b])
             tb = q.shape[0]
             # per-run noise streams, (tb, runs, 8): current (2), accel (3), gyro (3)
-            z = np.stack([rng.standard_normal((tb, 8)) for rng in rngs], 1)
+            z = np.stack([rng.standard_normal((tb, 8), dtype=np.float32) for rng in rngs], 1)
             angle, speed = tach.step(phi)
-            cur = forces.current + z[..., 0:2] * (base.current_noise * noise)
-            acc, gyro = imu_channels(q, w, dw, forces.imbalance_force, base,
+            cur = current + z[..., 0:2] * (base.current_noise * noise)
+            acc, gyro = imu_channels(q, w, dw, f1p, base,
                                      z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise))
             parts += [speed, cur, angle, acc, gyro]
         if GH is not None:
@@ -318,3 +329,53 @@ def _fault_value(sf, value, tk, dt, rng, history):
     if rng.random() < sf.rate * dt:
         return value + sf.value * rng.choice([-1.0, 1.0])
     return value
+
+
+def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
+    """Split a batch over processes; signals and truth come back through shared memory."""
+    import multiprocessing as mp
+    from multiprocessing import shared_memory
+
+    n = len(scenarios)
+    T = int(round(scenarios[0].duration * kw["rate"]))
+    hw = kw["model"] == "hardware"
+    names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
+    if kw["estimator"] is not None:
+        names += ["gamma0", "gamma1"]
+    shapes = {"signals": (n, T, len(names)), "states": (n, T, 4), "gamma": (n, T, 2)}
+    if hw:
+        shapes["speed"] = (n, T, 2)
+    blocks = {k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8))
+              for k, v in shapes.items()}
+    try:
+        bounds = np.linspace(0, n, workers + 1).astype(int)
+        jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()})
+                for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        methods = mp.get_all_start_methods()
+        ctx = mp.get_context("fork" if "fork" in methods else "spawn")
+        with ctx.Pool(len(jobs)) as pool:
+            parts = pool.starmap(_worker, jobs)
+        out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
+    finally:
+        for m in blocks.values():
+            m.close()
+            m.unlink()
+    meta = [m for part in parts for m in part[0]]
+    labels = [lab for part in parts for lab in part[1]]
+    truth = {k: out[k] for k in shapes if k != "signals"}
+    return SimulationResult(t=np.arange(T) / kw["rate"], signals=out["signals"], names=tuple(names),
+                            sample_rate=float(kw["rate"]), meta=meta, labels=labels, truth=truth)
+
+
+def _worker(scenarios, a, b, kw, blocks):
+    from multiprocessing import shared_memory
+
+    res = simulate(scenarios, workers=1, **kw)
+    sources = {"signals": res.signals, **res.truth}
+    for k, (name, shape) in blocks.items():
+        m = shared_memory.SharedMemory(name=name)
+        try:
+            np.ndarray(shape, dtype=float, buffer=m.buf)[a:b] = sources[k]
+        finally:
+            m.close()
+    return res.meta, res.labels

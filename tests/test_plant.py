@@ -90,7 +90,7 @@ def test_substeps_converge():
     p = HardwareParams()
     brk = [(blade_break_effects([0], 0.6, p), BladeBreakEffects())]
     runs = []
-    for n_sub in (2, 16):
+    for n_sub in (1, 16):
         pl = HardwarePlant([p], brk, n_sub=n_sub)
         V = np.array([[10.0, 4.0]])
         for _ in range(2000):
@@ -117,5 +117,6 @@ def test_pitch_stop():
 def test_current_limit():
     p = HardwareParams()
     pl = HardwarePlant([p])
-    f = pl.rotor_forces(np.array([[-300.0, 0.0]]), np.zeros((1, 2)), np.array([[24.0, 0.0]]), np.zeros((1, 2)))
-    assert f.current[0, 0] == pytest.approx(p.i_max)
+    z = np.zeros((1, 2))
+    _, current, _ = pl.record_signals(z, z, np.array([[-300.0, 0.0]]), z, np.array([[24.0, 0.0]]), z)
+    assert current[0, 0] == pytest.approx(p.i_max)

@@ -129,3 +129,14 @@ def test_errors():
         simulate(Scenario(duration=1), accommodate=True)
     with pytest.raises(ParameterError, match="gamma"):
         Scenario(gamma=(1.5, 0))
+
+
+def test_workers_give_identical_results():
+    scs = random_scenarios(4, seed=11, duration=3)
+    a = simulate(scs)
+    b = simulate(scs, workers=2)
+    assert_array_equal(a.signals, b.signals)
+    assert_array_equal(a.truth["states"], b.truth["states"])
+    assert a.meta == b.meta and a.labels == b.labels
+    with pytest.raises(ParameterError, match="workers"):
+        simulate(scs, workers=0)

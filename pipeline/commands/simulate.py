@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -93,6 +94,8 @@ def register(sub) -> None:
     p.add_argument("--accommodate", action="store_true",
                    help="close the loop with the fault estimator and accommodation (paper eq. 19)")
     p.add_argument("--estimate", action="store_true", help="run the fault estimator online and log gamma0/1")
+    p.add_argument("--workers", type=int, default=0,
+                   help="processes for a batch (default: up to the CPU count, at most 4)")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
 
@@ -150,9 +153,10 @@ def run(args) -> int:
         from aero2sim.estimator import AugmentedKalmanFilter
 
         estimator = AugmentedKalmanFilter()
+    workers = args.workers if args.workers else min(len(scenarios), os.cpu_count() or 1, 4)
     res = simulate(scenarios, model=args.model, controller=args.controller, params=params,
                    saturate=not args.no_saturate, estimator=estimator, accommodate=args.accommodate,
-                   progress=len(scenarios) > 1 and sys.stderr.isatty())
+                   progress=workers == 1 and len(scenarios) > 1 and sys.stderr.isatty(), workers=workers)
     runs = runs_from_simulation(res)
     written = []
     if args.scenario is None:
