@@ -129,9 +129,10 @@ class HardwarePlant:
         # thrust-equivalent voltage g = v_op (Omega/Omega_op)|Omega/Omega_op| * eta_T * (1 - gamma)
         self.g_coef = S("v_op") / w_op**2 * eta_t  # (runs, 2)
         Dt = S("Dt")
-        # torque [pitch, yaw] = g0 * Kt0 + g1 * Kt1
-        self.Kt0 = Dt * np.concatenate([S("Kpp"), S("Kyp")], 1)
-        self.Kt1 = Dt * np.concatenate([S("Kpy"), S("Kyy")], 1)
+        # torque [pitch, yaw] = g * Kt_direct + g[::-1] * Kt_cross
+        #   pitch = Dt (Kpp g0 + Kpy g1), yaw = Dt (Kyy g1 + Kyp g0)
+        self.Kt_direct = Dt * np.concatenate([S("Kpp"), S("Kyy")], 1)
+        self.Kt_cross = Dt * np.concatenate([S("Kpy"), S("Kyp")], 1)
         self.thrust_gain = np.concatenate([S("Kpp"), S("Kyy")], 1)  # N per thrust-equivalent volt
         # reaction torque of rotor acceleration: rotor1 about pitch, rotor0 about yaw,
         # with the sense of the steady (drag) reaction gains Kpy, Kyp (order: [pitch, yaw])
@@ -188,7 +189,7 @@ class HardwarePlant:
         i = np.minimum(np.maximum((V - self.km * om) * self.inv_Rm, -self.i_max), self.i_max)
         dom = self.kt_J * i - self.kd * om2
         g = geff * om2
-        tau = g[..., :1] * self.Kt0 + g[..., 1:] * self.Kt1 + self.react * dom[..., ::-1]
+        tau = g * self.Kt_direct + (g[..., ::-1] * self.Kt_cross + self.react * dom[..., ::-1])
         tau -= self.D * w + self.coulomb * np.minimum(np.maximum(w * (1.0 / self.eps_c), -1.0), 1.0)
         pitch = q[..., 0]
         # 1P: rotor0 spins about body z (plane x-y), rotor1 about body y (plane z-x)

@@ -31,6 +31,16 @@ def test_simulate_paper_scenario_set(tmp_path, capsys):
     assert read_run(tmp_path / "paper" / "4-blade.mcap").labels.blades == (2, 2)
 
 
+def test_simulate_random_set_as_parquet(tmp_path):
+    d = tmp_path / "train"
+    assert main(["simulate", "--scenario", "random", "--runs", "3", "--out", str(d), "--duration", "1",
+                 "--format", "parquet", "--seed", "4"]) == 0
+    files = sorted(d.iterdir())
+    assert [f.suffix for f in files] == [".parquet"] * 3
+    runs = [read_run(f) for f in files]
+    assert {r.meta.scenario for r in runs} == {"healthy", "loe", "blades"}
+
+
 def test_simulate_paper_model_csv(tmp_path):
     out = tmp_path / "p.csv"
     assert main(["simulate", "--out", str(out), "--duration", "2", "--model", "paper", "--controller", "lqr"]) == 0

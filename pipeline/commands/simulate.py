@@ -67,6 +67,8 @@ def register(sub) -> None:
                    help="named set: 'paper' = the paper's five propeller conditions; 'random' = --runs random "
                         "faulty/healthy runs for training")
     p.add_argument("--runs", type=int, default=20, help="number of runs of --scenario random (default 20)")
+    p.add_argument("--format", choices=("mcap", "parquet", "csv"), default="mcap",
+                   help="log format of the files a --scenario set writes (default mcap)")
     p.add_argument("--duration", type=float, default=60.0, help="seconds (default 60)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
     p.add_argument("--model", choices=MODELS, default="hardware", help="plant model (default hardware)")
@@ -165,7 +167,8 @@ def run(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
         width = len(str(len(runs)))
         for i, (r, sc) in enumerate(zip(runs, scenarios)):
-            name = f"{sc.name}.mcap" if args.scenario == "paper" else f"run{i:0{width}d}-{sc.name}.mcap"
+            stem = sc.name if args.scenario == "paper" else f"run{i:0{width}d}-{sc.name}"
+            name = f"{stem}.{args.format}"
             written.append(write_run(r, out / name))
     summary = {
         "written": [str(p) for p in written],
