@@ -152,7 +152,7 @@ class HardwareParams:
     pitch_counts: int = 2880
     yaw_counts: int = 4096
     motor_counts: int = 2048
-    tach_cutoff: float = 10.0  # software tachometer low-pass [Hz]
+    tach_cutoff: float = 5.0  # software tachometer low-pass [Hz] (matches Table 4 voltage SD)
     imu_offset: tuple[float, float, float] = (0.0, 0.0, 0.05)  # IMU from pivot [m]
     accel_range: float = 8 * 9.80665  # [m/s^2]
     gyro_range: float = np.deg2rad(500.0)  # [rad/s]
