@@ -34,6 +34,9 @@ def register(subparsers) -> None:
                     "present, fault labels, provenance, min/max per signal, warnings.",
     )
     p.add_argument("log", metavar="LOG", help="log file")
+    p.add_argument("--map", dest="mapping", metavar="MAP",
+                   help="mapping for foreign logs: a preset name, a YAML file or an inline mapping "
+                        "(docs/log-format.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=_main)
 
@@ -43,7 +46,7 @@ def _num(x) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def summarize(path) -> dict:
+def summarize(path, mapping=None) -> dict:
     """Read ``path`` with :func:`pipeline.logs.read_run` and describe it.
 
     Returns
@@ -55,7 +58,7 @@ def summarize(path) -> dict:
         ``min, max, unit, nan``) and ``warnings``. Non-finite numbers are None.
     """
     fmt = detect_format(path)
-    run = read_run(path)
+    run = read_run(path, mapping=mapping)
     return _describe(run, str(path), fmt)
 
 
@@ -169,7 +172,7 @@ def format_summary(s: dict) -> str:
 
 
 def _main(args: argparse.Namespace) -> int:
-    s = summarize(args.log)
+    s = summarize(args.log, args.mapping)
     if args.json:
         print(json.dumps(_clean(s), allow_nan=False, default=str))
     else:

@@ -1,7 +1,7 @@
 """Sniffing: which format a file holds (by content), and what its time axis says.
 
 Shared by the readers in :mod:`pipeline.logs`; nothing here opens a file for
-writing or builds a :class:`~pipeline.run.Run`.
+writing. :func:`finish_run` is the common last step of the native readers.
 """
 
 from __future__ import annotations
@@ -11,8 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
+import logging
+
+import pandas as pd
+
 from ..errors import InputError, LogFormatError
-from ..run import CANONICAL_SIGNALS
+from ..run import CANONICAL_SIGNALS, FaultLabels, Run, RunMeta
+
+log = logging.getLogger("pipeline")
 
 __all__ = [
     "MCAP_MAGIC",
@@ -23,6 +29,7 @@ __all__ = [
     "check_path",
     "estimate_sample_rate",
     "canonical_order",
+    "finish_run",
 ]
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -135,3 +142,33 @@ def canonical_order(columns) -> list[str]:
     cols = list(columns)
     known = [c for c in CANONICAL_SIGNALS if c in cols]
     return known + [c for c in cols if c not in CANONICAL_SIGNALS]
+
+
+def finish_run(data: pd.DataFrame, record: dict[str, str] | None, warnings: list[str], *, name: str,
+               source: str, what: str) -> Run:
+    """Build the :class:`Run` of a native log from its signals and ``aero2.run`` record.
+
+    ``what`` names the metadata in messages. Without a record the labels are empty and
+    the sample rate is estimated from the time axis. Warnings saved at ingest time
+    (``extra["ingest_warnings"]``) are listed again, after the reader's own.
+    """
+    if record is not None:
+        try:
+            meta, labels = Run.parse_metadata_record(record)
+        except (ValueError, TypeError, KeyError, InputError) as e:
+            raise LogFormatError(f"{name}: the {what} is malformed ({e})") from None
+    else:
+        meta, labels = RunMeta(sample_rate=float("nan"), source=source), FaultLabels()
+        warnings.append(f"{name} has no {what}: no labels, sample rate estimated")
+    if meta.source in ("", "unknown"):
+        meta.source = source
+    if not np.isfinite(meta.sample_rate):
+        meta.sample_rate, why = estimate_sample_rate(data.index.to_numpy(dtype=float))
+        if why:
+            warnings.append(why)
+    saved = meta.extra.get("ingest_warnings") if isinstance(meta.extra, dict) else None
+    if isinstance(saved, list):
+        warnings.extend(f"at ingest: {w}" for w in saved if isinstance(w, str))
+    for w in warnings:
+        log.info("%s", w)
+    return Run(data, meta, labels, warnings)

@@ -42,15 +42,15 @@ from typing import IO, Iterable
 import numpy as np
 import pandas as pd
 from mcap.exceptions import EndOfFile, McapError
-from mcap.reader import make_reader
+from mcap.reader import SeekingReader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
-from ..run import REQUIRED_SIGNALS, FaultLabels, Run, RunMeta
-from ._sniff import MCAP_MAGIC, canonical_order, estimate_sample_rate
+from ..run import REQUIRED_SIGNALS, Run
+from ._sniff import MCAP_MAGIC, canonical_order, finish_run
 
 try:  # optional codecs of the mcap package; only their error classes are needed
     import zstandard as _zstd
@@ -168,6 +168,8 @@ _MAX_T = 9.2e9  # [s]; log_time in ns must fit int64 (about 290 years)
 _DAMAGE: tuple[type[BaseException], ...] = (
     McapError, struct.error, EOFError, ValueError, KeyError, IndexError, OverflowError,
     RuntimeError,  # lz4.frame
+    OSError,  # a damaged summary offset makes the reader seek before the start
+    MemoryError,  # a damaged length beyond the record size limit
 ) + ((_zstd.ZstdError,) if _zstd is not None else ())
 
 
@@ -343,9 +345,19 @@ def _resolve_topics(topics) -> list[TopicSpec]:
     return sorted(out, key=TOPICS.index)
 
 
+def _size_limit(f: IO[bytes]) -> int | None:
+    """No record can be longer than the file: a damaged length must not allocate terabytes."""
+    if not f.seekable():
+        return None
+    here = f.tell()
+    size = f.seek(0, io.SEEK_END)
+    f.seek(here)
+    return max(size, 1)
+
+
 def _collect_indexed(f: IO[bytes], wanted: list[TopicSpec], name: str) -> _Raw | None:
     """Read through the summary; None when the file has no usable index."""
-    reader = make_reader(f)
+    reader = SeekingReader(f, record_size_limit=_size_limit(f))
     summary = reader.get_summary()
     if summary is None or not summary.chunk_indexes:
         return None
@@ -382,7 +394,7 @@ def _collect_stream(f: IO[bytes], wanted: list[TopicSpec]) -> _Raw:
     schemas: dict[int, bytes] = {}
     sinks: dict[int, tuple] = {}
     try:
-        for rec in StreamReader(f, skip_magic=True).records:
+        for rec in StreamReader(f, skip_magic=True, record_size_limit=_size_limit(f)).records:
             if isinstance(rec, Message):
                 sink = sinks.get(rec.channel_id)
                 if sink is not None:
@@ -606,20 +618,5 @@ def _build(raw: _Raw, wanted: list[TopicSpec], explicit: bool, name: str) -> Run
     index = pd.Index(t, name="time")
     data = pd.DataFrame({c: columns[c] for c in canonical_order(columns)}, index=index)
 
-    if raw.record is not None:
-        try:
-            meta, labels = Run.parse_metadata_record(raw.record)
-        except (ValueError, TypeError, KeyError) as e:
-            raise LogFormatError(f"{name}: the {METADATA_NAME} metadata record is malformed ({e})") from None
-    else:
-        meta, labels = RunMeta(sample_rate=float("nan"), source="mcap"), FaultLabels()
-        warnings.append(f"{name} has no {METADATA_NAME} metadata record: no labels, sample rate estimated")
-    if meta.source in ("", "unknown"):
-        meta.source = "mcap"
-    if not np.isfinite(meta.sample_rate):
-        meta.sample_rate, why = estimate_sample_rate(t)
-        if why:
-            warnings.append(why)
-    for w in warnings:
-        log.info("%s", w)
-    return Run(data, meta, labels, warnings)
+    return finish_run(data, raw.record, warnings, name=name, source="mcap",
+                      what=f"{METADATA_NAME} metadata record")

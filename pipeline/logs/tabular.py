@@ -34,8 +34,8 @@ import pandas as pd
 
 from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
-from ..run import CANONICAL_SIGNALS, REQUIRED_SIGNALS, FaultLabels, Run, RunMeta
-from ._sniff import canonical_order, estimate_sample_rate
+from ..run import CANONICAL_SIGNALS, REQUIRED_SIGNALS, Run
+from ._sniff import canonical_order, finish_run
 
 __all__ = [
     "METADATA_KEY",
@@ -170,10 +170,17 @@ def read_csv_table(path_or_stream) -> tuple[pd.DataFrame, dict[str, str] | None]
         if sep and key.startswith(_CSV_PREFIX):
             record[key[len(_CSV_PREFIX):]] = value
         start = end
+    body = text[start:]
+    cut = bool(body) and not body.endswith("\n") and body.count("\n") >= 2
+    if cut:  # the file ends mid-line (cut short): drop the partial last row
+        body = body[: body.rfind("\n") + 1]
     try:
-        table = pd.read_csv(io.StringIO(text[start:]))
+        table = pd.read_csv(io.StringIO(body))
     except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as e:
         raise LogFormatError(f"{name} is not a readable CSV table ({str(e).strip() or type(e).__name__})") from None
+    if cut:
+        table.attrs["warnings"] = [f"{name} ends in the middle of a line (cut short?): its last, partial row "
+                                   "was dropped"]
     return table, (record or None)
 
 
@@ -315,23 +322,7 @@ def table_to_run(table: pd.DataFrame, record: dict[str, str] | None, *, name: st
     order = canonical_order(signals)
     data = pd.DataFrame({c: table[c].to_numpy(dtype=np.float64) for c in order},
                         index=pd.Index(t, name=TIME))
-    warnings = []
+    warnings = list(table.attrs.get("warnings", []))
     if unknown:
         warnings.append(f"{name}: kept non-canonical column(s) as they are: {', '.join(unknown)}")
-    if record is not None:
-        try:
-            meta, labels = Run.parse_metadata_record(record)
-        except (ValueError, TypeError, KeyError, InputError) as e:
-            raise LogFormatError(f"{name}: the {METADATA_KEY} metadata is malformed ({e})") from None
-    else:
-        meta, labels = RunMeta(sample_rate=float("nan"), source=source), FaultLabels()
-        warnings.append(f"{name} carries no aero2 metadata: no labels, sample rate estimated")
-    if meta.source in ("", "unknown"):
-        meta.source = source
-    if not np.isfinite(meta.sample_rate):
-        meta.sample_rate, why = estimate_sample_rate(t)
-        if why:
-            warnings.append(why)
-    for w in warnings:
-        log.info("%s", w)
-    return Run(data, meta, labels, warnings)
+    return finish_run(data, record, warnings, name=name, source=source, what=f"{METADATA_KEY} metadata")

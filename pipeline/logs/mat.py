@@ -1,0 +1,495 @@
+"""Reader for MATLAB MAT files (v4/v5/v7 through :func:`scipy.io.loadmat`).
+
+Quanser's Simulink/QUARC models log a matrix with one signal per row (the 2-DOF PD
+example: 7 x N, rows t, Vp, pitch_ref, pitch, Vy, yaw_ref, yaw at 500 Hz), or a
+"To Workspace" struct (``s.time``, ``s.signals.values`` N x k, or a list of
+``signals``). A struct is read as the matrix ``[time; values']``, so one ``rows``
+mapping serves both. Without a mapping the reader takes
+
+1. the preset whose row count fits the file's only such matrix (7 rows:
+   ``quanser-pd-2dof``; 11 rows: ``quanser-open-loop-11``), logged at info level;
+2. else variables named like canonical signals (``pitch``, ``voltage0``...) with a
+   ``t``/``time``/``tout`` vector;
+3. else it stops with a :class:`~pipeline.errors.LogFormatError` listing the
+   variables and a ``--map`` example.
+
+MAT v7.3 files are HDF5 containers; h5py is not a dependency, so they are refused
+with a message saying how to re-save them. Every failure is a
+:class:`~pipeline.errors.PipelineError`.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import os
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InputError, LogFormatError, MissingSignalError, PipelineError
+from ..run import CANONICAL_SIGNALS, Run, RunMeta
+from .mapping import Mapping, detect_rows_preset, did_you_mean, parse_mapping
+from .validate import validate_run
+
+__all__ = ["read_mat", "is_mat", "is_mat_v73"]
+
+logger = logging.getLogger("pipeline")
+
+_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
+_TIME_VARS = ("t", "time", "tout")
+
+
+def is_mat_v73(head: bytes) -> bool:
+    """True if ``head`` (the first >= 520 bytes of a file) is a MAT v7.3 / HDF5 file."""
+    return head[:10] == b"MATLAB 7.3" or head[512:520] == _HDF5_MAGIC or head[:8] == _HDF5_MAGIC
+
+
+def is_mat(head: bytes) -> bool:
+    """True if ``head`` (the first >= 128 bytes of a file) looks like a MAT v5/v7/v7.3 file.
+
+    (MAT v4 files have no signature; pass them with a ``.mat`` suffix.)
+    """
+    return head[:6] == b"MATLAB" or is_mat_v73(head)
+
+
+def read_mat(path: str | os.PathLike | BinaryIO, mapping: Any = None) -> Run:
+    """Read a MAT file into a validated :class:`~pipeline.run.Run`.
+
+    Parameters
+    ----------
+    path : path or binary file object
+    mapping : optional
+        Anything :func:`pipeline.logs.mapping.parse_mapping` takes: a preset name,
+        ``"VAR:t,voltage0,..."`` (rows), ``"var=signal,..."`` (variables or
+        ``struct.field`` paths) or a YAML mapping. Default: auto-detection (module
+        docstring).
+
+    Returns
+    -------
+    Run
+        Source ``"mat"``; ``meta.extra`` holds the file, variable and mapping used.
+
+    Raises
+    ------
+    LogFormatError
+        Empty, damaged, truncated or v7.3 file; no usable variable.
+    MissingSignalError, InputError
+        A mapped variable/row is missing or a required signal cannot be found
+        (:func:`pipeline.logs.validate.validate_run`).
+    """
+    m = parse_mapping(mapping)
+    name, raw = _read_bytes(path)
+    if not raw:
+        raise LogFormatError(f"{name} is empty (0 bytes)")
+    if is_mat_v73(raw[:1024]):
+        raise LogFormatError(
+            f"{name} is a MATLAB v7.3 (HDF5) MAT file, which needs h5py (not installed); re-save it in MATLAB "
+            "with save(file, '-v7') or export it as CSV")
+    wanted = _wanted_vars(m)
+    variables = _loadmat(raw, name, wanted)
+    if wanted is not None and not _has_needed(variables, m):  # reload all, for a helpful message
+        variables = _loadmat(raw, name, None)
+    if not variables:
+        raise LogFormatError(f"{name} holds no MATLAB variables")
+    notes: list[str] = []
+    auto = m is None
+    if m is None:
+        m = _detect(variables, name)
+    if m.layout == "rows":
+        var, X = _pick_matrix(variables, m, name, notes)
+        t, cols = _apply_rows(X, m, name)
+    else:
+        var = None
+        t, cols = _apply_fields(variables, m, name)
+    if auto:
+        logger.info("%s: no mapping given; using %s%s", name, m.label, f" on variable {var}" if var else "")
+    warnings = list(m.warnings) + notes
+    extra = {"file": name, "mapping": {**m.to_dict(), "auto_detected": auto}}
+    if var:
+        extra["variable"] = var
+    df = pd.DataFrame(cols, index=pd.Index(t, name="time"), copy=False)  # validate_run copies once
+    return validate_run(Run(df, RunMeta(sample_rate=float("nan"), source="mat", extra=extra), warnings=warnings))
+
+
+# --------------------------------------------------------------------------- loading
+def _read_bytes(path: Any) -> tuple[str, bytes]:
+    if hasattr(path, "read"):
+        data = path.read()
+        if not isinstance(data, bytes):
+            raise InputError("read_mat needs a binary file object (open(..., 'rb'))")
+        return str(getattr(path, "name", "<stream>")), data
+    p = Path(path)
+    return str(p), p.read_bytes()
+
+
+def _wanted_vars(m: Mapping | None) -> list[str] | None:
+    if m is None:
+        return None
+    if m.layout == "rows":
+        return [m.variable] if m.variable else None
+    names = {s.source.split(".")[0] for s in m.signals}
+    if m.time is not None:
+        names.add(m.time.source.split(".")[0])
+    else:
+        names.update(_TIME_VARS)
+    return sorted(names)
+
+
+def _has_needed(variables: dict[str, Any], m: Mapping) -> bool:
+    if m.layout == "rows":
+        return m.variable in variables
+    heads = {s.source.split(".")[0] for s in m.signals}
+    if m.time is not None:
+        heads.add(m.time.source.split(".")[0])
+    return heads <= set(variables)
+
+
+def _loadmat(raw: bytes, name: str, variable_names: list[str] | None) -> dict[str, Any]:
+    import scipy.io
+
+    if raw[:6] == b"MATLAB":
+        try:
+            raw = _check_v5(raw)
+        except _Damaged as e:
+            raise LogFormatError(f"{name} is a damaged or truncated MAT file ({e})") from None
+    try:
+        d = scipy.io.loadmat(io.BytesIO(raw), simplify_cells=True, variable_names=variable_names)
+    except PipelineError:
+        raise
+    except MemoryError:
+        raise LogFormatError(f"{name}: damaged MAT file (a variable claims more memory than exists)") from None
+    except Exception as e:  # scipy raises many types on damaged input
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise LogFormatError(f"{name} is not a readable MAT file (damaged or truncated?): {msg}") from None
+    return {k: v for k, v in d.items() if not k.startswith("__")}
+
+
+# --------------------------------------------------------------------------- v5 structure
+class _Damaged(Exception):
+    pass
+
+
+#: MAT v5 data type -> item size [bytes]
+_ITEM = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8, 16: 1, 17: 2, 18: 4}
+_MI_MATRIX, _MI_COMPRESSED = 14, 15
+_MAX_DEPTH = 32
+_MAX_INFLATE = 4 * 2**30
+
+
+def _check_v5(raw: bytes) -> bytes:
+    """Walk the element tree of a MAT v5/v7 file and check every size against its container.
+
+    scipy's compiled MAT reader trusts the sizes it reads, and a damaged file can
+    crash the interpreter (a segmentation fault, not an exception), so sizes are
+    checked here first: each element must fit in its parent, a numeric array's
+    data must hold exactly prod(dims) items, struct and cell arrays must hold
+    their elements. Compressed variables are inflated (bounded) and checked too.
+
+    Returns the file with its compressed variables replaced by the inflated,
+    checked elements (``raw`` itself when nothing was compressed), so that scipy
+    does not inflate them a second time.
+    """
+    import struct
+    import zlib
+
+    if len(raw) < 128:
+        raise _Damaged("shorter than the 128-byte header")
+    endian = raw[126:128]
+    if endian not in (b"IM", b"MI"):
+        raise _Damaged(f"bad endian indicator {endian!r}")
+    u32 = struct.Struct("<I" if endian == b"IM" else ">I").unpack_from
+
+    def tag(buf: bytes, pos: int, end: int) -> tuple[int, int, int, int]:
+        """(type, nbytes, data start, next element) of the element at ``pos``."""
+        if pos + 8 > end:
+            raise _Damaged(f"element tag at byte {pos} runs past its container")
+        w = u32(buf, pos)[0]
+        if w >> 16:  # small data element: type and size packed in 4 bytes, data in the next 4
+            n = w >> 16
+            if n > 4:
+                raise _Damaged(f"small element at byte {pos} claims {n} bytes")
+            return w & 0xFFFF, n, pos + 4, pos + 8
+        typ, n = w, u32(buf, pos + 4)[0]
+        start = pos + 8
+        if start + n > end:
+            raise _Damaged(f"element at byte {pos} claims {n} bytes, past its container")
+        nxt = start + n if typ == _MI_COMPRESSED else start + ((n + 7) & ~7)
+        return typ, n, start, min(nxt, end)
+
+    def ints(buf: bytes, start: int, n: int) -> list[int]:
+        fmt = ("<" if endian == b"IM" else ">") + f"{n // 4}i"
+        return list(struct.unpack_from(fmt, buf, start))
+
+    def data_of(buf: bytes, pos: int, end: int, count: int, what: str) -> int:
+        typ, n, _, nxt = tag(buf, pos, end)
+        if typ not in _ITEM:
+            raise _Damaged(f"{what}: unknown data type {typ}")
+        if n != count * _ITEM[typ]:
+            raise _Damaged(f"{what}: {n} bytes for {count} items of {_ITEM[typ]} bytes")
+        return nxt
+
+    def matrix(buf: bytes, start: int, end: int, depth: int) -> None:
+        if depth > _MAX_DEPTH:
+            raise _Damaged("variables nested too deeply")
+        if start == end:  # empty matrix (e.g. an empty cell)
+            return
+        typ, n, d, pos = tag(buf, start, end)
+        if typ != 6 or n != 8:
+            raise _Damaged("array flags missing")
+        flags = u32(buf, d)[0]
+        cls, is_complex = flags & 0xFF, bool(flags & 0x0800)
+        typ, n, d, pos = tag(buf, pos, end)
+        if typ != 5 or n < 8 or n % 4:
+            raise _Damaged("array dimensions missing")
+        dims = ints(buf, d, n)
+        if any(x < 0 for x in dims):
+            raise _Damaged(f"negative dimension {dims}")
+        count = 1
+        for x in dims:
+            count *= x
+        typ, n, d, pos = tag(buf, pos, end)  # array name
+        if typ not in (1, 2, 16) and n:
+            raise _Damaged("array name missing")
+        if cls in (4, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15):  # char, numeric
+            pos = data_of(buf, pos, end, count, "array data")
+            if is_complex:
+                data_of(buf, pos, end, count, "imaginary part")
+        elif cls == 1:  # cell
+            if count * 8 > end - pos:
+                raise _Damaged(f"cell array of {count} elements in {end - pos} bytes")
+            for _ in range(count):
+                typ, n, d, pos = tag(buf, pos, end)
+                if typ != _MI_MATRIX:
+                    raise _Damaged("cell element is not a matrix")
+                matrix(buf, d, d + n, depth + 1)
+        elif cls in (2, 3):  # struct, object
+            if cls == 3:
+                _, _, _, pos = tag(buf, pos, end)  # class name
+            typ, n, d, pos = tag(buf, pos, end)
+            if typ != 5 or n != 4:
+                raise _Damaged("struct field name length missing")
+            flen = ints(buf, d, 4)[0]
+            typ, n, d, pos = tag(buf, pos, end)
+            if flen <= 0 or n % flen:
+                raise _Damaged("struct field names damaged")
+            nfields = n // flen
+            if count * nfields * 8 > end - pos:
+                raise _Damaged(f"struct of {count}x{nfields} fields in {end - pos} bytes")
+            for _ in range(count * nfields):
+                typ, n, d, pos = tag(buf, pos, end)
+                if typ != _MI_MATRIX:
+                    raise _Damaged("struct field is not a matrix")
+                matrix(buf, d, d + n, depth + 1)
+        elif cls == 5:  # sparse: ir, jc, pr (, pi)
+            for _ in range(3 + is_complex):
+                _, _, _, pos = tag(buf, pos, end)
+        # function handles and opaque objects (16, 17): sizes checked at the top level only
+
+    pieces: list[bytes] = []  # the file's top-level elements, compressed ones inflated
+    inflated = False
+
+    def elements(buf: bytes, pos: int, end: int, depth: int) -> None:
+        nonlocal inflated
+        while pos < end:
+            if end - pos < 8 and not any(buf[pos:end]):
+                return  # trailing padding
+            typ, n, d, nxt = tag(buf, pos, end)
+            if typ == _MI_MATRIX:
+                matrix(buf, d, d + n, depth)
+            elif typ == _MI_COMPRESSED:
+                if depth > 0:
+                    raise _Damaged("compressed element inside a compressed element")
+                z = zlib.decompressobj()
+                try:
+                    inner = z.decompress(buf[d:d + n], _MAX_INFLATE)
+                except zlib.error as e:
+                    raise _Damaged(f"compressed variable at byte {pos}: {e}") from None
+                if not z.eof:
+                    raise _Damaged(f"compressed variable at byte {pos} is cut short")
+                elements(inner, 0, len(inner), depth + 1)
+                pieces.append(inner)
+                inflated = True
+                pos = nxt
+                continue
+            if depth == 0:
+                pieces.append(buf[pos:nxt])
+            pos = nxt
+
+    elements(raw, 128, len(raw), 0)
+    return raw[:128] + b"".join(pieces) if inflated else raw
+
+
+# --------------------------------------------------------------------------- matrices
+def _numeric(v: Any) -> np.ndarray | None:
+    if isinstance(v, np.ndarray) and v.dtype.kind in "biuf" and v.size:
+        return v.astype(np.float64, copy=False)
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return np.array([float(v)])
+    return None
+
+
+def _struct_matrix(v: Any) -> np.ndarray | None:
+    """``[time; values']`` of a To Workspace struct (time row first), or None."""
+    if not isinstance(v, dict) or "signals" not in v:
+        return None
+    sig = v["signals"]
+    parts = sig if isinstance(sig, (list, np.ndarray)) else [sig]
+    cols = []
+    for p in parts:
+        if not isinstance(p, dict) or "values" not in p:
+            return None
+        x = _numeric(p["values"])
+        if x is None or x.ndim > 2:
+            return None
+        cols.append(x.reshape(x.shape[0], -1) if x.ndim == 2 else x[:, None])
+    if not cols or len({c.shape[0] for c in cols}) != 1:
+        return None
+    values = np.hstack(cols)
+    time = _numeric(v.get("time"))
+    if time is not None and time.ndim == 1 and time.size == values.shape[0]:
+        return np.vstack([time[None, :], values.T])
+    return values.T
+
+
+def _matrices(variables: dict[str, Any]) -> dict[str, np.ndarray]:
+    out = {}
+    for k, v in variables.items():
+        x = _numeric(v)
+        if x is not None and x.ndim == 2 and min(x.shape) > 1:
+            out[k] = x
+            continue
+        s = _struct_matrix(v)
+        if s is not None:
+            out[k] = s
+    return out
+
+
+def _describe(variables: dict[str, Any]) -> str:
+    parts = []
+    for k, v in list(variables.items())[:12]:
+        if isinstance(v, np.ndarray):
+            parts.append(f"{k} ({'x'.join(map(str, v.shape))} {v.dtype})")
+        elif isinstance(v, dict):
+            parts.append(f"{k} (struct: {', '.join(list(v)[:6])})")
+        else:
+            parts.append(f"{k} ({type(v).__name__})")
+    return ", ".join(parts) + (" ..." if len(variables) > 12 else "")
+
+
+def _orient(X: np.ndarray, n_rows: int) -> tuple[np.ndarray, bool] | None:
+    if X.shape[0] == n_rows:
+        return X, False
+    if X.shape[1] == n_rows:
+        return X.T, True
+    return None
+
+
+def _detect(variables: dict[str, Any], name: str) -> Mapping:
+    mats = _matrices(variables)
+    hits = []
+    for k, X in mats.items():
+        for n_sig, n_t in (X.shape, X.shape[::-1]):
+            if n_t > n_sig:
+                p = detect_rows_preset(n_sig)
+                if p is not None:
+                    hits.append((k, p))
+    if len(hits) == 1:
+        return hits[0][1]
+    if len(hits) > 1:
+        raise LogFormatError(
+            f"{name}: several variables fit a preset ({', '.join(f'{k}: {p.name}' for k, p in hits)}); "
+            f"say which with --map VAR:t,... or a YAML mapping with 'variable'")
+    vec = {k: _numeric(v) for k, v in variables.items() if k in CANONICAL_SIGNALS}
+    vec = {k: v for k, v in vec.items() if v is not None and v.squeeze().ndim == 1}
+    tvar = next((k for k in _TIME_VARS if k in variables and _numeric(variables[k]) is not None), None)
+    if vec and tvar:
+        return parse_mapping({"signals": {k: k for k in vec}, "time": tvar})
+    raise LogFormatError(
+        f"{name}: cannot tell which variable holds which signal (variables: {_describe(variables)}); give a "
+        "mapping, e.g. --map 'data:t,voltage0,pitch_ref,pitch,voltage1,yaw_ref,yaw' or --map quanser-pd-2dof")
+
+
+def _pick_matrix(variables: dict[str, Any], m: Mapping, name: str, notes: list[str]) -> tuple[str, np.ndarray]:
+    assert m.n_rows is not None
+    if m.variable is not None:
+        if m.variable not in variables:
+            hint = did_you_mean(m.variable, list(variables))
+            raise InputError(f"{name} has no variable {m.variable!r}{hint} (variables: {_describe(variables)})")
+        v = variables[m.variable]
+        X = _numeric(v)
+        if X is None or X.ndim != 2:
+            X = _struct_matrix(v)
+        if X is None:
+            raise InputError(f"{name}: variable {m.variable} is not a numeric matrix or To Workspace struct "
+                             f"({_describe({m.variable: v})})")
+        cands = {m.variable: X}
+    else:
+        cands = _matrices(variables)
+    fits = {k: o for k, X in cands.items() if (o := _orient(X, m.n_rows)) is not None}
+    if not fits:
+        raise InputError(f"{name}: {m.label} describes {m.n_rows} rows but no variable has {m.n_rows} rows "
+                         f"or columns (variables: {_describe(variables)})")
+    if len(fits) > 1:
+        raise InputError(f"{name}: several variables have {m.n_rows} rows ({', '.join(fits)}); name one: "
+                         f"--map VAR:...")
+    var, (X, transposed) = next(iter(fits.items()))
+    if transposed:
+        notes.append(f"variable {var} is {X.shape[1]}x{X.shape[0]} (one signal per column): transposed")
+    return var, X
+
+
+def _apply_rows(X: np.ndarray, m: Mapping, name: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    cols = {s.canonical: s.convert(X[s.row]) for s in m.signals}
+    n = X.shape[1]
+    if m.time is not None:
+        t = m.time.convert(X[m.time.row])
+    elif m.sample_rate:
+        t = np.arange(n, dtype=np.float64) / m.sample_rate
+    else:
+        raise MissingSignalError(f"{name}: {m.label} marks no time row (t/time) and gives no sample_rate")
+    return t, cols
+
+
+def _lookup(variables: dict[str, Any], path: str, name: str, what: str) -> np.ndarray:
+    head, *rest = path.split(".")
+    if head not in variables:
+        hint = did_you_mean(head, list(variables))
+        raise InputError(f"{name} has no variable {head!r} (for {what}){hint}; variables: {_describe(variables)}")
+    v = variables[head]
+    for i, part in enumerate(rest):
+        if isinstance(v, dict) and part in v:
+            v = v[part]
+        elif isinstance(v, (list, np.ndarray)) and part.isdigit() and int(part) < len(v) and \
+                (isinstance(v, list) or v.dtype == object):
+            v = v[int(part)]
+        else:
+            raise InputError(f"{name}: {'.'.join([head, *rest[:i]])} has no field {part!r} (for {what})")
+    x = _numeric(v)
+    if x is None or x.squeeze().ndim > 1:
+        raise InputError(f"{name}: {path} (for {what}) is not a numeric vector")
+    return x.reshape(-1)
+
+
+def _apply_fields(variables: dict[str, Any], m: Mapping, name: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    cols = {s.canonical: s.convert(_lookup(variables, s.source, name, s.canonical)) for s in m.signals}
+    lengths = {k: v.size for k, v in cols.items()}
+    if len(set(lengths.values())) != 1:
+        raise InputError(f"{name}: mapped variables differ in length ({', '.join(f'{k}: {n}' for k, n in lengths.items())})")
+    n = next(iter(lengths.values()))
+    if m.time is not None:
+        t = m.time.convert(_lookup(variables, m.time.source, name, "time"))
+    else:
+        tvar = next((k for k in _TIME_VARS if k in variables), None)
+        if tvar is not None:
+            t = _lookup(variables, tvar, name, "time")
+        elif m.sample_rate:
+            t = np.arange(n, dtype=np.float64) / m.sample_rate
+        else:
+            raise MissingSignalError(f"{name}: no time vector (t, time or tout); map one (e.g. 'clock=time') "
+                                     "or give sample_rate in a YAML mapping")
+    if t.size != n:
+        raise InputError(f"{name}: the time vector has {t.size} samples but the signals have {n}")
+    return t, cols
