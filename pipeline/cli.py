@@ -23,6 +23,7 @@ __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 SUBCOMMANDS = {
     "simulate": "simulate",
     "info": "info",
+    "ingest": "ingest",
 }
 
 
