@@ -16,7 +16,7 @@ main rotor, pitch; motor1 = back / tail rotor, yaw).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 

@@ -102,3 +102,28 @@ def test_info_missing_file_and_help(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
     assert cli.main(["info", "--help"]) == 0
     assert "--json" in capsys.readouterr().out
+
+
+def test_info_with_a_mapping_reads_a_foreign_csv(tmp_path, capsys):
+    t = np.arange(100) / 500
+    p = tmp_path / "rig.csv"
+    cols = "t,theta,psi,vp,vy\n" + "".join(f"{a},{0.1*a},{0.2*a},{1.0},{-1.0}\n" for a in t)
+    p.write_text(cols)
+    rc = cli.main(["info", str(p), "--json", "--map", "t=time,theta=pitch,psi=yaw,vp=voltage0,vy=voltage1"])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    s = json.loads(out.out)
+    assert s["samples"] == 100 and any("derived" in w or "rate" in w for w in s["warnings"])
+
+
+def test_truncated_native_csv_drops_the_partial_row_with_a_warning(tmp_path):
+    from pipeline.logs import read_run
+
+    run = make_run()
+    p = tmp_path / "a.csv"
+    write_run(run, p)
+    b = p.read_bytes()
+    p.write_bytes(b[: int(len(b) * 0.5)])
+    cut = read_run(p)
+    assert any("middle of a line" in w for w in cut.warnings)
+    assert not cut.data.iloc[-1].isna().any()

@@ -408,7 +408,7 @@ def test_plain_csv_without_metadata(tmp_path):
     r = read_csv(p)
     assert r.meta.source == "csv" and r.meta.sample_rate == pytest.approx(500.0)
     assert r.labels == FaultLabels()
-    assert any("no aero2 metadata" in w for w in r.warnings)
+    assert any("has no aero2" in w and "metadata" in w for w in r.warnings)
 
 
 def test_csv_with_foreign_columns_lists_missing_and_unknown(tmp_path):
