@@ -130,6 +130,9 @@ class HardwareParams:
     Kpy: float = TABLE1.Kpy
     coulomb_pitch: float = 5.0e-5  # Coulomb friction torque [N m]
     coulomb_yaw: float = 5.0e-5  # [N m]
+    #: Dahl pre-sliding stiffness [N m/rad]; 0 = plain (smoothed) Coulomb friction
+    presliding_pitch: float = 0.0
+    presliding_yaw: float = 0.0
     pitch_limit: float = 1.72  # mechanical stop |pitch| [rad] (measured, shared/real)
     body_mass: float = 1.07  # [kg]
     # --- motors (Allied Motion CL40 16705) ---

@@ -142,6 +142,12 @@ class HardwarePlant:
         self.D = np.concatenate([S("Dp"), S("Dy")], 1)
         self.coulomb = np.concatenate([S("coulomb_pitch"), S("coulomb_yaw")], 1)
         self.eps_c = 0.01  # Coulomb smoothing speed [rad/s]: friction saturates beyond it
+        # Dahl friction where a pre-sliding stiffness is given: F = sigma z,
+        # z' = w - (sigma/Fc)|w| z (a spring of stiffness sigma for small motion, Fc sign(w) when sliding)
+        self.sigma = np.concatenate([S("presliding_pitch"), S("presliding_yaw")], 1)
+        self.dahl = bool(np.any(self.sigma > 0))
+        self.a_dahl = np.where(self.sigma > 0, self.sigma / np.maximum(self.coulomb, 1e-12), 0.0)
+        self.z_ss = np.where(self.sigma > 0, 1.0 / np.maximum(self.a_dahl, 1e-300), 0.0)  # |z| when sliding
         self.Ksp = S("Ksp")[:, 0]
         # front mass loss -> nose up: + dm0 g Dt cos(pitch); rear loss -> nose down
         dmm = bb("mass_removed")
@@ -159,6 +165,7 @@ class HardwarePlant:
         self.w = np.zeros((n, 2))  # pitch_rate, yaw_rate
         self.om = np.zeros((n, 2))  # rotor speeds
         self.phi = np.zeros((n, 2))  # rotor angles (unwrapped)
+        self.z = np.zeros((n, 2))  # Dahl friction state [rad] (zero without pre-sliding stiffness)
 
     def set_state(self, x0) -> None:
         x0 = np.broadcast_to(np.asarray(x0, float), (self.n_runs, 4))
@@ -179,18 +186,22 @@ class HardwarePlant:
         """
         return self._accel(q, w, om, phi, V, self.g_coef * (1.0 - gamma), tau_d)
 
-    def _accel(self, q, w, om, phi, V, geff, tau_d, forces: bool = False):
+    def _accel(self, q, w, om, phi, V, geff, tau_d, forces: bool = False, z=None):
         """:meth:`derivatives` with the thrust coefficient ``g_coef (1 - gamma)`` precomputed.
 
         With ``forces`` also returns the motor current [A] and the rotating 1P
         imbalance force of each rotor as a complex number [N] (for the sensors).
+        ``z`` is the Dahl friction state (used where a pre-sliding stiffness is set).
         """
         om2 = om * np.abs(om)
         i = np.minimum(np.maximum((V - self.km * om) * self.inv_Rm, -self.i_max), self.i_max)
         dom = self.kt_J * i - self.kd * om2
         g = geff * om2
         tau = g * self.Kt_direct + (g[..., ::-1] * self.Kt_cross + self.react * dom[..., ::-1])
-        tau -= self.D * w + self.coulomb * np.minimum(np.maximum(w * (1.0 / self.eps_c), -1.0), 1.0)
+        fric = self.coulomb * np.minimum(np.maximum(w * (1.0 / self.eps_c), -1.0), 1.0)
+        if self.dahl and z is not None:
+            fric = np.where(self.sigma > 0, self.sigma * z, fric)
+        tau -= self.D * w + fric
         pitch = q[..., 0]
         # 1P: rotor0 spins about body z (plane x-y), rotor1 about body y (plane z-x)
         c, s = np.cos(phi), np.sin(phi)
@@ -208,27 +219,36 @@ class HardwarePlant:
             return tau / self.J, dom, i, Fr + 1j * Fi
         return tau / self.J, dom
 
-    def record_signals(self, q, w, om, phi, V, gamma, tau_d=None):
+    def record_signals(self, q, w, om, phi, V, gamma, tau_d=None, z=None):
         """Accelerations, motor currents and 1P forces along a recorded block (Tb, runs, 2).
 
         Returns ``(dw, current, imbalance_force)``; see :meth:`_accel`.
         """
-        dw, _, i, f = self._accel(q, w, om, phi, V, self.g_coef * (1.0 - gamma), tau_d, forces=True)
+        dw, _, i, f = self._accel(q, w, om, phi, V, self.g_coef * (1.0 - gamma), tau_d, forces=True, z=z)
         return dw, i, f
+
+    def _dahl(self, z, w, dt):
+        """Dahl state after ``dt`` at constant rate ``w``: exact, so stiff friction stays stable."""
+        zss = np.sign(w) * self.z_ss
+        return zss + (z - zss) * np.exp(-self.a_dahl * np.abs(w) * dt)
 
     def step(self, V: np.ndarray, gamma: np.ndarray, tau_d: np.ndarray | None = None) -> None:
         """Advance one control period with ``V`` (runs, 2) held."""
         h = self.h
-        q, w, om, phi = self.q, self.w, self.om, self.phi
+        q, w, om, phi, z = self.q, self.w, self.om, self.phi, self.z
         geff = self.g_coef * (1.0 - gamma)
         hh = 0.5 * h
         for _ in range(self.n_sub):
-            # explicit midpoint (RK2): second order in h for every state, 1P phase included
-            dw, dom = self._accel(q, w, om, phi, V, geff, tau_d)
+            # explicit midpoint (RK2): second order in h for every state, 1P phase included;
+            # the stiff Dahl state is advanced exactly for the rate held at its midpoint value
+            dw, dom = self._accel(q, w, om, phi, V, geff, tau_d, z=z)
             wm, omm = w + hh * dw, om + hh * dom
-            dw, dom = self._accel(q + hh * w, wm, omm, phi + hh * om, V, geff, tau_d)
+            zm = self._dahl(z, w, hh) if self.dahl else None
+            dw, dom = self._accel(q + hh * w, wm, omm, phi + hh * om, V, geff, tau_d, z=zm)
             q = q + h * wm
             phi = phi + h * omm
+            if self.dahl:
+                z = self._dahl(z, wm, h)
             w = w + h * dw
             om = om + h * dom
         # mechanical pitch stop: inelastic
@@ -237,7 +257,7 @@ class HardwarePlant:
         if hit.any():
             q[:, 0] = np.clip(q[:, 0], -lim, lim)
             w[hit, 0] = 0.0
-        self.q, self.w, self.om, self.phi = q, w, om, phi
+        self.q, self.w, self.om, self.phi, self.z = q, w, om, phi, z
 
     @property
     def states(self) -> np.ndarray:

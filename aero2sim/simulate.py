@@ -225,7 +225,7 @@ def simulate(
     U = np.empty((T, n, 2))
     GH = np.empty((T, n, 2)) if estimator is not None else None
     hw = model == "hardware"
-    XR = np.empty((T, n, 8 if hw else 4))  # true state: q, w (, om, phi)
+    XR = np.empty((T, n, 10 if hw else 4))  # true state: q, w (, om, phi, Dahl z)
     ref_tm = np.ascontiguousarray(ref.transpose(1, 0, 2))  # (T, runs, 2)
     u_prev = np.zeros((n, 2))
     steps = range(T)
@@ -238,7 +238,7 @@ def simulate(
     for k in steps:
         if hw:
             xr = XR[k]
-            xr[:, 0:2], xr[:, 2:4], xr[:, 4:6], xr[:, 6:8] = plant.q, plant.w, plant.om, plant.phi
+            xr[:, 0:2], xr[:, 2:4], xr[:, 4:6], xr[:, 6:8], xr[:, 8:10] = plant.q, plant.w, plant.om, plant.phi, plant.z
             y = sensors.measure(plant.q, plant.w)
         else:
             XR[k] = plant.x
@@ -277,8 +277,8 @@ def simulate(
         parts = [Y[b], ref_tm[b], U[b]]
         if hw:
             xr = XR[b]
-            q, w, om, phi = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8]
-            dw, current, f1p = plant.record_signals(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b])
+            q, w, om, phi, z = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8], xr[..., 8:10]
+            dw, current, f1p = plant.record_signals(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b], z)
             tb = q.shape[0]
             # per-run noise streams, (tb, runs, 8): current (2), accel (3), gyro (3)
             z = np.stack([rng.standard_normal((tb, 8), dtype=np.float32) for rng in rngs], 1)

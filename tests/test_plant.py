@@ -120,3 +120,43 @@ def test_current_limit():
     z = np.zeros((1, 2))
     _, current, _ = pl.record_signals(z, z, np.array([[-300.0, 0.0]]), z, np.array([[24.0, 0.0]]), z)
     assert current[0, 0] == pytest.approx(p.i_max)
+
+
+def _ring_down(p, x0, steps=20000):
+    pl = HardwarePlant([p])
+    pl.set_state([x0, 0, 0, 0])
+    q = np.empty(steps)
+    for k in range(steps):
+        pl.step(np.zeros((1, 2)), np.zeros((1, 2)))
+        q[k] = pl.q[0, 0]
+    return q
+
+
+def _frequency(q, dt=0.002):
+    q = q - q[q.size // 2:].mean()  # about the centre it settles to
+    c = np.flatnonzero((q[:-1] > 0) & (q[1:] <= 0))
+    return 2 * np.pi / (np.mean(np.diff(c)) * dt) if c.size > 2 else np.nan
+
+
+def test_dahl_presliding_raises_small_amplitude_frequency():
+    """Pre-sliding friction acts as a spring for small motion: the free oscillation gets faster as it
+    decays (as the real rig of shared/real does), while plain Coulomb friction keeps one frequency."""
+    base = HardwareParams(residual_imbalance=0.0, coulomb_pitch=5e-5, Dp=0.0005)
+    sig = base.replace(presliding_pitch=0.02)
+    f_big = _frequency(_ring_down(sig, 0.2, 30000))
+    f_small = _frequency(_ring_down(sig, 0.004, 15000))
+    f_coulomb = _frequency(_ring_down(base, 0.2, 30000))
+    wn = np.sqrt(base.Ksp / base.Jp)
+    assert f_big == pytest.approx(wn, rel=0.05)  # sliding: the gravity spring alone
+    assert f_small > 1.3 * f_big  # pre-sliding: gravity + friction spring
+    assert f_small == pytest.approx(np.sqrt((base.Ksp + 0.02) / base.Jp), rel=0.1)
+    assert f_coulomb == pytest.approx(wn, rel=0.1)
+
+
+def test_dahl_friction_is_coulomb_when_sliding():
+    p = HardwareParams(presliding_pitch=0.05, coulomb_pitch=1e-4)
+    pl = HardwarePlant([p])
+    pl.set_state([0, 0, 0.5, 0])
+    for _ in range(50):
+        pl.z = pl._dahl(pl.z, pl.w, 0.002)
+    assert pl.z[0, 0] * p.presliding_pitch == pytest.approx(p.coulomb_pitch, rel=1e-6)
