@@ -24,6 +24,7 @@ SUBCOMMANDS = {
     "simulate": "simulate",
     "info": "info",
     "ingest": "ingest",
+    "calibrate": "calibrate",
 }
 
 

@@ -1,0 +1,1303 @@
+"""Identification of the hardware plant's physical parameters from logged data.
+
+Arrays in, result objects out (no files, no pandas): :mod:`pipeline.calibrate`
+turns logs into :class:`Segment` objects and back. Method (``docs/calibration.md``):
+
+1. **Equation error** (:func:`equation_error`): linear least squares on the
+   dynamics, sample by sample -- the motor equations ``V = Rm i + km W`` and
+   ``Jr W' = km i - c W|W|`` where speed (and current) are logged, then the pitch
+   and yaw accelerations (second derivative of the angle by a Savitzky-Golay
+   filter) regressed on thrust ``~ W|W|``, rates, ``sat(rate)`` and ``sin(pitch)``.
+   Fast, biased by noise; it gives the starting point.
+2. **Simulation error** (:func:`calibrate`): many windows of the log (``horizon``
+   long, by default 1 s) are simulated at once with
+   :class:`~aero2sim.plant.HardwarePlant` -- one plant run per (candidate
+   parameter set, window) -- from the measured state at the window start with the
+   logged voltages, and ``scipy.optimize.least_squares`` (trust-region
+   reflective, bounds) minimises the normalised angle (and speed) errors. The
+   Jacobian is computed by forward differences with every perturbed parameter
+   set simulated in the same batch.
+3. **Uncertainty**: standard errors from the Jacobian with a cluster-robust
+   (sandwich) covariance, windows grouped in blocks, so serially correlated
+   residuals do not shrink them; optionally a block bootstrap.
+4. **Identifiability**: parameters the data cannot excite (yaw never moved,
+   motor 1 never driven, no speed sensor for ``km``/``Rm`` ...) are not fitted and
+   keep the prior, with the reason; fitted ones whose relative standard error
+   exceeds ``max_rel_se`` are reverted to the prior and the rest refitted.
+
+Conventions: angles in the plant frame (``pitch`` positive nose-up for positive
+``voltage0``), radians, volts, rad/s; arrays time-major ``(T, 2)`` with columns
+(pitch, yaw) or (motor0, motor1). Measurement model per log: ``q_plant = q + offset``
+with a fitted pitch offset (encoder zero versus the pitch at which the centre of
+mass hangs below the pivot; the plant has no centre-of-mass angle parameter).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import least_squares, lsq_linear
+from scipy.signal import savgol_filter
+
+from .errors import ParameterError
+from .params import PUBLISHED_A, PUBLISHED_B, HardwareParams, table1_matrices
+from .plant import HardwarePlant, PaperPlant
+
+__all__ = [
+    "FITTABLE",
+    "ParamSpec",
+    "PARAM_SPECS",
+    "Segment",
+    "CalibrationResult",
+    "fit_percent",
+    "derivatives_sg",
+    "equation_error",
+    "calibrate",
+    "HardwareModel",
+    "LinearModel",
+    "model_by_name",
+    "estimate_speed",
+    "kstep_predictions",
+    "score",
+    "Score",
+    "steady_pitch",
+    "natural_frequency",
+    "measured_natural_frequency",
+    "causal_rates",
+    "select_rate_window",
+    "excitation",
+]
+
+log = logging.getLogger("aero2sim")
+
+
+# --------------------------------------------------------------------------------------
+# parameters
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ParamSpec:
+    """How one parameter is searched.
+
+    ``transform="log"``: the search variable is ``log(p / prior)`` (p > 0), bounds
+    ``[lo, hi]`` are factors of the prior. ``"lin"``: the variable is
+    ``(p - prior) / scale``, bounds absolute values of ``p``.
+    """
+
+    transform: str
+    lo: float
+    hi: float
+    scale: float = 1.0
+    needs: tuple[str, ...] = ()  # excitation needed: "pitch", "yaw", "m0", "m1", "speed", "current"
+
+
+PARAM_SPECS: dict[str, ParamSpec] = {
+    "Kpp": ParamSpec("log", 0.02, 50.0, needs=("pitch", "m0")),
+    "Kyy": ParamSpec("log", 0.02, 50.0, needs=("yaw", "m1")),
+    "Kpy": ParamSpec("lin", -0.05, 0.05, 1e-3, needs=("pitch", "m1")),
+    "Kyp": ParamSpec("lin", -0.05, 0.05, 1e-3, needs=("yaw", "m0")),
+    "Ksp": ParamSpec("log", 0.02, 50.0, needs=("pitch",)),
+    "Dp": ParamSpec("log", 0.01, 100.0, needs=("pitch",)),
+    "Dy": ParamSpec("log", 0.01, 100.0, needs=("yaw",)),
+    "coulomb_pitch": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("pitch",)),
+    "coulomb_yaw": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("yaw",)),
+    "km": ParamSpec("log", 0.2, 5.0, needs=("speed",)),
+    "Rm": ParamSpec("log", 0.2, 5.0, needs=("current",)),
+    "Jr": ParamSpec("log", 0.05, 50.0, needs=("motor",)),
+    "motor_drag": ParamSpec("log", 0.05, 50.0, needs=("motor",)),
+}
+#: Parameters :func:`calibrate` may fit (all others keep the prior).
+FITTABLE = tuple(PARAM_SPECS)
+_BODY = ("Kpp", "Kyy", "Kpy", "Kyp", "Ksp", "Dp", "Dy", "coulomb_pitch", "coulomb_yaw")
+#: Search spec of the per-log pitch offset [rad].
+OFFSET_SPEC = ParamSpec("lin", -1.2, 1.2, 0.1)
+
+
+def _to_x(spec: ParamSpec, value: float, prior: float) -> float:
+    if spec.transform == "log":
+        return float(np.log(value / prior))
+    return float((value - prior) / spec.scale)
+
+
+def _from_x(spec: ParamSpec, x: float, prior: float) -> float:
+    if spec.transform == "log":
+        return float(prior * np.exp(x))
+    return float(prior + spec.scale * x)
+
+
+def _bounds_x(spec: ParamSpec, prior: float) -> tuple[float, float]:
+    if spec.transform == "log":
+        return float(np.log(spec.lo)), float(np.log(spec.hi))
+    return (spec.lo - prior) / spec.scale, (spec.hi - prior) / spec.scale
+
+
+def _se_value(spec: ParamSpec, value: float, se_x: float) -> float:
+    return float(abs(value) * se_x) if spec.transform == "log" else float(spec.scale * se_x)
+
+
+# --------------------------------------------------------------------------------------
+# data
+# --------------------------------------------------------------------------------------
+@dataclass
+class Segment:
+    """A contiguous stretch of one log in the plant's conventions (time-major arrays).
+
+    Attributes
+    ----------
+    q : ndarray (T, 2)
+        Pitch and yaw [rad], sign-corrected (positive ``voltage0`` raises the
+        pitch), before the log's pitch offset.
+    w : ndarray (T, 2)
+        Their rates [rad/s] (derived from ``q``, see :func:`derivatives_sg`).
+    V : ndarray (T, 2)
+        Applied voltages [V] (held over each sample period).
+    dt : float
+        Sample period [s].
+    log : str
+        Name of the source log (key of its pitch offset).
+    speed : ndarray (T, 2) or None
+        Rotor speeds [rad/s]; columns of unusable channels NaN.
+    current : ndarray (T, 2) or None
+        Motor currents [A]; columns of unusable channels NaN.
+    t0 : float
+        Time of the first sample in the source log [s].
+    speed_hint : ndarray (T, 2) or None
+        Rotor speed estimated from the whole log's voltages (used to start
+        windows when the speed is not logged); see :func:`estimate_speed`.
+    """
+
+    q: np.ndarray
+    w: np.ndarray
+    V: np.ndarray
+    dt: float
+    log: str = "log"
+    speed: np.ndarray | None = None
+    current: np.ndarray | None = None
+    t0: float = 0.0
+    speed_hint: np.ndarray | None = None
+    V_hist: np.ndarray | None = None  # voltages of the log before this segment (T0, 2)
+
+    def __post_init__(self):
+        for name in ("q", "w", "V"):
+            a = np.asarray(getattr(self, name), float)
+            if a.ndim != 2 or a.shape[1] != 2:
+                raise ParameterError(f"Segment.{name} must have shape (T, 2); got {a.shape}")
+            if not np.isfinite(a).all():
+                raise ParameterError(f"Segment.{name} holds NaN or inf")
+            setattr(self, name, a)
+        if not (self.q.shape == self.w.shape == self.V.shape):
+            raise ParameterError(f"Segment arrays differ in shape: q {self.q.shape}, w {self.w.shape}, "
+                                 f"V {self.V.shape}")
+        for name in ("speed", "current", "speed_hint"):
+            a = getattr(self, name)
+            if a is not None:
+                a = np.asarray(a, float)
+                if a.shape != self.q.shape:
+                    raise ParameterError(f"Segment.{name} must have shape {self.q.shape}; got {a.shape}")
+                setattr(self, name, a)
+        if self.V_hist is None:
+            self.V_hist = np.zeros((0, 2))
+        if not self.dt > 0:
+            raise ParameterError(f"Segment.dt must be > 0; got {self.dt}")
+
+    @property
+    def n(self) -> int:
+        return self.q.shape[0]
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.t0 + np.arange(self.n) * self.dt
+
+    def has_speed(self, m: int) -> bool:
+        return self.speed is not None and bool(np.isfinite(self.speed[:, m]).all())
+
+    def has_current(self, m: int) -> bool:
+        return self.current is not None and bool(np.isfinite(self.current[:, m]).all())
+
+    def slice(self, a: int, b: int) -> "Segment":
+        """Samples ``a:b`` as a new segment (voltage history carried along)."""
+        cut = lambda x: None if x is None else x[a:b]  # noqa: E731
+        hist = np.concatenate([self.V_hist, self.V[:a]]) if a > 0 else self.V_hist
+        return Segment(self.q[a:b], self.w[a:b], self.V[a:b], self.dt, self.log, cut(self.speed),
+                       cut(self.current), self.t0 + a * self.dt, cut(self.speed_hint), hist)
+
+
+def fit_percent(y, yhat) -> float:
+    """Fit ``100 (1 - ||y - yhat|| / ||y - mean(y)||)`` [%] (NaN if ``y`` is constant)."""
+    y = np.asarray(y, float)
+    yhat = np.asarray(yhat, float)
+    den = np.linalg.norm(y - y.mean())
+    if den <= 1e-12 * max(1.0, float(np.abs(y).max(initial=0.0))):
+        return float("nan")
+    return float(100.0 * (1.0 - np.linalg.norm(y - yhat) / den))
+
+
+def derivatives_sg(x: np.ndarray, dt: float, window: float = 0.1, order: int = 3, deriv: int = 1) -> np.ndarray:
+    """Savitzky-Golay derivative of ``x`` (T, ...) along time, window ``window`` seconds."""
+    n = x.shape[0]
+    wl = int(round(window / dt)) | 1
+    wl = max(order + 2 | 1, min(wl, (n - 1) | 1 if n % 2 == 0 else n))
+    if wl > n:
+        return np.zeros_like(x)
+    return savgol_filter(x, wl, order, deriv=deriv, delta=dt, axis=0)
+
+
+def causal_rates(q: np.ndarray, dt: float, window: float, order: int = 2) -> np.ndarray:
+    """Rate at each sample from the samples up to it only: Savitzky-Golay end-point derivative.
+
+    A polynomial of ``order`` is fitted to the last ``window`` seconds and
+    differentiated at its last point, so the rate at ``t`` uses no data after
+    ``t`` (the "measured state" of a k-step prediction must not peek ahead).
+    The first samples use the first value as the past (a log starting at rest).
+    """
+    from scipy.signal import lfilter, savgol_coeffs
+
+    q = np.asarray(q, float)
+    wl = max(order + 2, int(round(window / dt)) + 1)
+    c = savgol_coeffs(wl, order, deriv=1, delta=dt, pos=wl - 1, use="dot")
+    pad = np.repeat(q[:1], wl - 1, axis=0)
+    x = np.concatenate([pad, q], 0)
+    r = lfilter(c[::-1], [1.0], x, axis=0)
+    return r[wl - 1:]
+
+
+#: Candidate windows of :func:`select_rate_window` [s].
+RATE_WINDOWS = (0.02, 0.04, 0.08, 0.16, 0.32, 0.64, 1.0)
+
+
+def select_rate_window(q: np.ndarray, dt: float, lead: float = 0.1, windows=RATE_WINDOWS) -> float:
+    """Window of :func:`causal_rates` that best predicts ``q`` ``lead`` seconds ahead by ``q + rate * lead``.
+
+    Short windows pass encoder quantisation and noise, long ones lag fast
+    motion; this picks the trade-off from the log itself.
+    """
+    q = np.asarray(q, float)
+    m = max(1, int(round(lead / dt)))
+    if q.shape[0] <= m + 2:
+        return float(windows[0])
+    best, err_best = windows[0], np.inf
+    for w in windows:
+        r = causal_rates(q, dt, w)
+        e = q[m:] - q[:-m] - r[:-m] * (m * dt)
+        err = float(np.mean(e * e))
+        if err < err_best:
+            best, err_best = w, err
+    return float(best)
+
+
+# --------------------------------------------------------------------------------------
+# excitation
+# --------------------------------------------------------------------------------------
+def excitation(segments: list[Segment], angle_min: float = 0.02, volt_min: float = 0.5) -> dict[str, bool]:
+    """Which parts of the model the data excite.
+
+    ``pitch``/``yaw``: the angle spans more than ``angle_min`` rad; ``m0``/``m1``:
+    the motor's voltage exceeds ``volt_min`` V somewhere; ``speed``/``current``: a
+    driven motor has that channel logged; ``motor``: some motor is driven.
+    """
+    out = {}
+    for j, name in enumerate(("pitch", "yaw")):
+        out[name] = any(np.ptp(s.q[:, j]) > angle_min for s in segments)
+    for m in range(2):
+        out[f"m{m}"] = any(np.abs(s.V[:, m]).max() > volt_min for s in segments)
+    driven = [m for m in range(2) if out[f"m{m}"]]
+    out["speed"] = any(s.has_speed(m) and np.ptp(s.speed[:, m]) > 5.0 for s in segments for m in driven)
+    out["current"] = out["speed"] and any(s.has_current(m) and np.ptp(s.current[:, m]) > 0.02
+                                          for s in segments for m in driven)
+    out["motor"] = bool(driven)
+    return out
+
+
+_REASONS = {
+    "pitch": "the pitch never moved in the calibration data",
+    "yaw": "the yaw never moved in the calibration data (axis locked or not excited)",
+    "m0": "motor 0 was never driven",
+    "m1": "motor 1 was never driven (or its voltage was unreliable and replaced by 0)",
+    "speed": "no usable rotor-speed channel (the speed scale is not observable from angles)",
+    "current": "no usable motor-current channel (Rm is not observable without current)",
+    "motor": "no motor was driven",
+}
+
+
+# --------------------------------------------------------------------------------------
+# motor-speed estimate
+# --------------------------------------------------------------------------------------
+def _motor_step(plant: HardwarePlant, om: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """Advance the rotor speeds only, as :meth:`HardwarePlant.step` does (explicit midpoint).
+
+    The motors do not depend on the body state, so their speed can be run ahead
+    of a window (``tests/test_identification.py`` checks this against the plant).
+    """
+    h = plant.h
+    lo, hi = -plant.i_max, plant.i_max
+
+    def dom(o):
+        i = np.minimum(np.maximum((V - plant.km * o) * plant.inv_Rm, lo), hi)
+        return plant.kt_J * i - plant.kd * o * np.abs(o)
+
+    for _ in range(plant.n_sub):
+        om = om + h * dom(om + 0.5 * h * dom(om))
+    return om
+
+
+def estimate_speed(params: HardwareParams, V: np.ndarray, dt: float, n_sub: int = 2,
+                   om0: np.ndarray | None = None) -> np.ndarray:
+    """Rotor speeds (T, 2) from the voltages (T, 2) by the motor model alone.
+
+    Starts at ``om0`` (default: steady speed of the first voltage); the speed at
+    sample ``k`` is the one reached under ``V[:k]``.
+    """
+    V = np.asarray(V, float)
+    plant = HardwarePlant([params], dt=dt, n_sub=n_sub)
+    om = params.steady_speed(V[0])[None, :] if om0 is None else np.asarray(om0, float).reshape(1, 2)
+    out = np.empty_like(V)
+    for k in range(V.shape[0]):
+        out[k] = om[0]
+        om = _motor_step(plant, om, V[k:k + 1])
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# batched window simulation
+# --------------------------------------------------------------------------------------
+def _window_sim(cands: list[HardwareParams], offsets: np.ndarray, seg: Segment, starts: np.ndarray, H: int,
+                stride: int, n_sub: int, burn_in: int, onset: np.ndarray | None = None,
+                dw0: np.ndarray | None = None):
+    """Simulate ``len(cands) x len(starts)`` windows at once.
+
+    Returns predicted angles (plant frame minus offset) at ``starts + stride*k``
+    (k = 1..H//stride), shape (C, W, K, 2), and speeds (C, W, K, 2).
+    """
+    C, W = len(cands), len(starts)
+    K = H // stride
+    plist = [p for p in cands for _ in range(W)]
+    plant = HardwarePlant(plist, dt=seg.dt, n_sub=n_sub)
+    off = np.repeat(np.asarray(offsets, float), W)  # (C*W,)
+    st = np.tile(starts, C)
+    q0 = seg.q[st].copy()
+    q0[:, 0] += off
+    w0 = seg.w[st] if dw0 is None else seg.w[st] + np.asarray(dw0).reshape(C * W, 2)
+    plant.set_state(np.concatenate([q0, w0], 1))
+    Vfull = seg.V
+    Vdrive = np.tile(Vfull[None], (C, 1, 1)) if onset is None else _onset_voltage(Vfull, onset, seg)
+    # initial rotor speeds: measured where logged, else motor-only burn-in over the past voltages
+    om = np.zeros((C * W, 2))
+    need = [m for m in range(2) if not seg.has_speed(m)]
+    if need:
+        hist = np.concatenate([np.tile(seg.V_hist[None], (C, 1, 1)), Vdrive], 1) if seg.V_hist.size else Vdrive
+        h0 = seg.V_hist.shape[0]
+        ci = np.repeat(np.arange(C), W)
+        b = int(burn_in)
+        idx0 = h0 + st - b
+        first = hist[ci, np.maximum(idx0, 0)]
+        om_b = _steady_batch(plant, first)
+        for k in range(b):
+            idx = idx0 + k
+            Vk = hist[ci, np.clip(idx, 0, None)]
+            om_b = np.where((idx >= 0)[:, None], _motor_step(plant, om_b, Vk), om_b)
+        om[:, need] = om_b[:, need]
+    for m in range(2):
+        if seg.has_speed(m):
+            om[:, m] = seg.speed[st, m]
+    plant.om = om
+    ci = np.repeat(np.arange(C), W)
+    gam = np.zeros((C * W, 2))
+    Qp = np.empty((K, C * W, 2))
+    Op = np.empty((K, C * W, 2))
+    Ip = np.empty((K, C * W, 2))
+    for k in range(H):
+        plant.step(Vdrive[ci, st + k], gam)
+        if (k + 1) % stride == 0:
+            j = (k + 1) // stride - 1
+            Qp[j] = plant.q
+            Op[j] = plant.om
+            Ip[j] = np.clip((Vdrive[ci, st + k + 1] - plant.km * plant.om) * plant.inv_Rm, -plant.i_max,
+                            plant.i_max)
+    Qp[..., 0] -= off
+    Qp = Qp.transpose(1, 0, 2).reshape(C, W, K, 2)
+    Op = Op.transpose(1, 0, 2).reshape(C, W, K, 2)
+    Ip = Ip.transpose(1, 0, 2).reshape(C, W, K, 2)
+    return Qp, Op, Ip
+
+
+def _steady_batch(plant: HardwarePlant, V: np.ndarray) -> np.ndarray:
+    """Steady rotor speeds for voltages (runs, 2), from the plant's per-run constants."""
+    km, Rm = plant.km, plant.Rm
+    c = plant.kd * plant.Jr  # drag coefficient per run and motor
+    a = km * km / Rm
+    b = km * np.abs(V) / Rm
+    w = 2 * b / (a + np.sqrt(a * a + 4 * c * b))
+    return np.sign(V) * w
+
+
+def _onset_voltage(V: np.ndarray, onset: np.ndarray, seg: Segment) -> np.ndarray:
+    """Voltages (C, T, 2) switched on at ``onset`` [s, log time] per candidate (linear within a sample)."""
+    t = seg.t
+    ramp = np.clip((t[None, :] - onset[:, None]) / seg.dt, 0.0, 1.0)  # (C, T)
+    return V[None] * ramp[..., None]
+
+
+# --------------------------------------------------------------------------------------
+# equation error
+# --------------------------------------------------------------------------------------
+def equation_error(segments: list[Segment], prior: HardwareParams, free: set[str], *, exc: dict,
+                   accel_window: float = 0.1) -> tuple[HardwareParams, dict]:
+    """Linear least-squares fit of the dynamics, sample by sample (stage 1).
+
+    Returns updated parameters (only those in ``free``; out-of-bound values are
+    clipped to the search bounds) and a dict of diagnostics.
+    """
+    p = prior
+    info: dict = {}
+    # --- motors ---
+    rows_w = []
+    for s in segments:
+        for m in range(2):
+            if not (s.has_speed(m) and np.abs(s.V[:, m]).max() > 0.5):
+                continue
+            W = derivatives_sg(s.speed[:, m], s.dt, 0.05, 2, 0)
+            dW = derivatives_sg(s.speed[:, m], s.dt, 0.05, 2, 1)
+            cur = s.current[:, m] if s.has_current(m) else None
+            rows_w.append((s.V[:, m], W, dW, cur))
+    if rows_w and "km" in free | {"Jr", "motor_drag"}:
+        V = np.concatenate([r[0] for r in rows_w])
+        W = np.concatenate([r[1] for r in rows_w])
+        dW = np.concatenate([r[2] for r in rows_w])
+        have_i = all(r[3] is not None for r in rows_w)
+        km, Rm = p.km, p.Rm
+        if have_i:
+            i = np.concatenate([r[3] for r in rows_w])
+            ok = np.abs(i) < 0.95 * p.i_max
+            if "Rm" in free and "km" in free:
+                sol = np.linalg.lstsq(np.c_[i[ok], W[ok]], V[ok], rcond=None)[0]
+                Rm, km = float(sol[0]), float(sol[1])
+            elif "km" in free:
+                km = float(np.linalg.lstsq(W[ok, None], V[ok] - p.Rm * i[ok], rcond=None)[0][0])
+            a = lsq_linear(np.c_[i, -W * np.abs(W)], dW, bounds=([1e-9, 0.0], [np.inf, np.inf])).x
+            Jr = km / a[0]
+            c = a[1] * Jr
+        else:
+            a = lsq_linear(np.c_[V, -W, -W * np.abs(W)], dW, bounds=([1e-9, 0, 0], [np.inf] * 3)).x
+            if "km" in free and a[1] > 0:
+                km = float(a[1] / a[0])
+            Jr = km / (a[0] * Rm)
+            c = a[2] * Jr
+        upd = {"km": km, "Rm": Rm, "Jr": Jr, "motor_drag": c}
+        p = p.replace(**{k: _clip_param(k, v, prior) for k, v in upd.items() if k in free})
+        info["motor"] = {k: float(getattr(p, k)) for k in upd}
+    # --- body: per axis, acceleration on thrust, rate, sat(rate), sin(pitch) ---
+    for j, axis in enumerate(("pitch", "yaw")):
+        names = (("Kpp", "Kpy", "Dp", "coulomb_pitch", "Ksp") if j == 0 else ("Kyp", "Kyy", "Dy", "coulomb_yaw"))
+        if not (set(names) & free) or not exc[axis]:
+            continue
+        X, y = [], []
+        for s in segments:
+            om = s.speed_hint
+            if om is None:
+                V = np.concatenate([s.V_hist, s.V]) if s.V_hist.size else s.V
+                om = estimate_speed(p, V, s.dt)[s.V_hist.shape[0]:]
+            if s.speed is not None:
+                om = np.where(np.isfinite(s.speed), s.speed, om)
+            q = derivatives_sg(s.q[:, j], s.dt, accel_window, 3, 0)
+            w = derivatives_sg(s.q[:, j], s.dt, accel_window, 3, 1)
+            a = derivatives_sg(s.q[:, j], s.dt, accel_window, 3, 2)
+            keep = np.ones(s.n, bool)
+            if j == 0:  # not at the stop
+                keep &= np.abs(q) < 0.98 * p.pitch_limit
+            g = p.v_op * om * np.abs(om) / p.omega_op**2
+            cols = [g[:, 0], g[:, 1], -w, -np.clip(w / 0.01, -1, 1)]
+            if j == 0:
+                cols.append(-np.sin(q))
+            X.append(np.c_[tuple(cols)][keep])
+            y.append(a[keep])
+        X, y = np.concatenate(X), np.concatenate(y)
+        J = p.Jp if j == 0 else p.Jy
+        scale = np.abs(X).max(0) + 1e-12
+        lo = [-np.inf, -np.inf, 0.0, 0.0] + ([0.0] if j == 0 else [])
+        hi = [np.inf] * len(lo)
+        coef = lsq_linear(X / scale, y, bounds=(lo, hi)).x / scale
+        Dt = p.Dt
+        vals = {names[0]: coef[0] * J / Dt, names[1]: coef[1] * J / Dt, names[2]: coef[2] * J,
+                names[3]: coef[3] * J}
+        if j == 0:
+            vals["Ksp"] = coef[4] * J
+        upd = {k: _clip_param(k, v, prior) for k, v in vals.items() if k in free}
+        p = p.replace(**upd)
+        info[axis] = {k: float(v) for k, v in vals.items()}
+    return p, info
+
+
+def _clip_param(name: str, value: float, prior: HardwareParams) -> float:
+    spec = PARAM_SPECS[name]
+    p0 = getattr(prior, name)
+    if spec.transform == "log":
+        if not np.isfinite(value) or value <= 0:
+            return p0
+        return float(np.clip(value, p0 * spec.lo, p0 * spec.hi))
+    return float(np.clip(value, spec.lo, spec.hi)) if np.isfinite(value) else p0
+
+
+# --------------------------------------------------------------------------------------
+# result
+# --------------------------------------------------------------------------------------
+@dataclass
+class CalibrationResult:
+    """Outcome of :func:`calibrate`.
+
+    Attributes
+    ----------
+    params : HardwareParams
+        Calibrated parameters (fitted ones changed, all others the prior's).
+    prior : HardwareParams
+    fitted : dict name -> {"value", "stderr", "prior", "rel_stderr"}
+    kept_prior : dict name -> reason
+    offsets : dict log -> {"value", "stderr"}
+        Pitch offset of each log [rad] (``q_plant = q + offset``).
+    onsets : dict log -> float
+        Fitted switch-on time of logs whose voltage was constant from the first sample.
+    stage1 : dict
+        Equation-error estimates (starting point).
+    cost, n_windows, nfev, elapsed : diagnostics
+    bootstrap : dict or None
+        Bootstrap standard errors (if requested).
+    notes : list of str
+    """
+
+    params: HardwareParams
+    prior: HardwareParams
+    fitted: dict
+    kept_prior: dict
+    offsets: dict
+    onsets: dict = field(default_factory=dict)
+    stage1: dict = field(default_factory=dict)
+    cost: float = float("nan")
+    n_windows: int = 0
+    nfev: int = 0
+    elapsed: float = 0.0
+    bootstrap: dict | None = None
+    notes: list = field(default_factory=list)
+
+    @property
+    def stderr(self) -> dict[str, float]:
+        return {k: v["stderr"] for k, v in self.fitted.items()}
+
+    def offset(self, log_name: str) -> float:
+        return float(self.offsets.get(log_name, {}).get("value", 0.0))
+
+
+# --------------------------------------------------------------------------------------
+# simulation-error calibration
+# --------------------------------------------------------------------------------------
+class _Problem:
+    """Residuals of the multi-step (simulation-error) fit, batched over candidates.
+
+    Search vector: physical parameters (``names``), pitch offsets (``logs``),
+    switch-on times (``onset_logs``) and, if ``fit_rates``, the initial pitch and
+    yaw rate of every window (as corrections to the differentiated measurement).
+    The window rates only act on their own window, so their Jacobian columns come
+    from two extra batch members (all windows' rates perturbed at once).
+    """
+
+    def __init__(self, segments, prior, names, logs, onset_logs, *, horizon, stride, n_sub, burn_in,
+                 window_step, weights, use_speed, block=4.0, fit_rates=True):
+        self.segments, self.prior, self.names = segments, prior, list(names)
+        self.logs, self.onset_logs = list(logs), list(onset_logs)
+        self.H, self.stride, self.n_sub, self.burn_in = horizon, stride, n_sub, burn_in
+        self.weights, self.use_speed = weights, use_speed
+        self.window_step, self.block = window_step, block
+        self.starts = []
+        for s in segments:
+            last = s.n - horizon - 1
+            st = np.arange(0, last + 1, window_step) if last >= 0 else np.zeros(0, int)
+            self.starts.append(st.astype(int))
+        self.n_windows = int(sum(len(s) for s in self.starts))
+        # windows starting before the breakaway of an axis at rest (+1 s) carry no angle residual:
+        # static friction (stiction) holds the rig at first, which the plant's friction cannot do
+        self.skip = [[_breakaway(s, j) for j in range(2)] for s in segments]
+        # axes whose initial rate is a nuisance parameter (those fitted at all)
+        self.rate_axes = [j for j in range(2) if fit_rates and any(w[j] > 0 for w in weights)]
+        self.n_glob = len(self.names) + len(self.logs) + len(self.onset_logs)
+        self.specs = [PARAM_SPECS[n] for n in self.names] + [OFFSET_SPEC] * len(self.logs) + \
+            [ParamSpec("lin", -1e9, 1e9, 0.05)] * len(self.onset_logs) + \
+            [ParamSpec("lin", -3.0, 3.0, 0.01)] * (self.n_windows * len(self.rate_axes))
+        self.base = [getattr(prior, n) for n in self.names] + [0.0] * (len(self.specs) - len(self.names))
+        self._cache = {}
+        self._wid = None
+        self._last_jac = None
+
+    @property
+    def n(self):
+        return len(self.specs)
+
+    def bounds(self):
+        lo, hi = zip(*[_bounds_x(sp, b) for sp, b in zip(self.specs, self.base)]) if self.specs else ((), ())
+        return np.array(lo, float), np.array(hi, float)
+
+    def decode(self, x):
+        k = len(self.names)
+        vals = [_from_x(sp, xi, b) for sp, xi, b in zip(self.specs[:self.n_glob], x[:self.n_glob], self.base)]
+        params = self.prior.replace(**dict(zip(self.names, vals[:k])))
+        offsets = dict(zip(self.logs, vals[k:k + len(self.logs)]))
+        onsets = dict(zip(self.onset_logs, vals[k + len(self.logs):]))
+        return params, offsets, onsets
+
+    def rates(self, x) -> np.ndarray:
+        """Initial-rate corrections (n_windows, 2) [rad/s]."""
+        out = np.zeros((self.n_windows, 2))
+        if self.rate_axes:
+            out[:, self.rate_axes] = 0.01 * np.asarray(x[self.n_glob:]).reshape(self.n_windows, -1)
+        return out
+
+    def encode(self, params, offsets=None, onsets=None, rates=None):
+        offsets, onsets = offsets or {}, onsets or {}
+        vals = [getattr(params, n) for n in self.names] + [offsets.get(g, 0.0) for g in self.logs] + \
+            [onsets.get(g, 0.0) for g in self.onset_logs]
+        x = [_to_x(sp, v, b) for sp, v, b in zip(self.specs, vals, self.base)]
+        r = np.zeros((self.n_windows, 2)) if rates is None else rates
+        return np.concatenate([np.array(x, float), (r[:, self.rate_axes] / 0.01).ravel()])
+
+    def residuals_batch(self, X: np.ndarray, extra_rates=None) -> np.ndarray:
+        """Residual vectors (C, m) for candidates ``X`` (C, n).
+
+        ``extra_rates`` (C, 2): added to every window's initial rates of that candidate.
+        """
+        C = len(X)
+        dec = [self.decode(x) for x in X]
+        cands = [d[0] for d in dec]
+        R0 = np.stack([self.rates(x) for x in X])  # (C, Wtot, 2)
+        if extra_rates is not None:
+            R0 = R0 + np.asarray(extra_rates)[:, None, :]
+        out, wid = [], []
+        w0 = 0
+        for si, (s, st) in enumerate(zip(self.segments, self.starts)):
+            if st.size == 0:
+                continue
+            offs = np.array([d[1].get(s.log, 0.0) for d in dec])
+            onset = np.array([d[2][s.log] for d in dec]) if s.log in self.onset_logs else None
+            Qp, Op, Ip = _window_sim(cands, offs, s, st, self.H, self.stride, self.n_sub, self.burn_in, onset,
+                                     dw0=R0[:, w0:w0 + st.size])
+            idx = st[:, None] + self.stride * np.arange(1, self.H // self.stride + 1)[None, :]  # (W, K)
+            parts = []
+            for j in range(2):
+                wgt = self.weights[si][j]
+                if wgt > 0:
+                    wv = np.where(st < self.skip[si][j], 0.0, wgt)[None, :, None]
+                    parts.append((Qp[..., j] - s.q[idx, j][None]) * wv)
+            for m in range(2):
+                if self.use_speed and s.has_speed(m) and self.weights[si][2 + m] > 0:
+                    parts.append((Op[..., m] - s.speed[idx, m][None]) * self.weights[si][2 + m])
+            for m in range(2):
+                if self.use_speed and s.has_current(m) and self.weights[si][4 + m] > 0:
+                    parts.append((Ip[..., m] - s.current[idx, m][None]) * self.weights[si][4 + m])
+            r = np.stack(parts, -1)  # (C, W, K, S)
+            out.append(r.reshape(C, -1))
+            wid.append(np.repeat(np.arange(w0, w0 + st.size), r.shape[2] * r.shape[3]))
+            w0 += st.size
+        self._wid = np.concatenate(wid)
+        return np.concatenate(out, 1)
+
+    def fun(self, x):
+        key = x.tobytes()
+        if key not in self._cache:
+            self._cache = {key: self.residuals_batch(x[None])[0]}
+        return self._cache[key]
+
+    def jac_at(self, x):
+        """Jacobian at ``x`` (reused if it was the last one computed)."""
+        if self._last_jac is not None and np.array_equal(self._last_jac[0], x):
+            return self._last_jac[1]
+        return self.jac(x)
+
+    def jac(self, x, *args):
+        lo, hi = self.bounds()
+        X = [x]
+        steps = []
+        for i in range(self.n_glob):
+            xi = x.copy()
+            h = 1e-3 if x[i] + 1e-3 <= hi[i] else -1e-3
+            xi[i] += h
+            steps.append(h)
+            X.append(xi)
+        hr = 1e-3  # rad/s
+        extra = np.zeros((len(X) + len(self.rate_axes), 2))
+        for k, j in enumerate(self.rate_axes):
+            X.append(x.copy())
+            extra[len(X) - 1, j] = hr
+        R = self.residuals_batch(np.array(X), extra)
+        f0 = R[0]
+        self._cache = {x.tobytes(): f0}
+        J = np.zeros((f0.size, self.n))
+        for i in range(self.n_glob):
+            J[:, i] = (R[1 + i] - f0) / steps[i]
+        wid = self._wid
+        na = len(self.rate_axes)
+        for k, j in enumerate(self.rate_axes):
+            d = (R[1 + self.n_glob + k] - f0) / hr * 0.01  # per search unit (0.01 rad/s)
+            cols = self.n_glob + wid * na + k
+            J[np.arange(f0.size), cols] = d
+        self._last_jac = (x.copy(), J)
+        return J
+
+
+def _breakaway(seg: Segment, j: int, settle: float = 1.0) -> int:
+    """First sample index after which axis ``j`` is free: 0 unless the segment starts at rest.
+
+    At rest means: the angle stays within 2 encoder counts for the first 0.1 s.
+    The breakaway is where the angle first leaves that band; ``settle`` seconds
+    are added.
+    """
+    q = seg.q[:, j]
+    band = 2 * 2 * np.pi / 2880
+    n0 = min(seg.n, max(2, int(round(0.1 / seg.dt))))
+    if np.ptp(q[:n0]) > band:
+        return 0
+    moved = np.abs(q - q[0]) > band
+    if not moved.any():
+        return 0
+    return int(np.argmax(moved) + round(settle / seg.dt))
+
+
+def _cluster_cov(J: np.ndarray, r: np.ndarray, clusters: np.ndarray, dof: int) -> np.ndarray:
+    """Cluster-robust (sandwich) covariance of least-squares estimates."""
+    JtJ = J.T @ J
+    Ainv = np.linalg.pinv(JtJ)
+    meat = np.zeros_like(JtJ)
+    ug = np.unique(clusters)
+    for g in ug:
+        m = clusters == g
+        sg = J[m].T @ r[m]
+        meat += np.outer(sg, sg)
+    G = len(ug)
+    corr = G / max(G - 1, 1) * (len(r) - 1) / max(len(r) - dof, 1)
+    return corr * Ainv @ meat @ Ainv
+
+
+def calibrate(
+    segments: list[Segment],
+    prior: HardwareParams | None = None,
+    *,
+    free=None,
+    fit_offsets: bool = True,
+    onset_logs=(),
+    horizon: float = 1.0,
+    window_step: float | None = None,
+    stride: int = 10,
+    n_sub: int = 1,
+    burn_in: float = 1.0,
+    block: float = 2.0,
+    max_rel_se: float = 1.0,
+    max_offset_se: float = 0.05,
+    max_nfev: int = 40,
+    n_boot: int = 0,
+    seed: int = 0,
+    use_speed: bool = True,
+    fit_rates: bool = True,
+    pitch_limit: float | None = None,
+    tr_solver: str = "lsmr",
+    loss: str = "soft_l1",
+    f_scale: float = 0.1,
+) -> CalibrationResult:
+    """Fit the hardware plant to logged segments (equation error, then simulation error).
+
+    Parameters
+    ----------
+    segments : list of Segment
+        Training data (all from one rig configuration).
+    prior : HardwareParams, optional
+        Starting point and value of every parameter not fitted (default: the
+        manual's and Table 1's values).
+    free : iterable of str, optional
+        Parameters to consider (default :data:`FITTABLE`); those the data do not
+        excite are dropped with a reason in ``kept_prior``.
+    fit_offsets : bool
+        Fit a pitch offset per log (needs pitch excitation).
+    onset_logs : iterable of str
+        Logs whose voltage is constant from the first sample: their switch-on
+        time is fitted.
+    horizon : float
+        Window length of the simulation-error fit [s].
+    window_step : float, optional
+        Spacing of window starts [s] (default ``horizon``: windows tile the data).
+    stride : int
+        Compare every ``stride``-th sample of a window.
+    n_sub : int
+        Plant substeps per sample in the fit (the plant's explicit midpoint rule
+        at the 2 ms sample period is accurate enough: fits with 1 and 2 substeps
+        agree within a tenth of a standard error on the synthetic PD case).
+    burn_in : float
+        Motor-only run before each window when the speed is not logged [s].
+    block : float
+        Length of the window blocks treated as independent for the standard errors [s].
+    max_rel_se : float
+        Fitted parameters with a larger relative standard error keep the prior.
+    max_offset_se : float
+        Pitch offsets with a larger standard error [rad] are fixed at 0 (checked first).
+    max_nfev : int
+        Iteration cap of ``least_squares``.
+    n_boot : int
+        Block-bootstrap replicates (0: none).
+    seed : int
+        Seed of the bootstrap.
+    use_speed : bool
+        Include logged rotor speeds in the simulation error.
+    fit_rates : bool
+        Estimate each window's initial pitch/yaw rate with the parameters
+        (differentiated encoder angles are noisy; their errors would bias damping
+        and friction).
+    pitch_limit : float, optional
+        Measured pitch stop (plant frame) to set; else the prior's.
+    tr_solver : {"lsmr", "exact"}
+        Trust-region subproblem solver of ``least_squares``.
+    loss, f_scale
+        Robust loss of ``least_squares`` on the normalised residuals (each signal
+        divided by its standard deviation over the segment): windows the model
+        cannot follow (e.g. stiction at a start from rest) are down-weighted
+        instead of bending every parameter.
+
+    Returns
+    -------
+    CalibrationResult
+    """
+    t_start = time.perf_counter()
+    if not segments:
+        raise ParameterError("calibrate needs at least one Segment")
+    dts = {round(s.dt, 12) for s in segments}
+    if len(dts) != 1:
+        raise ParameterError(f"all segments must share one sample period; got {sorted(dts)}")
+    dt = segments[0].dt
+    prior = prior or HardwareParams()
+    if pitch_limit is not None:
+        prior = prior.replace(pitch_limit=float(pitch_limit))
+    free = set(FITTABLE if free is None else free)
+    unknown = free - set(FITTABLE)
+    if unknown:
+        raise ParameterError(f"cannot fit {sorted(unknown)}; fittable parameters: {', '.join(FITTABLE)}")
+    exc = excitation(segments)
+    kept = {}
+    for name in sorted(set(FITTABLE)):
+        if name not in free:
+            kept[name] = "not requested"
+            continue
+        missing = [n for n in PARAM_SPECS[name].needs if not exc[n]]
+        if missing:
+            kept[name] = "; ".join(_REASONS[m] for m in missing)
+    names = [n for n in FITTABLE if n in free and n not in kept]
+    notes = []
+    H = int(round(horizon / dt))
+    if H < stride:
+        raise ParameterError(f"horizon {horizon} s is shorter than {stride} samples")
+    step = int(round((window_step if window_step is not None else horizon) / dt))
+    # ---- stage 1 ----
+    sim_prior = prior.replace(residual_imbalance=0.0)
+    p1, info1 = equation_error(segments, sim_prior, set(names), exc=exc)
+    # ---- weights: 1/scale of each signal (signals that never moved are left out) ----
+    weights = []
+    for s in segments:
+        w = []
+        for j, ax in enumerate(("pitch", "yaw")):
+            w.append(1.0 / max(np.std(s.q[:, j]), 0.01) if exc[ax] and np.ptp(s.q[:, j]) > 0.02 else 0.0)
+        for m in range(2):
+            if s.has_speed(m) and np.ptp(s.speed[:, m]) > 5.0:
+                w.append(0.5 / max(np.std(s.speed[:, m]), 0.05 * np.abs(s.speed[:, m]).mean(), 1.0))
+            else:
+                w.append(0.0)
+        for m in range(2):
+            if s.has_speed(m) and s.has_current(m) and np.ptp(s.speed[:, m]) > 5.0:
+                w.append(0.5 / max(np.std(s.current[:, m]), 0.05 * np.abs(s.current[:, m]).mean(), 0.01))
+            else:
+                w.append(0.0)
+        weights.append(w)
+    if not any(w[0] > 0 or w[1] > 0 for w in weights):
+        notes.append("no angle moved: nothing to fit by simulation error; the prior is kept")
+    logs = sorted({s.log for s in segments}) if (fit_offsets and exc["pitch"]) else []
+    onset_logs = [g for g in onset_logs if any(s.log == g for s in segments)]
+    prob = _Problem(segments, sim_prior, names, logs, onset_logs, horizon=H, stride=stride, n_sub=n_sub,
+                    burn_in=int(round(burn_in / dt)), window_step=max(step, 1), weights=weights,
+                    use_speed=use_speed, block=block, fit_rates=fit_rates)
+    if prob.n_windows == 0:
+        raise ParameterError(f"the calibration data are shorter than one {horizon} s window")
+    onset0 = {g: _guess_onset(segments, g) for g in onset_logs}
+    lo, hi = prob.bounds()
+    x_prior = np.clip(prob.encode(sim_prior, {}, onset0), lo, hi)
+    x_s1 = np.clip(prob.encode(p1, {}, onset0), lo, hi)
+    if prob.n == 0 or not any(w[0] > 0 or w[1] > 0 for w in weights):
+        res_x, nfev = x_prior, 0
+        J = np.zeros((0, 0))
+    else:
+        R = prob.residuals_batch(np.stack([x_prior, x_s1]))
+        costs = 0.5 * np.sum(R * R, 1)
+        x0 = x_s1 if costs[1] <= costs[0] else x_prior
+        if costs[1] > costs[0]:
+            notes.append("equation-error estimates predicted worse than the prior; started from the prior")
+        nfev = 0
+        for attempt in range(4):
+            sol = least_squares(prob.fun, x0, jac=prob.jac, bounds=(lo, hi), method="trf", x_scale=1.0,
+                                max_nfev=max_nfev, xtol=1e-6, ftol=1e-6, tr_solver=tr_solver, loss=loss,
+                                f_scale=f_scale)
+            nfev += sol.nfev
+            res_x = sol.x
+            J, r = _robust(prob.jac_at(res_x), prob.fun(res_x), loss, f_scale)
+            # identifiability: relative SE too large -> keep the prior and refit
+            cov = _cov(prob, J, r)
+            se = np.sqrt(np.maximum(np.diag(cov), 0))
+            # 1. pitch offsets first: an offset the data cannot pin down trades off against the
+            #    thrust gain and stiffness (only the equilibrium and the local stiffness are seen)
+            k0 = len(prob.names)
+            bad_off = [g for j, g in enumerate(prob.logs) if not OFFSET_SPEC.scale * se[k0 + j] <= max_offset_se]
+            bad = []
+            if not bad_off:
+                for i, n in enumerate(prob.names):
+                    spec = PARAM_SPECS[n]
+                    val = _from_x(spec, res_x[i], prob.base[i])
+                    sev = _se_value(spec, val, se[i])
+                    rel = sev / max(abs(val), 1e-12) if spec.transform == "log" else sev / max(abs(val), spec.scale)
+                    if not np.isfinite(rel) or rel > max_rel_se:
+                        bad.append((n, rel))
+            if not bad and not bad_off:
+                break
+            for g in bad_off:
+                j = prob.logs.index(g)
+                notes.append(f"pitch offset of {g} not determined by the data (standard error "
+                             f"{OFFSET_SPEC.scale * se[k0 + j]:.3g} rad > {max_offset_se:g} rad): fixed at 0")
+            for n, rel in bad:
+                kept[n] = (f"poorly determined by these data (relative standard error {100 * rel:.0f} % "
+                           f"> {100 * max_rel_se:.0f} %)")
+            keep_names = [n for n in prob.names if n not in dict(bad)]
+            logs = [g for g in prob.logs if g not in bad_off]
+            p_cur, off_cur, on_cur = prob.decode(res_x)
+            rates_cur = prob.rates(res_x)
+            p_cur = p_cur.replace(**{n: getattr(sim_prior, n) for n, _ in bad})
+            if bad_off:  # back to the equation-error start for the parameters the offset distorted
+                p_cur = p_cur.replace(**{n: getattr(p1, n) for n in keep_names if n in _BODY})
+            prob = _Problem(segments, sim_prior, keep_names, logs, onset_logs, horizon=H, stride=stride,
+                            n_sub=n_sub, burn_in=int(round(burn_in / dt)), window_step=max(step, 1),
+                            weights=weights, use_speed=use_speed, block=block, fit_rates=fit_rates)
+            lo, hi = prob.bounds()
+            x0 = np.clip(prob.encode(p_cur, off_cur, on_cur, rates_cur), lo, hi)
+            if prob.n == 0:
+                res_x, J = x0, np.zeros((0, 0))
+                break
+    params, offsets, onsets = prob.decode(res_x)
+    params = params.replace(residual_imbalance=prior.residual_imbalance)
+    fitted, off_out = {}, {}
+    if prob.n and J.size:
+        J, r = _robust(prob.jac_at(res_x), prob.fun(res_x), loss, f_scale)
+        cov = _cov(prob, J, r)
+        se = np.sqrt(np.maximum(np.diag(cov), 0))
+        r0 = prob.fun(res_x)
+        cost = float(0.5 * r0 @ r0)
+    else:
+        se = np.zeros(prob.n)
+        cost = float("nan")
+    boot = None
+    if n_boot and prob.n and J.size:
+        boot = _bootstrap(prob, res_x, n_boot, seed, block, dt)
+    for i, n in enumerate(prob.names):
+        spec = PARAM_SPECS[n]
+        val = float(getattr(params, n))
+        sev = _se_value(spec, val, se[i])
+        # relative to the value (log-scale parameters) or to max(|value|, search scale) (linear ones,
+        # which may sit at 0)
+        den = abs(val) if spec.transform == "log" else max(abs(val), spec.scale)
+        fitted[n] = {"value": val, "stderr": sev, "prior": float(getattr(prior, n)),
+                     "rel_stderr": sev / max(den, 1e-300)}
+        if boot is not None:
+            fitted[n]["bootstrap_stderr"] = _se_value(spec, val, boot[i])
+    k = len(prob.names)
+    for j, g in enumerate(prob.logs):
+        off_out[g] = {"value": float(offsets[g]), "stderr": float(OFFSET_SPEC.scale * se[k + j])}
+    for g in sorted({s.log for s in segments}):
+        off_out.setdefault(g, {"value": 0.0, "stderr": None})
+    kept_out = {n: kept[n] for n in FITTABLE if n in kept}
+    return CalibrationResult(params=params, prior=prior, fitted=fitted, kept_prior=kept_out, offsets=off_out,
+                             onsets={g: float(v) for g, v in onsets.items()}, stage1=info1, cost=cost,
+                             n_windows=prob.n_windows, nfev=nfev, elapsed=time.perf_counter() - t_start,
+                             bootstrap=None if boot is None else {"replicates": n_boot}, notes=notes)
+
+
+def _robust(J: np.ndarray, r: np.ndarray, loss: str, f_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """IRLS-weighted Jacobian and residuals of a robust loss (identity for ``"linear"``)."""
+    if loss == "linear":
+        return J, r
+    z = (r / f_scale) ** 2
+    if loss == "soft_l1":
+        w = 1.0 / np.sqrt(1.0 + z)
+    elif loss == "huber":
+        w = np.where(z <= 1, 1.0, 1.0 / np.sqrt(np.maximum(z, 1e-300)))
+    elif loss == "cauchy":
+        w = 1.0 / (1.0 + z)
+    else:
+        raise ParameterError(f"loss must be one of linear, soft_l1, huber, cauchy; got {loss!r}")
+    sw = np.sqrt(w)
+    return J * sw[:, None], r * sw
+
+
+def _cov(prob: _Problem, J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Cluster-robust covariance; clusters are blocks of ``prob.block`` seconds of consecutive windows."""
+    per = max(1, int(round(prob.block / (prob.window_step * prob.segments[0].dt))))
+    return _cluster_cov(J, r, prob._wid // per, J.shape[1])
+
+
+def _bootstrap(prob: _Problem, x: np.ndarray, n_boot: int, seed: int, block: float, dt: float) -> np.ndarray:
+    """Block-bootstrap standard errors (search scale): resample window blocks, one Gauss-Newton refit each."""
+    rng = np.random.default_rng(seed)
+    J = prob.jac(x)
+    r = prob.fun(x)
+    wid = prob._wid
+    bl = wid // max(1, int(round(block / (prob.window_step * dt))))
+    ub = np.unique(bl)
+    reps = []
+    for _ in range(n_boot):
+        pick = rng.choice(ub, size=ub.size, replace=True)
+        counts = np.bincount(np.searchsorted(ub, pick), minlength=ub.size)
+        wts = counts[np.searchsorted(ub, bl)].astype(float)
+        Jw = J * np.sqrt(wts)[:, None]
+        rw = r * np.sqrt(wts)
+        dx = np.linalg.lstsq(Jw, -rw, rcond=None)[0]
+        reps.append(x + dx)
+    return np.std(np.array(reps), 0, ddof=1)
+
+
+def _guess_onset(segments: list[Segment], name: str) -> float:
+    """Switch-on time guess of a constant-voltage log: speed rise, else first pitch motion minus 0.1 s."""
+    segs = [s for s in segments if s.log == name]
+    s = segs[0]
+    if s.has_speed(0) and np.ptp(s.speed[:, 0]) > 5:
+        k = int(np.argmax(np.abs(s.speed[:, 0]) > 0.05 * np.abs(s.speed[:, 0]).max()))
+        return float(s.t[k] - 0.02)
+    moved = np.abs(s.q[:, 0] - s.q[0, 0]) > 3 * 2 * np.pi / 2880
+    k = int(np.argmax(moved)) if moved.any() else 0
+    return float(max(s.t[0], s.t[k] - 0.3))
+
+
+# --------------------------------------------------------------------------------------
+# models for prediction (batched over start times)
+# --------------------------------------------------------------------------------------
+class HardwareModel:
+    """The hardware plant with given parameters and a pitch offset, for k-step prediction."""
+
+    name = "calibrated"
+
+    def __init__(self, params: HardwareParams, offset: float = 0.0, n_sub: int = 2, name: str | None = None,
+                 onset: float | None = None):
+        self.params = params.replace(residual_imbalance=0.0)
+        self.offset = float(offset)
+        self.n_sub = n_sub
+        self.onset = onset
+        if name:
+            self.name = name
+
+    def windows(self, seg: Segment, starts: np.ndarray, H: int) -> np.ndarray:
+        """Predicted angles (W, H, 2) at ``starts + 1 .. starts + H``."""
+        om_hint = seg.speed_hint
+        if om_hint is None:
+            V = np.concatenate([seg.V_hist, seg.V]) if seg.V_hist.size else seg.V
+            om_hint = estimate_speed(self.params, V, seg.dt, self.n_sub)[seg.V_hist.shape[0]:]
+        s2 = replace(seg, speed_hint=om_hint)
+        plant = HardwarePlant([self.params] * len(starts), dt=seg.dt, n_sub=self.n_sub)
+        q0 = seg.q[starts].copy()
+        q0[:, 0] += self.offset
+        plant.set_state(np.concatenate([q0, seg.w[starts]], 1))
+        om = om_hint[starts].copy()
+        for m in range(2):
+            if s2.has_speed(m):
+                om[:, m] = seg.speed[starts, m]
+        plant.om = om
+        gam = np.zeros((len(starts), 2))
+        V = seg.V
+        if self.onset is not None:
+            V = _onset_voltage(V, np.array([self.onset]), seg)[0]
+        out = np.empty((len(starts), H, 2))
+        idx_max = seg.n - 1
+        for k in range(H):
+            plant.step(V[np.minimum(starts + k, idx_max)], gam)
+            out[:, k] = plant.q
+        out[..., 0] -= self.offset
+        return out
+
+
+class LinearModel:
+    """A linear state-space model (the paper's or Table 1's), for k-step prediction."""
+
+    def __init__(self, A, B, name: str):
+        self.A, self.B, self.name = np.asarray(A, float), np.asarray(B, float), name
+
+    def windows(self, seg: Segment, starts: np.ndarray, H: int) -> np.ndarray:
+        plant = PaperPlant(len(starts), self.A, self.B, dt=seg.dt)
+        plant.set_state(np.concatenate([seg.q[starts], seg.w[starts]], 1))
+        gam = np.zeros((len(starts), 2))
+        out = np.empty((len(starts), H, 2))
+        idx_max = seg.n - 1
+        for k in range(H):
+            plant.step(seg.V[np.minimum(starts + k, idx_max)], gam)
+            out[:, k] = plant.x[:, :2]
+        return out
+
+
+def model_by_name(name: str):
+    """``"paper"`` (published A, B) or ``"table1"`` (A, B from Table 1) as a :class:`LinearModel`."""
+    if name == "paper":
+        return LinearModel(PUBLISHED_A, PUBLISHED_B, "paper")
+    if name == "table1":
+        A, B, _ = table1_matrices()
+        return LinearModel(A, B, "table1")
+    raise ParameterError(f"model must be 'paper' or 'table1'; got {name!r}")
+
+
+# --------------------------------------------------------------------------------------
+# scoring
+# --------------------------------------------------------------------------------------
+@dataclass
+class Score:
+    """Fit figures of one model on one set of segments.
+
+    ``fits[horizon_name][signal]`` in percent (None where the signal never moved);
+    ``free_run`` is the trajectory of each segment simulated from its first sample.
+    """
+
+    model: str
+    fits: dict
+    horizons: dict
+    free_run: list = field(default_factory=list)
+    n_starts: int = 0
+    traces: dict = field(default_factory=dict)  # horizon -> list per segment of (sample index (n,), yhat (n, 2))
+
+    def to_dict(self) -> dict:
+        return {"model": self.model, "horizons_s": self.horizons, "n_starts": self.n_starts,
+                **{f"fit_{k}": v for k, v in self.fits.items()}}
+
+
+HORIZONS = {"one_step": None, "0.1s": 0.1, "0.5s": 0.5, "1s": 1.0}
+
+
+def kstep_predictions(model, seg: Segment, H: int, start_step: int) -> tuple[np.ndarray, np.ndarray]:
+    """Predictions ``(W, H, 2)`` from start times every ``start_step`` samples, and the starts."""
+    starts = np.arange(0, seg.n - H, max(1, start_step))
+    if starts.size == 0:
+        return np.zeros((0, H, 2)), starts
+    return model.windows(seg, starts, H), starts
+
+
+def _moved(y: np.ndarray, tol: float = 0.02) -> bool:
+    return bool(np.ptp(y) > tol)
+
+
+def score(model, segments: list[Segment], *, start_step: float = 0.05, horizons=None,
+          free_run: bool = True) -> Score:
+    """k-step-ahead and free-run fit of ``model`` on ``segments``.
+
+    For each horizon h (one sample, 0.1, 0.5, 1 s by default): from the measured
+    state at start times every ``start_step`` seconds, simulate with the logged
+    voltages and compare the angles at t + h; fit pooled over all start times
+    (``fit = 100 (1 - ||y - yhat|| / ||y - mean(y)||)``). Free run: each segment
+    simulated from its first sample to its end.
+    """
+    horizons = dict(HORIZONS if horizons is None else horizons)
+    dt = segments[0].dt
+    hs = {k: (1 if v is None else max(1, int(round(v / dt)))) for k, v in horizons.items()}
+    Hmax = max(hs.values())
+    ys = {k: [] for k in hs}
+    yh = {k: [] for k in hs}
+    traces = {k: [] for k in hs}
+    n_starts = 0
+    for seg in segments:
+        P, starts = kstep_predictions(model, seg, Hmax, max(1, int(round(start_step / dt))))
+        n_starts += starts.size
+        for k, h in hs.items():
+            if starts.size:
+                ys[k].append(seg.q[starts + h])
+                yh[k].append(P[:, h - 1])
+                traces[k].append((starts + h, P[:, h - 1]))
+    fits = {}
+    for k in hs:
+        if not ys[k]:
+            fits[k] = {"pitch": None, "yaw": None}
+            continue
+        Y, Yh = np.concatenate(ys[k]), np.concatenate(yh[k])
+        fits[k] = {ax: (_nan_none(fit_percent(Y[:, j], Yh[:, j])) if _moved(Y[:, j]) else None)
+                   for j, ax in enumerate(("pitch", "yaw"))}
+    runs = []
+    if free_run:
+        Y, Yh = [], []
+        for seg in segments:
+            if seg.n < 2:
+                continue
+            P = model.windows(seg, np.array([0]), seg.n - 1)[0]
+            runs.append(np.concatenate([seg.q[:1], P]))
+            Y.append(seg.q)
+            Yh.append(runs[-1])
+        Y, Yh = np.concatenate(Y), np.concatenate(Yh)
+        fits["free_run"] = {ax: (_nan_none(fit_percent(Y[:, j], Yh[:, j])) if _moved(Y[:, j]) else None)
+                            for j, ax in enumerate(("pitch", "yaw"))}
+    return Score(model=getattr(model, "name", "model"), fits=fits,
+                 horizons={k: hs[k] * dt for k in hs}, free_run=runs, n_starts=n_starts, traces=traces)
+
+
+def _nan_none(v: float):
+    return None if not np.isfinite(v) else round(float(v), 3)
+
+
+# --------------------------------------------------------------------------------------
+# open-loop characteristics
+# --------------------------------------------------------------------------------------
+def steady_pitch(params: HardwareParams, V: np.ndarray, offset: float = 0.0) -> float:
+    """Equilibrium pitch [rad, log frame] of the plant for constant voltages ``V`` (2,) (no friction)."""
+    p = params
+    om = p.steady_speed(np.asarray(V, float))
+    g = p.v_op * om * np.abs(om) / p.omega_op**2
+    tau = p.Dt * (p.Kpp * g[0] + p.Kpy * g[1])
+    s = np.clip(tau / p.Ksp, -1.0, 1.0)
+    return float(np.clip(np.arcsin(s), -p.pitch_limit, p.pitch_limit) - offset)
+
+
+def natural_frequency(params: HardwareParams, V: np.ndarray) -> float:
+    """Undamped pitch natural frequency [rad/s] linearised at the equilibrium for voltages ``V``."""
+    th = steady_pitch(params, V)
+    return float(np.sqrt(max(params.Ksp * np.cos(th), 0.0) / params.Jp))
+
+
+def measured_natural_frequency(y: np.ndarray, dt: float, fmin: float = 0.1, fmax: float = 2.0) -> dict:
+    """Dominant frequency and damping of an oscillation ``y`` (T,) by a damped-sinusoid fit.
+
+    Searches ``fmin..fmax`` Hz (default 0.1-2 Hz = 0.63-12.6 rad/s: above slow
+    drifts, below rotor and structural lines). Starts from the periodogram peak; fits
+    ``c + a e^{-s t} cos(w t + phi) + d t``. Returns ``{"omega_d", "omega_n", "zeta", "amplitude"}``
+    ([rad/s]; NaN if no oscillation stands out).
+    """
+    from scipy.optimize import curve_fit
+
+    y = np.asarray(y, float)
+    n = y.size
+    t = np.arange(n) * dt
+    x = y - y.mean()
+    nfft = 1 << int(np.ceil(np.log2(max(n, 2) * 8)))
+    X = np.abs(np.fft.rfft(x * np.hanning(n), nfft))
+    f = np.fft.rfftfreq(nfft, dt)
+    sel = (f >= fmin) & (f <= fmax)
+    if not sel.any() or X[sel].max() <= 0:
+        return {"omega_d": float("nan"), "omega_n": float("nan"), "zeta": float("nan"), "amplitude": 0.0}
+    k = np.flatnonzero(sel)[np.argmax(X[sel])]
+    w0 = 2 * np.pi * f[k]
+    amp0 = 2 * X[k] / np.hanning(n).sum()
+
+    def model(tt, c, a, s, w, ph, d):
+        return c + a * np.exp(-s * tt) * np.cos(w * tt + ph) + d * tt
+
+    best = None
+    for ph0 in (0.0, np.pi / 2, np.pi, 3 * np.pi / 2):
+        try:
+            popt, _ = curve_fit(model, t, y, p0=[y.mean(), amp0, 0.05, w0, ph0, 0.0], maxfev=4000)
+        except (RuntimeError, ValueError):
+            continue
+        err = np.sum((model(t, *popt) - y) ** 2)
+        if best is None or err < best[0]:
+            best = (err, popt)
+    if best is None:
+        return {"omega_d": float(w0), "omega_n": float(w0), "zeta": float("nan"), "amplitude": float(amp0)}
+    _, (c, a, s, w, ph, d) = best
+    w = abs(w)
+    wn = float(np.hypot(w, s))
+    return {"omega_d": float(w), "omega_n": wn, "zeta": float(s / wn) if wn > 0 else float("nan"),
+            "amplitude": float(abs(a))}

@@ -1,0 +1,102 @@
+"""``aero2 calibrate`` through ``pipeline.cli.main``: files, JSON, report, validation, errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from aero2sim.params import HardwareParams
+from pipeline.cli import main
+from pipeline.commands.simulate import load_params
+from pipeline.logs import write_run
+from pipeline.run import Run, RunMeta
+from test_identification import TRUE, pd_log
+
+
+def _write_pd_log(path, seed, duration=14.0, flip_pitch=False):
+    true = HardwareParams().replace(**TRUE)
+    t, Y, U, _ = pd_log(true, duration=duration, seed=seed)
+    df = pd.DataFrame({"pitch": -Y[:, 0] if flip_pitch else Y[:, 0], "yaw": Y[:, 1],
+                       "pitch_rate": Y[:, 2], "yaw_rate": Y[:, 3], "voltage0": U[:, 0], "voltage1": U[:, 1]},
+                      index=pd.Index(t, name="time"))
+    write_run(Run(df, RunMeta(sample_rate=500.0, source="simulation")), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def calibrated(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cal")
+    log = _write_pd_log(d / "rig-a.csv", seed=1, flip_pitch=True)
+    other = _write_pd_log(d / "rig-b.csv", seed=2, duration=8.0, flip_pitch=True)
+    out, rep = d / "rig.yaml", d / "report.html"
+    return d, log, other, out, rep
+
+
+def test_calibrate_writes_loadable_yaml_json_and_report(calibrated, capsys):
+    d, log, other, out, rep = calibrated
+    code = main(["calibrate", str(log), "--out", str(out), "--report", str(rep), "--json"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    for k in ("fit_1s", "fit_free_run", "fit_one_step", "fit_0.1s", "fit_0.5s"):
+        assert set(summary[k]) == {"pitch", "yaw"}
+    assert summary["fit_1s"]["pitch"] > summary["held_out"]["paper"]["fit_1s"]["pitch"]
+    p = load_params(out)  # what `aero2 simulate --params` does
+    assert isinstance(p, HardwareParams)
+    doc = yaml.safe_load(out.read_text())
+    meta = doc["calibration"]
+    assert meta["source_logs"][0]["signs"] == [-1, 1]  # the flipped pitch was detected
+    assert "km" in meta["kept_prior"] and "rotor-speed" in meta["kept_prior"]["km"]
+    assert set(meta["fit_held_out"]) == {"paper", "table1", "prior", "calibrated"}
+    assert all("stderr" in v for v in meta["fitted"].values())
+    html = rep.read_text()
+    assert "data:image/png;base64," in html and "<script" not in html and "http" not in html.split("<body>")[1]
+    assert "paper" in html and "Table 1" in html and "calibrated" in html
+
+
+def test_validate_prints_fits_for_another_log(calibrated, capsys):
+    d, log, other, out, rep = calibrated
+    if not out.exists():
+        assert main(["calibrate", str(log), "--out", str(out)]) == 0
+        capsys.readouterr()
+    assert main(["calibrate", "--validate", str(other), "--params", str(out), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["scored"] == "whole log"
+    assert res["fit_1s"]["pitch"] is not None and res["fit_free_run"]["yaw"] is not None
+    assert res["fit_1s"]["pitch"] > res["models"]["paper"]["fit_1s"]["pitch"]
+    # a calibration log is only scored on its held-out part
+    assert main(["calibrate", "--validate", str(log), "--params", str(out), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["scored"].startswith("held-out part only")
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["calibrate", "LOG"], "--out FILE is required"),
+    (["calibrate", "LOG", "--out", "x.txt"], "must end in .yaml"),
+    (["calibrate", "LOG", "--out", "x.yaml", "--holdout", "1.5"], "--holdout must be in"),
+    (["calibrate", "--validate", "LOG"], "needs --params"),
+    (["calibrate", "LOG", "--out", "x.yaml", "--free", "Jp"], "unknown parameter"),
+    (["calibrate", "LOG", "--out", "x.yaml", "--signs", "2,1"], "--signs must be"),
+    (["calibrate", "nope.csv", "--out", "x.yaml"], "no such file"),
+    (["calibrate"], "at least one LOG"),
+])
+def test_bad_input_exits_2_with_one_line(calibrated, tmp_path, capsys, argv, msg):
+    log = str(calibrated[1])
+    argv = [log if a == "LOG" else (str(tmp_path / a) if a.endswith((".yaml", ".txt")) else a) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert msg in err and len(err.splitlines()) == 1
+
+
+def test_too_short_log_is_a_clear_error(tmp_path, capsys):
+    t = np.arange(0, 1.0, 0.002)
+    df = pd.DataFrame({"pitch": 0.1 * np.sin(t), "yaw": 0 * t, "pitch_rate": 0 * t, "yaw_rate": 0 * t,
+                       "voltage0": 5 + 0 * t, "voltage1": 0 * t}, index=pd.Index(t, name="time"))
+    p = tmp_path / "short.csv"
+    write_run(Run(df, RunMeta(sample_rate=500.0)), p)
+    assert main(["calibrate", str(p), "--out", str(tmp_path / "r.yaml")]) == 2
+    assert "shorter than" in capsys.readouterr().err
+    assert not (tmp_path / "r.yaml").exists()

@@ -1,0 +1,206 @@
+"""Identification of the hardware plant (aero2sim.identification).
+
+The closed-loop case of issue 5: a PD-controlled rig with saturating +-24 V steps,
+logged with state and voltages only, simulated here with HardwarePlant and known
+(perturbed) parameters; calibrated on the first half, predicted on the second.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aero2sim import identification as ident
+from aero2sim.errors import ParameterError
+from aero2sim.params import HardwareParams
+from aero2sim.plant import HardwarePlant
+from aero2sim.sensors import EncoderTach
+
+#: the "real" rig of the synthetic tests: every fittable body/motor constant moved off the prior
+TRUE = dict(Kpp=0.0042, Kyy=0.0050, Kyp=-0.0026, Kpy=0.0011, Ksp=0.0095, Dp=0.0035, Dy=0.0028,
+            coulomb_pitch=3e-4, coulomb_yaw=2e-4, Jr=2.2e-5, motor_drag=2.0e-7)
+LEVELS_P = (0.0, 0.3, -0.2, 0.35, -0.3, 0.1, 0.25, -0.35)
+LEVELS_Y = (0.0, 0.9, -0.6, 1.0, -0.9, 0.4)
+
+
+def pd_log(params: HardwareParams, duration: float = 40.0, seed: int = 0, dt: float = 0.002):
+    """PD step log of a simulated rig: (t, measured [pitch, yaw, rates], voltages, true states).
+
+    Pitch steps every 4 s, yaw steps every 5.5 s; V0 = 60 e_p - 25 w_p + 4,
+    V1 = 40 e_y - 30 w_y + 0.6 V0 (yaw feed-forward of the main rotor's reaction),
+    both saturated at +-24 V; encoders quantised, rates by the software tachometer.
+    """
+    rng = np.random.default_rng(seed)
+    T = int(round(duration / dt))
+    t = np.arange(T) * dt
+    pr = np.array([LEVELS_P[int(x // 4.0) % len(LEVELS_P)] for x in t])
+    yr = np.array([LEVELS_Y[int(x // 5.5) % len(LEVELS_Y)] for x in t])
+    plant = HardwarePlant([params], dt=dt, n_sub=2)
+    res = np.array([2 * np.pi / params.pitch_counts, 2 * np.pi / params.yaw_counts])
+    sens = EncoderTach(1, res, rng.uniform(0, 1, (1, 2)) * res, fc=50.0, dt=dt)
+    Y, U, X = np.empty((T, 4)), np.empty((T, 2)), np.empty((T, 4))
+    g = np.zeros((1, 2))
+    for k in range(T):
+        X[k] = plant.states[0]
+        y = sens.measure(plant.q, plant.w)[0]
+        Y[k] = y
+        v0 = 60 * (pr[k] - y[0]) - 25 * y[2] + 4.0
+        v1 = 40 * (yr[k] - y[1]) - 30 * y[3] + 0.6 * v0
+        U[k] = np.clip([v0, v1], -24.0, 24.0)
+        plant.step(U[k][None], g)
+    return t, Y, U, X
+
+
+def _segment(Y, U, dt=0.002, name="pd"):
+    q = Y[:, :2]
+    w = np.stack([ident.causal_rates(q[:, j], dt, ident.select_rate_window(q[:, j], dt)) for j in range(2)], 1)
+    return ident.Segment(q, w, U, dt, log=name)
+
+
+@pytest.fixture(scope="module")
+def pd_case():
+    true = HardwareParams().replace(**TRUE)
+    t, Y, U, X = pd_log(true)
+    seg = _segment(Y, U)
+    n = seg.n
+    train, test = seg.slice(0, n // 2), seg.slice(n // 2, n)
+    res = ident.calibrate([train], HardwareParams(), free=list(TRUE) + ["km", "Rm"], fit_offsets=False)
+    return true, U, train, test, res
+
+
+# ---- metrics and helpers ---------------------------------------------------------------
+def test_fit_percent():
+    y = np.sin(np.linspace(0, 10, 200))
+    assert ident.fit_percent(y, y) == pytest.approx(100.0)
+    assert ident.fit_percent(y, np.full_like(y, y.mean())) == pytest.approx(0.0)
+    assert ident.fit_percent(y, y + 2 * (y - y.mean())) == pytest.approx(-100.0)
+    assert np.isnan(ident.fit_percent(np.ones(10), np.zeros(10)))
+
+
+def test_causal_rates_use_no_future_samples_and_are_exact_for_a_parabola():
+    dt = 0.002
+    t = np.arange(1000) * dt
+    q = 0.3 * t**2 - t
+    r = ident.causal_rates(q, dt, 0.1)
+    k0 = 100  # past the start-up padding
+    np.testing.assert_allclose(r[k0:], (0.6 * t - 1.0)[k0:], atol=1e-9)
+    q2 = q.copy()
+    q2[600:] += 5.0  # change the future
+    np.testing.assert_array_equal(ident.causal_rates(q2, dt, 0.1)[:600], r[:600])
+
+
+def test_select_rate_window_prefers_long_windows_for_quantised_slow_motion():
+    dt = 0.002
+    t = np.arange(20000) * dt
+    q = np.floor((0.05 * np.sin(1.1 * t)) / (2 * np.pi / 2880)) * (2 * np.pi / 2880)
+    assert ident.select_rate_window(q, dt) >= 0.3
+    fast = 0.3 * np.sin(12 * t)
+    assert ident.select_rate_window(fast, dt) <= 0.08
+
+
+def test_motor_speed_estimate_matches_the_plant():
+    """The motor-only integration (window burn-in) must follow HardwarePlant.step exactly."""
+    p = HardwareParams().replace(Jr=3e-5)
+    dt = 0.002
+    V = np.zeros((600, 2))
+    V[50:, 0] = 24.0
+    V[300:, 1] = -6.0
+    plant = HardwarePlant([p], dt=dt, n_sub=2)
+    om = np.empty_like(V)
+    for k in range(V.shape[0]):
+        om[k] = plant.om[0]
+        plant.step(V[k][None], np.zeros((1, 2)))
+    est = ident.estimate_speed(p, V, dt, n_sub=2, om0=np.zeros(2))
+    np.testing.assert_allclose(est, om, rtol=1e-10, atol=1e-9)
+
+
+def test_window_simulation_equals_single_runs():
+    """Batched windows (candidates x start times) give what one plant run per window gives."""
+    p = HardwareParams().replace(**TRUE)
+    t, Y, U, X = pd_log(p, duration=3.0)
+    seg = ident.Segment(X[:, :2], X[:, 2:], U, 0.002, speed=None)
+    starts = np.array([100, 700])
+    cands = [p, p.replace(Kpp=0.005)]
+    Q, _, _ = ident._window_sim(cands, np.zeros(2), seg, starts, 200, 10, 2, burn_in=701)
+    for c, pc in enumerate(cands):
+        for w, s in enumerate(starts):
+            pl = HardwarePlant([pc], dt=0.002, n_sub=2)
+            pl.set_state(X[s][None])
+            pl.om = ident.estimate_speed(pc, U, 0.002, 2)[s][None].copy()  # both start at the steady speed of V[0]
+            out = []
+            for k in range(200):
+                pl.step(U[s + k][None], np.zeros((1, 2)))
+                if (k + 1) % 10 == 0:
+                    out.append(pl.q[0].copy())
+            np.testing.assert_allclose(Q[c, w], np.array(out), atol=1e-9)
+
+
+# ---- the closed-loop PD case ----------------------------------------------------------------
+def test_pd_case_recovers_parameters_within_standard_errors(pd_case):
+    true, U, train, test, res = pd_case
+    assert np.abs(U).max() == pytest.approx(24.0)  # the steps saturate
+    assert set(res.fitted) == set(TRUE)
+    for name, v in res.fitted.items():
+        z = (v["value"] - TRUE[name]) / v["stderr"]
+        assert abs(z) < 3.0, f"{name}: fitted {v['value']:.4g} +- {v['stderr']:.2g}, true {TRUE[name]:.4g}"
+        assert v["rel_stderr"] < 0.5
+
+
+def test_pd_case_keeps_unobservable_motor_constants_with_reason(pd_case):
+    *_, res = pd_case
+    assert "rotor-speed" in res.kept_prior["km"]
+    assert "current" in res.kept_prior["Rm"]
+    assert res.params.km == HardwareParams().km and res.params.Rm == HardwareParams().Rm
+
+
+def test_pd_case_predicts_the_held_out_half(pd_case):
+    true, U, train, test, res = pd_case
+    cal = ident.score(ident.HardwareModel(res.params), [test], start_step=0.1)
+    paper = ident.score(ident.model_by_name("paper"), [test], start_step=0.1)
+    for ax in ("pitch", "yaw"):
+        assert cal.fits["1s"][ax] >= 90.0
+        assert cal.fits["1s"][ax] > paper.fits["1s"][ax] + 10.0
+        assert cal.fits["one_step"][ax] > 99.0
+    assert cal.fits["free_run"]["pitch"] > 80.0
+
+
+# ---- identifiability and errors -------------------------------------------------------------
+def test_unexcited_yaw_keeps_prior_and_says_why():
+    p = HardwareParams().replace(Ksp=0.01)
+    dt = 0.002
+    T = 4000
+    V = np.zeros((T, 2))
+    V[:, 0] = np.where((np.arange(T) // 700) % 2 == 0, 6.0, 9.0)
+    plant = HardwarePlant([p], dt=dt, n_sub=2)
+    plant.om = p.steady_speed(V[0])[None].copy()
+    X = np.empty((T, 4))
+    for k in range(T):
+        X[k] = plant.states[0]
+        plant.step(V[k][None], np.zeros((1, 2)))
+    X[:, 1] = 0.0  # yaw locked
+    X[:, 3] = 0.0
+    seg = ident.Segment(X[:, :2], X[:, 2:], V, dt)
+    res = ident.calibrate([seg], HardwareParams(), free=["Ksp", "Dp", "Kpp", "Dy", "Kyy", "Kyp"], fit_offsets=False,
+                          fit_rates=False)
+    for n in ("Dy", "Kyy", "Kyp"):
+        assert "yaw never moved" in res.kept_prior[n]
+        assert getattr(res.params, n) == getattr(HardwareParams(), n)
+    assert "motor 1" in res.kept_prior["Kyy"]
+    assert abs(res.params.Ksp - 0.01) < 3 * res.fitted["Ksp"]["stderr"] + 1e-4
+
+
+def test_input_errors():
+    q = np.zeros((100, 2))
+    with pytest.raises(ParameterError, match="shape"):
+        ident.Segment(q, q[:50], q, 0.002)
+    with pytest.raises(ParameterError, match="NaN"):
+        ident.Segment(np.full((100, 2), np.nan), q, q, 0.002)
+    with pytest.raises(ParameterError, match="at least one Segment"):
+        ident.calibrate([])
+    seg = ident.Segment(q, q, q, 0.002)
+    with pytest.raises(ParameterError, match="cannot fit"):
+        ident.calibrate([seg], free=["Jp"])
+    with pytest.raises(ParameterError, match="shorter than one"):
+        ident.calibrate([seg])
+    with pytest.raises(ParameterError, match="paper"):
+        ident.model_by_name("nope")
