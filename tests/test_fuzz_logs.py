@@ -176,9 +176,8 @@ def test_fuzz_csv(name, ops):
 
 
 def test_native_reader_refuses_a_huge_record_length(tmp_path):
-    """A chunk whose length field claims ~1 TB: no MemoryError. The summary's chunk index still
-    locates the chunk, so the indexed read recovers every sample; cut the index off too and the
-    sequential read must refuse the record (PipelineError)."""
+    """A chunk whose length field claims ~1 TB: a PipelineError, not a MemoryError, with or without
+    the summary section (read_run -> read_mcap reads sequentially and limits records to the file size)."""
     raw = bytearray(seeds()["native-mcap"][0])
     i = 8  # walk the records (opcode u8, length u64) after the magic to the first chunk (opcode 0x06)
     while raw[i] != 0x06:
@@ -186,14 +185,9 @@ def test_native_reader_refuses_a_huge_record_length(tmp_path):
     raw[i + 1: i + 9] = struct.pack("<Q", 1 << 40)
     p = tmp_path / "huge.mcap"
     p.write_bytes(bytes(raw))
-    run = read_run(p)
-    assert len(run.data) == len(read_run_bytes(tmp_path, seeds()["native-mcap"][0]).data)
-    p.write_bytes(bytes(raw[: len(raw) // 2]))  # no summary: the sequential reader meets the length
+    with pytest.raises(PipelineError):
+        read_run(p)
+    p.write_bytes(bytes(raw[: len(raw) // 2]))  # no summary either
     with pytest.raises(PipelineError):
         read_run(p)
 
-
-def read_run_bytes(tmp_path, data: bytes):
-    p = tmp_path / "original.mcap"
-    p.write_bytes(data)
-    return read_run(p)

@@ -515,3 +515,24 @@ def test_any_float64_round_trips_in_every_format(values, times):
         np.testing.assert_array_equal(bits(back.t), bits(t))
         np.testing.assert_array_equal(np.isnan(got), nan)
         np.testing.assert_array_equal(bits(np.where(nan, 0.0, got)), bits(np.where(nan, 0.0, values)))
+
+
+def test_reading_a_long_log_needs_bounded_memory(tmp_path):
+    """Memory grows with the samples, not with the messages: decoding is batched (tracemalloc peak)."""
+    import tracemalloc
+
+    from pipeline.logs import read_run, write_run
+
+    n = 60_000  # 2 minutes at 500 Hz, 3 topics: 180 000 messages
+    t = np.arange(n) / 500.0
+    cols = {c: np.sin(t * (i + 1)) for i, c in enumerate(STATE_SIGNALS + ("pitch_ref", "yaw_ref") + COMMAND_SIGNALS)}
+    run = Run(pd.DataFrame(cols, index=pd.Index(t, name="time")), RunMeta(sample_rate=500.0))
+    p = tmp_path / "long.mcap"
+    write_run(run, p)
+    tracemalloc.start()
+    back = read_run(p)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert len(back.data) == n
+    values = n * 8 * 8  # the float64 values of the Run
+    assert peak < 12 * values  # holding every message's bytes and dicts at once needs ~4x more

@@ -19,11 +19,13 @@ Layout (``docs/log-format.md`` has the full description):
   record ``aero2.run`` (:meth:`Run.metadata_record`) is written *before* the
   first chunk so that a truncated file still carries it.
 
-Reading uses :func:`mcap.reader.make_reader` with a topic filter and decodes each
-topic's messages with one :func:`json.loads` over ``b"[" + b",".join(datas) + b"]"``.
-A file without a summary (unindexed, or cut short) is read sequentially; a cut-short
-file gives the readable prefix with a warning when state and command samples
-survive, else :class:`~pipeline.errors.LogFormatError`.
+Reading streams the file with mcap's sequential ``StreamReader`` (one chunk in memory
+at a time; records longer than the file are refused), keeps the messages of the
+topics asked for and decodes them in batches of 16 384 with one :func:`json.loads`
+over ``b"[" + b",".join(datas) + b"]"`` each, so memory grows with the samples read,
+not with the messages (a 10-minute log: ~330 MB peak RSS, 110 MB of it imports). A
+cut-short or damaged file gives the readable prefix with a warning when state and
+command samples survive, else :class:`~pipeline.errors.LogFormatError`.
 """
 
 from __future__ import annotations
@@ -34,15 +36,14 @@ import json
 import logging
 import os
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from operator import itemgetter
 from pathlib import Path
-from typing import IO, Iterable
+from typing import IO, Callable, Iterable
 
 import numpy as np
 import pandas as pd
 from mcap.exceptions import EndOfFile, McapError
-from mcap.reader import SeekingReader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
@@ -185,9 +186,9 @@ class NotNativeMcapError(LogFormatError):
 # --------------------------------------------------------------------------- writing
 def _schema(spec: TopicSpec, fields: list[tuple[str, str]]) -> bytes:
     props = {_T_FIELD: {"type": "number", "description": "sample time [s] (exact float64; log_time = round(t*1e9) ns)"}}
-    for field, col in fields:
+    for key, col in fields:
         unit, what = SIGNAL_UNITS[col]
-        props[field] = {"type": "number", "description": f"{what} [{unit}]"}
+        props[key] = {"type": "number", "description": f"{what} [{unit}]"}
     doc = {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": spec.schema_name,
@@ -312,13 +313,82 @@ def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20,
 # --------------------------------------------------------------------------- reading
 @dataclass
 class _Topic:
-    """Raw messages of one topic as collected from the file."""
+    """Messages of one topic, decoded in batches as they are read (bounded memory)."""
 
     spec: TopicSpec
     schema: bytes | None
     encoding: str
-    datas: list
-    times: list
+    datas: list = field(default_factory=list)  # undecoded message bytes of the current batch
+    times: list = field(default_factory=list)  # their log_time [ns]
+    parts: list = field(default_factory=list)  # decoded batches: (log_time int64 (n,), values (n, k))
+    keys: list | None = None  # JSON keys read, in order ("t" first when present)
+    notes: list = field(default_factory=list)  # warnings met while decoding
+    error: str | None = None  # first decoding error; the topic is unusable
+    count: int = 0  # messages decoded so far
+
+    @property
+    def n(self) -> int:
+        return self.count + len(self.datas)
+
+    def add(self, data: bytes, log_time: int) -> None:
+        self.datas.append(data)
+        self.times.append(log_time)
+        if len(self.datas) >= _BATCH:
+            self.flush()
+
+    def flush(self) -> None:
+        """Decode the buffered messages into one array batch."""
+        if not self.datas:
+            return
+        datas, times = self.datas, self.times
+        self.datas, self.times = [], []
+        if self.error is not None:
+            return
+        try:
+            self._decode_batch(datas, times)
+        except _BadMessage as e:
+            self.error = str(e)
+
+    def _decode_batch(self, datas: list, times: list) -> None:
+        topic = self.spec.topic
+        if self.encoding != "json":
+            raise _BadMessage(f"{topic} uses message encoding {self.encoding!r}; native aero2 logs use JSON")
+        try:
+            objs = json.loads(b"[" + b",".join(datas) + b"]")
+        except ValueError as e:
+            raise _BadMessage(f"a message on {topic} is not valid JSON ({e})") from None
+        if self.keys is None:
+            fields = _fields_of(self, objs)
+            known = dict(self.spec.fields)
+            unknown = [k for k in fields if k not in known and k != _T_FIELD]
+            if unknown:
+                self.notes.append(f"{topic}: ignored unknown field(s) {', '.join(unknown)}")
+            self.keys = ([_T_FIELD] if _T_FIELD in fields else []) + [k for k, _ in self.spec.fields if k in fields]
+        getkeys = self.keys
+        try:
+            if len(getkeys) == 1:
+                rows = [(d[getkeys[0]],) for d in objs]
+            else:
+                rows = list(map(itemgetter(*getkeys), objs))
+        except (KeyError, TypeError):  # left-out fields are NaN
+            try:
+                rows = [[d.get(k) for k in getkeys] for d in objs]
+            except AttributeError:
+                raise _BadMessage(f"a message on {topic} is not a JSON object") from None
+        try:
+            arr = np.array(rows, dtype=np.float64).reshape(len(objs), len(getkeys))
+        except (TypeError, ValueError):
+            raise _BadMessage(f"{topic} holds a non-numeric value") from None
+        self.parts.append((np.array(times, dtype=np.int64), arr))
+        self.count += len(objs)
+
+
+class _BadMessage(Exception):
+    """A message that cannot be decoded (raised as LogFormatError once reading is done)."""
+
+
+#: messages decoded per batch: bounds the undecoded bytes held at once
+_BATCH = 16384
 
 
 @dataclass
@@ -355,59 +425,26 @@ def _size_limit(f: IO[bytes]) -> int | None:
     return max(size, 1)
 
 
-def _collect_indexed(f: IO[bytes], wanted: list[TopicSpec], name: str) -> _Raw | None:
-    """Read through the summary; None when the file has no usable index."""
-    reader = SeekingReader(f, record_size_limit=_size_limit(f))
-    summary = reader.get_summary()
-    if summary is None or not summary.chunk_indexes:
-        return None
-    all_topics = {c.topic for c in summary.channels.values()}
-    if not any(t.startswith("/aero2/") for t in all_topics):
-        raise NotNativeMcapError(name, all_topics)
-    want = {s.topic for s in wanted}
-    raw = _Raw({}, all_topics, None, None)
-    sinks = {}
-    for cid, ch in summary.channels.items():
-        if ch.topic in want:
-            tp = raw.topics.get(ch.topic)
-            if tp is None:
-                schema = summary.schemas.get(ch.schema_id)
-                tp = raw.topics[ch.topic] = _Topic(_BY_TOPIC[ch.topic], schema.data if schema else None,
-                                                   ch.message_encoding, [], [])
-            sinks[cid] = (tp.datas.append, tp.times.append)
-    if sinks:
-        for _, _, msg in reader.iter_messages(topics=list(raw.topics), log_time_order=False):
-            put_data, put_time = sinks[msg.channel_id]
-            put_data(msg.data)
-            put_time(msg.log_time)
-    for rec in reader.iter_metadata():
-        if rec.name == METADATA_NAME:
-            raw.record = dict(rec.metadata)
-            break
-    return raw
-
-
 def _collect_stream(f: IO[bytes], wanted: list[TopicSpec]) -> _Raw:
     """Read sequentially (no index needed); stop at the first damage and say why."""
     want = {s.topic for s in wanted}
     raw = _Raw({}, set(), None, None)
     schemas: dict[int, bytes] = {}
-    sinks: dict[int, tuple] = {}
+    sinks: dict[int, Callable] = {}
     try:
         for rec in StreamReader(f, skip_magic=True, record_size_limit=_size_limit(f)).records:
             if isinstance(rec, Message):
                 sink = sinks.get(rec.channel_id)
                 if sink is not None:
-                    sink[0](rec.data)
-                    sink[1](rec.log_time)
+                    sink(rec.data, rec.log_time)
             elif isinstance(rec, Channel):
                 raw.all_topics.add(rec.topic)
                 if rec.topic in want and rec.id not in sinks:
                     tp = raw.topics.get(rec.topic)
                     if tp is None:
                         tp = raw.topics[rec.topic] = _Topic(_BY_TOPIC[rec.topic], schemas.get(rec.schema_id),
-                                                            rec.message_encoding, [], [])
-                    sinks[rec.id] = (tp.datas.append, tp.times.append)
+                                                            rec.message_encoding)
+                    sinks[rec.id] = tp.add
             elif isinstance(rec, Schema):
                 schemas[rec.id] = rec.data
             elif isinstance(rec, Metadata) and rec.name == METADATA_NAME and raw.record is None:
@@ -424,26 +461,18 @@ def _why(e: BaseException) -> str:
 
 
 def _collect(f: IO[bytes], wanted: list[TopicSpec], name: str) -> _Raw:
+    """Check the magic, then read the file sequentially.
+
+    A sequential read is used even when the file has an index: the native writer puts
+    every topic in the same chunks, so the index saves no decompression, and mcap's
+    indexed iteration in file order queues every message of the file before yielding
+    the first (a 10-minute log then needs ~1 GB); the stream reader holds one chunk.
+    """
     head = f.read(len(MCAP_MAGIC))
     if not head:
         raise LogFormatError(f"{name} is empty")
     if head != MCAP_MAGIC:
         raise LogFormatError(f"{name} is not an MCAP file (it starts with {head!r})")
-    if f.seekable():
-        f.seek(-len(MCAP_MAGIC), io.SEEK_END)
-        complete = f.read(len(MCAP_MAGIC)) == MCAP_MAGIC and f.tell() > 2 * len(MCAP_MAGIC)
-        if complete:
-            f.seek(0)
-            try:
-                raw = _collect_indexed(f, wanted, name)
-            except NotNativeMcapError:
-                raise
-            except _DAMAGE as e:  # damaged index or chunk: salvage what a linear read gives
-                log.debug("indexed read of %s failed (%s); reading sequentially", name, e)
-                raw = None
-            if raw is not None:
-                return raw
-        f.seek(len(MCAP_MAGIC))
     return _collect_stream(f, wanted)
 
 
@@ -465,37 +494,17 @@ def _fields_of(tp: _Topic, objs: list) -> list[str]:
 
 def _decode(tp: _Topic, name: str, warnings: list[str]):
     """Return (log_time int64 (n,), t float (n,), values float (n, k), columns)."""
+    tp.flush()
+    if tp.error is not None:
+        raise LogFormatError(f"{name}: {tp.error}")
+    warnings.extend(tp.notes)
     topic = tp.spec.topic
-    if tp.encoding != "json":
-        raise LogFormatError(f"{name}: {topic} uses message encoding {tp.encoding!r}; "
-                             "native aero2 logs use JSON")
-    try:
-        objs = json.loads(b"[" + b",".join(tp.datas) + b"]")
-    except ValueError as e:
-        raise LogFormatError(f"{name}: a message on {topic} is not valid JSON ({e})") from None
-    fields = _fields_of(tp, objs)
     known = dict(tp.spec.fields)
-    unknown = [k for k in fields if k not in known and k != _T_FIELD]
-    if unknown:
-        warnings.append(f"{topic}: ignored unknown field(s) {', '.join(unknown)}")
-    keys = [k for k, _ in tp.spec.fields if k in fields]
-    has_t = _T_FIELD in fields
-    getkeys = ([_T_FIELD] if has_t else []) + keys
-    try:
-        if len(getkeys) == 1:
-            rows = [(d[getkeys[0]],) for d in objs]
-        else:
-            rows = list(map(itemgetter(*getkeys), objs))
-    except (KeyError, TypeError):  # left-out fields are NaN
-        try:
-            rows = [[d.get(k) for k in getkeys] for d in objs]
-        except AttributeError:
-            raise LogFormatError(f"{name}: a message on {topic} is not a JSON object") from None
-    try:
-        arr = np.array(rows, dtype=np.float64).reshape(len(objs), len(getkeys))
-    except (TypeError, ValueError):
-        raise LogFormatError(f"{name}: {topic} holds a non-numeric value") from None
-    lt = np.array(tp.times, dtype=np.int64)
+    has_t = bool(tp.keys) and tp.keys[0] == _T_FIELD
+    keys = tp.keys[1:] if has_t else list(tp.keys or [])
+    lt = np.concatenate([p[0] for p in tp.parts])
+    arr = np.concatenate([p[1] for p in tp.parts])
+    tp.parts = []
     if has_t:
         t, vals = arr[:, 0].copy(), arr[:, 1:]
         miss = np.isnan(t)
@@ -596,7 +605,7 @@ def _build(raw: _Raw, wanted: list[TopicSpec], explicit: bool, name: str) -> Run
     warnings: list[str] = []
     if raw.all_topics and not any(t.startswith("/aero2/") for t in raw.all_topics):
         raise NotNativeMcapError(name, raw.all_topics)
-    have = {t for t, tp in raw.topics.items() if tp.datas}
+    have = {t for t, tp in raw.topics.items() if tp.n}
     hard = [s.topic for s in wanted if s.required and s.topic not in have]
     if hard and raw.damage:
         raise LogFormatError(f"{name} is truncated or damaged ({raw.damage}); "
