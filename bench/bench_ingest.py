@@ -43,17 +43,11 @@ from mcap.writer import CompressionType, Writer
 from pipeline.logs import read_mcap, read_run, write_mcap
 from pipeline.logs.foreign_mcap import read_foreign_mcap
 from pipeline.run import Run, RunMeta
+from _timing import best_of
 
 FS = 500.0
 
 
-def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def open_loop_11(n: int) -> np.ndarray:
@@ -72,7 +66,7 @@ def bench_mat(tmp: Path, n: int, repeat: int) -> None:
         p = tmp / f"ol11_{compress}.mat"
         sio.savemat(p, {"data": X}, do_compression=compress)
         read_run(p)
-        dt = best(lambda: read_run(p), repeat)
+        dt = best_of(lambda: read_run(p), repeat)
         values = n * 10
         print(f"MAT {'compressed  ' if compress else 'uncompressed'} {n:>7} rows x 10 signals: {dt * 1e3:7.1f} ms  "
               f"{n / dt / 1e6:6.2f} M rows/s  {values / dt / 1e6:6.2f} M values/s  (target >= 1 M values/s: "
@@ -89,7 +83,7 @@ def bench_parquet(tmp: Path, n: int, repeat: int) -> None:
     foreign.to_parquet(p)
     mapping = "stamp_ms[ms]=time,theta_deg=pitch[deg],psi=yaw,u0=voltage0,u1=voltage1,w0=speed0,i0=current0"
     read_run(p, mapping=mapping)
-    dt = best(lambda: read_run(p, mapping=mapping), repeat)
+    dt = best_of(lambda: read_run(p, mapping=mapping), repeat)
     values = n * 6
     print(f"Parquet foreign + mapping {n:>7} rows x 6 signals: {dt * 1e3:7.1f} ms  {n / dt / 1e6:6.2f} M rows/s  "
           f"{values / dt / 1e6:6.2f} M values/s  ({'ok' if values / dt >= 1e6 else 'MISSED'})")
@@ -141,16 +135,16 @@ def native_run(seconds: float) -> Run:
 def bench_mcap(tmp: Path, seconds: float, repeat: int) -> None:
     p = tmp / "foreign.mcap"
     n = write_foreign(p, seconds)
-    floor = best(lambda: bare(p), repeat)
-    floor_unordered = best(lambda: bare(p, False), repeat)
-    ours = best(lambda: read_foreign_mcap(p, FOREIGN_MAP), repeat)
+    floor = best_of(lambda: bare(p), repeat)
+    floor_unordered = best_of(lambda: bare(p, False), repeat)
+    ours = best_of(lambda: read_foreign_mcap(p, FOREIGN_MAP), repeat)
     print(f"foreign MCAP {seconds:g} s x {FS:g} Hz x 5 topics ({n * 5} JSON messages, with mapping): "
           f"{ours:.2f} s; bare iteration {floor:.2f} s (file order: {floor_unordered:.2f} s) -> "
           f"ratio {ours / floor:.2f} ({ours / floor_unordered:.2f} vs file-order iteration)")
     q = tmp / "native.mcap"
     write_mcap(native_run(seconds), q)
-    floor_n = best(lambda: bare(q), repeat)
-    native = best(lambda: read_mcap(q), repeat)
+    floor_n = best_of(lambda: bare(q), repeat)
+    native = best_of(lambda: read_mcap(q), repeat)
     print(f"native MCAP  {seconds:g} s x {FS:g} Hz x 5 topics ({n * 5} messages): {native:.2f} s; bare iteration "
           f"{floor_n:.2f} s -> ratio {native / floor_n:.2f} (target <= 1.4: "
           f"{'ok' if native / floor_n <= 1.4 else 'MISSED'})")

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
-import time
 
 import numpy as np
 import pandas as pd
@@ -27,6 +26,8 @@ from mcap.reader import make_reader
 from pipeline.logs import read_mcap, write_mcap
 from pipeline.run import (COMMAND_SIGNALS, IMU_SIGNALS, MOTOR_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS,
                           FaultLabels, Run, RunMeta)
+
+from _timing import best_of
 
 
 def make_run(seconds: float, rate: float, seed: int = 0) -> Run:
@@ -57,13 +58,6 @@ def make_run(seconds: float, rate: float, seed: int = 0) -> Run:
                FaultLabels(blades=(1, 0), gamma=(0.1, 0.0), onset=30.0))
 
 
-def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def bare(path: str, log_time_order: bool = True) -> None:
@@ -83,11 +77,11 @@ def main(argv=None) -> None:
     n = len(run.data)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "bench.mcap")
-        t_write = best(lambda: write_mcap(run, path), args.repeat)
-        t_read = best(lambda: read_mcap(path), args.repeat)
-        t_bare = best(lambda: bare(path), args.repeat)
-        t_bare_file = best(lambda: bare(path, log_time_order=False), args.repeat)
-        t_sc = best(lambda: read_mcap(path, topics=["state", "command"]), args.repeat)
+        t_write = best_of(lambda: write_mcap(run, path), args.repeat)
+        t_read = best_of(lambda: read_mcap(path), args.repeat)
+        t_bare = best_of(lambda: bare(path), args.repeat)
+        t_bare_file = best_of(lambda: bare(path, log_time_order=False), args.repeat)
+        t_sc = best_of(lambda: read_mcap(path, topics=["state", "command"]), args.repeat)
         size = os.path.getsize(path)
         back = read_mcap(path)
     exact = back.data.equals(run.data) and back.meta == run.meta and back.labels == run.labels

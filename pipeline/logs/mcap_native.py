@@ -38,7 +38,6 @@ import os
 import struct
 from dataclasses import dataclass, field
 from operator import itemgetter
-from pathlib import Path
 from typing import IO, Callable, Iterable
 
 import numpy as np
@@ -51,7 +50,7 @@ from mcap.writer import CompressionType, Writer
 from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
 from ..run import REQUIRED_SIGNALS, Run
-from ._sniff import MCAP_MAGIC, canonical_order, finish_run
+from ._sniff import MCAP_MAGIC, canonical_order, check_path, finish_run
 
 try:  # optional codecs of the mcap package; only their error classes are needed
     import zstandard as _zstd
@@ -555,11 +554,7 @@ def _align(decoded: dict, warnings: list[str], trim: bool):
 
 def _open(source):
     if isinstance(source, (str, os.PathLike)):
-        p = Path(source)
-        if p.is_dir():
-            raise InputError(f"{p} is a directory, not a log file")
-        if not p.exists():
-            raise InputError(f"no such file: {p}")
+        p = check_path(source)
         return open(p, "rb"), str(p)
     if not hasattr(source, "read"):
         raise InputError(f"expected a path or a binary file object; got {type(source).__name__}")

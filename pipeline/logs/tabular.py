@@ -27,7 +27,6 @@ import io
 import json
 import logging
 import os
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -35,7 +34,7 @@ import pandas as pd
 from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
 from ..run import CANONICAL_SIGNALS, REQUIRED_SIGNALS, Run
-from ._sniff import canonical_order, finish_run
+from ._sniff import canonical_order, check_path, finish_run
 
 __all__ = [
     "METADATA_KEY",
@@ -124,11 +123,7 @@ def write_csv(run: Run, path_or_stream) -> None:
 def _read_text(source) -> str:
     """Whole text of a path or a text/binary stream (UTF-8, optional BOM)."""
     if isinstance(source, (str, os.PathLike)):
-        p = Path(source)
-        if p.is_dir():
-            raise InputError(f"{p} is a directory, not a log file")
-        if not p.exists():
-            raise InputError(f"no such file: {p}")
+        p = check_path(source)
         with open(p, encoding="utf-8-sig", newline="") as f:
             return f.read()
     data = source.read()
@@ -236,11 +231,7 @@ def read_parquet_table(path_or_stream) -> tuple[pd.DataFrame, dict[str, str] | N
 
     name = _name_of(path_or_stream)
     if isinstance(path_or_stream, (str, os.PathLike)):
-        p = Path(path_or_stream)
-        if p.is_dir():
-            raise InputError(f"{p} is a directory, not a log file")
-        if not p.exists():
-            raise InputError(f"no such file: {p}")
+        check_path(path_or_stream)
     try:
         table = pq.read_table(path_or_stream)
     except (pa.ArrowException, OSError, ValueError) as e:

@@ -1,0 +1,13 @@
+"""Timing helper shared by the benchmarks."""
+
+import time
+
+
+def best_of(fn, repeat: int = 3) -> float:
+    """Fastest of ``repeat`` calls of ``fn()`` [s] (the least disturbed by other load)."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
