@@ -54,6 +54,8 @@ __all__ = [
     "CalibrationResult",
     "fit_percent",
     "derivatives_sg",
+    "dahl_states",
+    "window_dahl_states",
     "equation_error",
     "calibrate",
     "HardwareModel",
@@ -83,7 +85,10 @@ class ParamSpec:
 
     ``transform="log"``: the search variable is ``log(p / prior)`` (p > 0), bounds
     ``[lo, hi]`` are factors of the prior. ``"lin"``: the variable is
-    ``(p - prior) / scale``, bounds absolute values of ``p``.
+    ``(p - prior) / scale``, bounds absolute values of ``p``. ``"logabs"``: the
+    variable is ``log(p / scale)``, bounds absolute values of ``p`` (> 0); for a
+    parameter whose prior may be 0 = "off" (the Dahl pre-sliding stiffness), a
+    prior below ``lo`` starts the search at ``lo``.
     """
 
     transform: str
@@ -103,6 +108,10 @@ PARAM_SPECS: dict[str, ParamSpec] = {
     "Dy": ParamSpec("log", 0.01, 100.0, needs=("yaw",)),
     "coulomb_pitch": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("pitch",)),
     "coulomb_yaw": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("yaw",)),
+    # Dahl pre-sliding stiffness [N m/rad]: prior 0 = off (smoothed Coulomb friction); searched on a
+    # log scale in [1e-4, 0.2] (at 0.2 the pre-sliding zone C/sigma is below an encoder count: Coulomb)
+    "presliding_pitch": ParamSpec("logabs", 1e-4, 0.2, 0.01, needs=("pitch",)),
+    "presliding_yaw": ParamSpec("logabs", 1e-4, 0.2, 0.01, needs=("yaw",)),
     "km": ParamSpec("log", 0.2, 5.0, needs=("speed",)),
     "Rm": ParamSpec("log", 0.2, 5.0, needs=("current",)),
     "Jr": ParamSpec("log", 0.05, 50.0, needs=("motor",)),
@@ -110,31 +119,52 @@ PARAM_SPECS: dict[str, ParamSpec] = {
 }
 #: Parameters :func:`calibrate` may fit (all others keep the prior).
 FITTABLE = tuple(PARAM_SPECS)
-_BODY = ("Kpp", "Kyy", "Kpy", "Kyp", "Ksp", "Dp", "Dy", "coulomb_pitch", "coulomb_yaw")
+_BODY = ("Kpp", "Kyy", "Kpy", "Kyp", "Ksp", "Dp", "Dy", "coulomb_pitch", "coulomb_yaw", "presliding_pitch",
+         "presliding_yaw")
+#: Dahl pre-sliding stiffness and Coulomb friction of each axis (pitch, yaw)
+_DAHL = (("presliding_pitch", "coulomb_pitch"), ("presliding_yaw", "coulomb_yaw"))
 #: Search spec of the per-log pitch offset [rad].
 OFFSET_SPEC = ParamSpec("lin", -1.2, 1.2, 0.1)
+#: Search spec of the Dahl pre-sliding zone ``z_ss = C / sigma`` [rad]: while an axis' pre-sliding
+#: stiffness is fitted, its Coulomb torque is searched as ``sigma * z_ss``. Up to 0.05 rad (3 degrees,
+#: 23 encoder counts): a pre-sliding zone is a micro-slip range of the bearings and cables; a longer
+#: one is not pre-sliding but a hysteretic spring (see docs/calibration.md).
+ZSS_SPEC = ParamSpec("logabs", 1e-5, 0.05, 0.01)
 
 
 def _to_x(spec: ParamSpec, value: float, prior: float) -> float:
     if spec.transform == "log":
         return float(np.log(value / prior))
+    if spec.transform == "logabs":
+        return float(np.log(max(value, spec.lo) / spec.scale))
     return float((value - prior) / spec.scale)
 
 
 def _from_x(spec: ParamSpec, x: float, prior: float) -> float:
     if spec.transform == "log":
         return float(prior * np.exp(x))
+    if spec.transform == "logabs":
+        return float(spec.scale * np.exp(x))
     return float(prior + spec.scale * x)
 
 
 def _bounds_x(spec: ParamSpec, prior: float) -> tuple[float, float]:
     if spec.transform == "log":
         return float(np.log(spec.lo)), float(np.log(spec.hi))
+    if spec.transform == "logabs":
+        return float(np.log(spec.lo / spec.scale)), float(np.log(spec.hi / spec.scale))
     return (spec.lo - prior) / spec.scale, (spec.hi - prior) / spec.scale
 
 
 def _se_value(spec: ParamSpec, value: float, se_x: float) -> float:
-    return float(abs(value) * se_x) if spec.transform == "log" else float(spec.scale * se_x)
+    return float(abs(value) * se_x) if spec.transform in ("log", "logabs") else float(spec.scale * se_x)
+
+
+def _rel_se(spec: ParamSpec, value: float, se: float) -> float:
+    """Standard error relative to the value (log scales) or to max(|value|, search scale) (linear ones,
+    which may sit at 0)."""
+    den = abs(value) if spec.transform in ("log", "logabs") else max(abs(value), spec.scale)
+    return float(se / max(den, 1e-300))
 
 
 # --------------------------------------------------------------------------------------
@@ -166,6 +196,11 @@ class Segment:
     speed_hint : ndarray (T, 2) or None
         Rotor speed estimated from the whole log's voltages (used to start
         windows when the speed is not logged); see :func:`estimate_speed`.
+    V_hist, q_hist : ndarray (T0, 2)
+        Voltages and angles of the log before this segment (carried by
+        :meth:`slice`): the rotor-speed burn-in uses the voltages, the Dahl
+        friction state at a start time is run along the measured angles
+        (:func:`dahl_states`).
     """
 
     q: np.ndarray
@@ -178,6 +213,7 @@ class Segment:
     t0: float = 0.0
     speed_hint: np.ndarray | None = None
     V_hist: np.ndarray | None = None  # voltages of the log before this segment (T0, 2)
+    q_hist: np.ndarray | None = None  # angles of the log before this segment (T0, 2)
 
     def __post_init__(self):
         for name in ("q", "w", "V"):
@@ -199,6 +235,8 @@ class Segment:
                 setattr(self, name, a)
         if self.V_hist is None:
             self.V_hist = np.zeros((0, 2))
+        if self.q_hist is None:
+            self.q_hist = np.zeros((0, 2))
         if not self.dt > 0:
             raise ParameterError(f"Segment.dt must be > 0; got {self.dt}")
 
@@ -220,8 +258,13 @@ class Segment:
         """Samples ``a:b`` as a new segment (voltage history carried along)."""
         cut = lambda x: None if x is None else x[a:b]  # noqa: E731
         hist = np.concatenate([self.V_hist, self.V[:a]]) if a > 0 else self.V_hist
+        qh = np.concatenate([self.q_hist, self.q[:a]]) if a > 0 else self.q_hist
         return Segment(self.q[a:b], self.w[a:b], self.V[a:b], self.dt, self.log, cut(self.speed),
-                       cut(self.current), self.t0 + a * self.dt, cut(self.speed_hint), hist)
+                       cut(self.current), self.t0 + a * self.dt, cut(self.speed_hint), hist, qh)
+
+    def path(self, j: int) -> np.ndarray:
+        """Angle ``j`` over the history and the segment (history first)."""
+        return np.concatenate([self.q_hist[:, j], self.q[:, j]]) if self.q_hist.size else self.q[:, j]
 
 
 def fit_percent(y, yhat) -> float:
@@ -360,15 +403,70 @@ def estimate_speed(params: HardwareParams, V: np.ndarray, dt: float, n_sub: int 
 
 
 # --------------------------------------------------------------------------------------
+# Dahl friction state along a measured path
+# --------------------------------------------------------------------------------------
+def dahl_states(q: np.ndarray, sigma, coulomb, at) -> np.ndarray:
+    """Dahl friction state ``z`` [rad] at samples ``at`` of a measured angle path ``q`` (T,).
+
+    Dahl friction is rate-independent: ``dz/dq = 1 - (sigma/C) sign(dq) z`` depends
+    on the path of the angle only, so the friction state at a start time follows
+    from the measured angles up to it (causally, like the rates), starting at
+    ``z = 0`` on the first sample. Along a monotone stretch of displacement ``d``
+    the exact solution is ``z -> s z_ss + (z - s z_ss) exp(-|d| sigma/C)``
+    (``s = sign(d)``, ``z_ss = C/sigma``, as :meth:`HardwarePlant._dahl`), so only
+    the reversals of the path and the requested samples are visited.
+
+    Parameters
+    ----------
+    q : ndarray (T,)
+    sigma, coulomb : array_like (P,)
+        Pre-sliding stiffness and Coulomb torque of ``P`` parameter sets (entries
+        with ``sigma <= 0`` give ``z = 0``: no Dahl state).
+    at : array_like of int (W,)
+        Sample indices (state after the path ``q[0..at]``).
+
+    Returns
+    -------
+    ndarray (P, W)
+    """
+    q = np.asarray(q, float)
+    at = np.asarray(at, int)
+    sig = np.atleast_1d(np.asarray(sigma, float))
+    C = np.atleast_1d(np.asarray(coulomb, float))
+    on = sig > 0
+    a = np.where(on, sig / np.maximum(C, 1e-12), 0.0)
+    zss = np.where(on, 1.0 / np.maximum(a, 1e-300), 0.0)
+    if at.size == 0 or not on.any():
+        return np.zeros((sig.size, at.size))
+    dq = np.diff(q)
+    nz = np.flatnonzero(dq)
+    sg = np.sign(dq[nz])
+    ext = nz[np.flatnonzero(sg[1:] != sg[:-1])] + 1  # last sample before each reversal
+    K = np.unique(np.concatenate([[0], ext, at, [q.size - 1]]))
+    K = K[(K >= 0) & (K < q.size)]
+    d = np.diff(q[K])
+    zK = np.zeros((K.size, sig.size))
+    z = np.zeros(sig.size)
+    for i in range(d.size):
+        if d[i] != 0.0:
+            s = 1.0 if d[i] > 0 else -1.0
+            z = s * zss + (z - s * zss) * np.exp(-a * abs(d[i]))
+        zK[i + 1] = z
+    return zK[np.searchsorted(K, at)].T
+
+
+# --------------------------------------------------------------------------------------
 # batched window simulation
 # --------------------------------------------------------------------------------------
 def _window_sim(cands: list[HardwareParams], offsets: np.ndarray, seg: Segment, starts: np.ndarray, H: int,
                 stride: int, n_sub: int, burn_in: int, onset: np.ndarray | None = None,
-                dw0: np.ndarray | None = None):
+                dw0: np.ndarray | None = None, z0: np.ndarray | None = None):
     """Simulate ``len(cands) x len(starts)`` windows at once.
 
-    Returns predicted angles (plant frame minus offset) at ``starts + stride*k``
-    (k = 1..H//stride), shape (C, W, K, 2), and speeds (C, W, K, 2).
+    ``z0`` (C, W, 2): Dahl friction state at each window start (default: run along
+    the measured angles, :func:`dahl_states`). Returns predicted angles (plant
+    frame minus offset) at ``starts + stride*k`` (k = 1..H//stride), shape
+    (C, W, K, 2), and speeds (C, W, K, 2).
     """
     C, W = len(cands), len(starts)
     K = H // stride
@@ -402,6 +500,10 @@ def _window_sim(cands: list[HardwareParams], offsets: np.ndarray, seg: Segment, 
         if seg.has_speed(m):
             om[:, m] = seg.speed[st, m]
     plant.om = om
+    if plant.dahl:
+        if z0 is None:
+            z0 = window_dahl_states(cands, seg, starts)
+        plant.z = np.asarray(z0, float).reshape(C * W, 2).copy()
     ci = np.repeat(np.arange(C), W)
     gam = np.zeros((C * W, 2))
     Qp = np.empty((K, C * W, 2))
@@ -420,6 +522,40 @@ def _window_sim(cands: list[HardwareParams], offsets: np.ndarray, seg: Segment, 
     Op = Op.transpose(1, 0, 2).reshape(C, W, K, 2)
     Ip = Ip.transpose(1, 0, 2).reshape(C, W, K, 2)
     return Qp, Op, Ip
+
+
+def window_dahl_states(cands: list[HardwareParams], seg: Segment, starts: np.ndarray, cache=None) -> np.ndarray:
+    """Dahl state (C, W, 2) of every candidate at every window start, from the measured angles.
+
+    Parameter sets sharing (sigma, C) of an axis share one pass along the path;
+    ``cache`` (a dict) keeps passes between calls (key: segment, axis, sigma, C).
+    """
+    h0 = seg.q_hist.shape[0]
+    at = np.asarray(starts, int) + h0
+    out = np.zeros((len(cands), len(at), 2))
+    for j, (sn, cn) in enumerate(_DAHL):
+        keys = [(float(getattr(p, sn)), float(getattr(p, cn))) for p in cands]
+        todo = sorted({k for k in keys if k[0] > 0})
+        if not todo:
+            continue
+        got = {}
+        miss = []
+        for k in todo:
+            ck = (id(seg), j, k, at.tobytes()) if cache is not None else None
+            if ck is not None and ck in cache:
+                got[k] = cache[ck]
+            else:
+                miss.append(k)
+        if miss:
+            Z = dahl_states(seg.path(j), [k[0] for k in miss], [k[1] for k in miss], at)
+            for k, zrow in zip(miss, Z):
+                got[k] = zrow
+                if cache is not None:
+                    cache[(id(seg), j, k, at.tobytes())] = zrow
+        for c, k in enumerate(keys):
+            if k[0] > 0:
+                out[c, :, j] = got[k]
+    return out
 
 
 def _steady_batch(plant: HardwarePlant, V: np.ndarray) -> np.ndarray:
@@ -536,6 +672,8 @@ def _clip_param(name: str, value: float, prior: HardwareParams) -> float:
         if not np.isfinite(value) or value <= 0:
             return p0
         return float(np.clip(value, p0 * spec.lo, p0 * spec.hi))
+    if spec.transform == "logabs":
+        return float(np.clip(value, spec.lo, spec.hi)) if np.isfinite(value) else p0
     return float(np.clip(value, spec.lo, spec.hi)) if np.isfinite(value) else p0
 
 
@@ -602,6 +740,9 @@ class _Problem:
 
     def __init__(self, segments, prior, names, logs, onset_logs, *, horizon, stride, n_sub, burn_in,
                  window_step, weights, use_speed, block=4.0, fit_rates=True):
+        self._args = (segments, prior, names, logs, onset_logs)
+        self._kw = dict(horizon=horizon, stride=stride, n_sub=n_sub, burn_in=burn_in, window_step=window_step,
+                        weights=weights, use_speed=use_speed, block=block, fit_rates=fit_rates)
         self.segments, self.prior, self.names = segments, prior, list(names)
         self.logs, self.onset_logs = list(logs), list(onset_logs)
         self.H, self.stride, self.n_sub, self.burn_in = horizon, stride, n_sub, burn_in
@@ -622,14 +763,31 @@ class _Problem:
         self.specs = [PARAM_SPECS[n] for n in self.names] + [OFFSET_SPEC] * len(self.logs) + \
             [ParamSpec("lin", -1e9, 1e9, 0.05)] * len(self.onset_logs) + \
             [ParamSpec("lin", -3.0, 3.0, 0.01)] * (self.n_windows * len(self.rate_axes))
+        # Coulomb torque of an axis whose pre-sliding stiffness is fitted: searched as the zone C / sigma
+        self.coupled = {self.names.index(cn): self.names.index(sn) for sn, cn in _DAHL
+                        if sn in self.names and cn in self.names}
+        for i in self.coupled:
+            self.specs[i] = ZSS_SPEC
         self.base = [getattr(prior, n) for n in self.names] + [0.0] * (len(self.specs) - len(self.names))
         self._cache = {}
+        self._zcache = {}
         self._wid = None
         self._last_jac = None
 
     @property
     def n(self):
         return len(self.specs)
+
+    def thinned(self, max_windows: int) -> _Problem:
+        """The same problem on at most about ``max_windows`` windows (spread over the data), for start searches.
+
+        Its search vector has the same global part (``x[:n_glob]``); only the window rates differ.
+        """
+        f = int(np.ceil(self.n_windows / max(max_windows, 1)))
+        if f <= 1:
+            return self
+        kw = dict(self._kw, window_step=self._kw["window_step"] * f)
+        return _Problem(*self._args, **kw)
 
     def bounds(self):
         lo, hi = zip(*[_bounds_x(sp, b) for sp, b in zip(self.specs, self.base)]) if self.specs else ((), ())
@@ -638,6 +796,8 @@ class _Problem:
     def decode(self, x):
         k = len(self.names)
         vals = [_from_x(sp, xi, b) for sp, xi, b in zip(self.specs[:self.n_glob], x[:self.n_glob], self.base)]
+        for i, si in self.coupled.items():  # C = sigma * z_ss
+            vals[i] = vals[si] * vals[i]
         params = self.prior.replace(**dict(zip(self.names, vals[:k])))
         offsets = dict(zip(self.logs, vals[k:k + len(self.logs)]))
         onsets = dict(zip(self.onset_logs, vals[k + len(self.logs):]))
@@ -654,9 +814,28 @@ class _Problem:
         offsets, onsets = offsets or {}, onsets or {}
         vals = [getattr(params, n) for n in self.names] + [offsets.get(g, 0.0) for g in self.logs] + \
             [onsets.get(g, 0.0) for g in self.onset_logs]
+        for i, si in self.coupled.items():
+            sig = max(vals[si], PARAM_SPECS[self.names[si]].lo)
+            vals[i] = max(vals[i], 1e-12) / sig
         x = [_to_x(sp, v, b) for sp, v, b in zip(self.specs, vals, self.base)]
         r = np.zeros((self.n_windows, 2)) if rates is None else rates
         return np.concatenate([np.array(x, float), (r[:, self.rate_axes] / 0.01).ravel()])
+
+    def values_se(self, x, cov) -> tuple[list, list]:
+        """Physical values and standard errors of ``names`` at ``x`` from a covariance of the search variables."""
+        params, _, _ = self.decode(x)
+        vals, ses = [], []
+        for i, n in enumerate(self.names):
+            v = float(getattr(params, n))
+            if i in self.coupled:  # log C = log sigma + log z_ss (+ const)
+                si = self.coupled[i]
+                var = cov[i, i] + cov[si, si] + 2 * cov[i, si]
+                se = abs(v) * float(np.sqrt(max(var, 0.0)))
+            else:
+                se = _se_value(self.specs[i], v, float(np.sqrt(max(cov[i, i], 0.0))))
+            vals.append(v)
+            ses.append(se)
+        return vals, ses
 
     def residuals_batch(self, X: np.ndarray, extra_rates=None) -> np.ndarray:
         """Residual vectors (C, m) for candidates ``X`` (C, n).
@@ -676,8 +855,11 @@ class _Problem:
                 continue
             offs = np.array([d[1].get(s.log, 0.0) for d in dec])
             onset = np.array([d[2][s.log] for d in dec]) if s.log in self.onset_logs else None
+            if len(self._zcache) > 4096:
+                self._zcache = {}
+            z0 = window_dahl_states(cands, s, st, self._zcache)
             Qp, Op, Ip = _window_sim(cands, offs, s, st, self.H, self.stride, self.n_sub, self.burn_in, onset,
-                                     dw0=R0[:, w0:w0 + st.size])
+                                     dw0=R0[:, w0:w0 + st.size], z0=z0)
             idx = st[:, None] + self.stride * np.arange(1, self.H // self.stride + 1)[None, :]  # (W, K)
             parts = []
             for j in range(2):
@@ -932,6 +1114,7 @@ def calibrate(
         if costs[1] > costs[0]:
             notes.append("equation-error estimates predicted worse than the prior; started from the prior")
         nfev = 0
+        x0 = _dahl_start(prob, x0, loss, f_scale, notes)
         for attempt in range(4):
             sol = least_squares(prob.fun, x0, jac=prob.jac, bounds=(lo, hi), method="trf", x_scale=1.0,
                                 max_nfev=max_nfev, xtol=1e-6, ftol=1e-6, tr_solver=tr_solver, loss=loss,
@@ -948,13 +1131,15 @@ def calibrate(
             bad_off = [g for j, g in enumerate(prob.logs) if not OFFSET_SPEC.scale * se[k0 + j] <= max_offset_se]
             bad = []
             if not bad_off:
+                vals, ses = prob.values_se(res_x, cov)
                 for i, n in enumerate(prob.names):
                     spec = PARAM_SPECS[n]
-                    val = _from_x(spec, res_x[i], prob.base[i])
-                    sev = _se_value(spec, val, se[i])
-                    rel = sev / max(abs(val), 1e-12) if spec.transform == "log" else sev / max(abs(val), spec.scale)
+                    val, sev = vals[i], ses[i]
+                    rel = _rel_se(spec, val, sev)
                     if not np.isfinite(rel) or rel > max_rel_se:
                         bad.append((n, rel))
+                    elif spec.transform == "logabs" and _zone_unresolved(prob, res_x, n):
+                        bad.append((n, None))  # at the stiff end: no pre-sliding zone seen
             if not bad and not bad_off:
                 break
             for g in bad_off:
@@ -962,8 +1147,13 @@ def calibrate(
                 notes.append(f"pitch offset of {g} not determined by the data (standard error "
                              f"{OFFSET_SPEC.scale * se[k0 + j]:.3g} rad > {max_offset_se:g} rad): fixed at 0")
             for n, rel in bad:
-                kept[n] = (f"poorly determined by these data (relative standard error {100 * rel:.0f} % "
-                           f"> {100 * max_rel_se:.0f} %)")
+                if rel is None:
+                    kept[n] = ("at the stiff end: the pre-sliding zone C/sigma came out below one encoder count "
+                               f"(or sigma at its bound {PARAM_SPECS[n].hi:g} N m/rad): indistinguishable from "
+                               "plain Coulomb friction, which is kept")
+                else:
+                    kept[n] = (f"poorly determined by these data (relative standard error {100 * rel:.0f} % "
+                               f"> {100 * max_rel_se:.0f} %)")
             keep_names = [n for n in prob.names if n not in dict(bad)]
             logs = [g for g in prob.logs if g not in bad_off]
             p_cur, off_cur, on_cur = prob.decode(res_x)
@@ -979,6 +1169,7 @@ def calibrate(
             if prob.n == 0:
                 res_x, J = x0, np.zeros((0, 0))
                 break
+            x0 = _dahl_start(prob, x0, loss, f_scale, notes)
     params, offsets, onsets = prob.decode(res_x)
     params = params.replace(residual_imbalance=prior.residual_imbalance)
     fitted, off_out = {}, {}
@@ -989,22 +1180,21 @@ def calibrate(
         r0 = prob.fun(res_x)
         cost = float(0.5 * r0 @ r0)
     else:
+        cov = np.zeros((prob.n, prob.n))
         se = np.zeros(prob.n)
         cost = float("nan")
     boot = None
     if n_boot and prob.n and J.size:
         boot = _bootstrap(prob, res_x, n_boot, seed, block, dt)
+        _, boot_se = prob.values_se(res_x, np.atleast_2d(np.cov(boot.T)))
+    vals, ses = prob.values_se(res_x, cov)
     for i, n in enumerate(prob.names):
         spec = PARAM_SPECS[n]
-        val = float(getattr(params, n))
-        sev = _se_value(spec, val, se[i])
-        # relative to the value (log-scale parameters) or to max(|value|, search scale) (linear ones,
-        # which may sit at 0)
-        den = abs(val) if spec.transform == "log" else max(abs(val), spec.scale)
+        val, sev = vals[i], ses[i]
         fitted[n] = {"value": val, "stderr": sev, "prior": float(getattr(prior, n)),
-                     "rel_stderr": sev / max(den, 1e-300)}
+                     "rel_stderr": _rel_se(spec, val, sev)}
         if boot is not None:
-            fitted[n]["bootstrap_stderr"] = _se_value(spec, val, boot[i])
+            fitted[n]["bootstrap_stderr"] = boot_se[i]
     k = len(prob.names)
     for j, g in enumerate(prob.logs):
         off_out[g] = {"value": float(offsets[g]), "stderr": float(OFFSET_SPEC.scale * se[k + j])}
@@ -1015,6 +1205,110 @@ def calibrate(
                              onsets={g: float(v) for g, v in onsets.items()}, stage1=info1, cost=cost,
                              n_windows=prob.n_windows, nfev=nfev, elapsed=time.perf_counter() - t_start,
                              bootstrap=None if boot is None else {"replicates": n_boot}, notes=notes)
+
+
+def _zone_unresolved(prob: _Problem, x: np.ndarray, name: str) -> bool:
+    """The fitted pre-sliding zone ``C / sigma`` of ``name``'s axis is below one encoder count, or sigma at its bound."""
+    params, _, _ = prob.decode(x)
+    j = 0 if name == "presliding_pitch" else 1
+    sig = float(getattr(params, name))
+    C = float(getattr(params, _DAHL[j][1]))
+    count = 2 * np.pi / (params.pitch_counts if j == 0 else params.yaw_counts)
+    return sig >= 0.95 * PARAM_SPECS[name].hi or C / max(sig, 1e-300) < count
+
+
+#: Start grid of the Dahl pre-sliding stiffness [N m/rad] and of the pre-sliding zone C / sigma [rad]
+DAHL_GRID_SIGMA = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.2)
+DAHL_GRID_ZONE = (1e-3, 3e-3, 1e-2, 3e-2)
+
+
+def _robust_cost(R: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
+    """``least_squares``' cost of residual rows ``R`` (C, m) under ``loss``."""
+    z = (R / f_scale) ** 2
+    if loss == "linear":
+        rho = z
+    elif loss == "soft_l1":
+        rho = 2 * (np.sqrt(1 + z) - 1)
+    elif loss == "huber":
+        rho = np.where(z <= 1, z, 2 * np.sqrt(z) - 1)
+    elif loss == "cauchy":
+        rho = np.log1p(z)
+    else:
+        raise ParameterError(f"loss must be one of linear, soft_l1, huber, cauchy; got {loss!r}")
+    return 0.5 * f_scale**2 * rho.sum(1)
+
+
+def _dahl_start(prob: _Problem, x0: np.ndarray, loss: str, f_scale: float, notes: list, n_starts: int = 1,
+                nfev_start: int = 8, max_windows: int = 16) -> np.ndarray:
+    """Start value of each pre-sliding stiffness being fitted (and its axis' Coulomb torque).
+
+    The prior 0 ("off") is not a point of the search (it is the smoothed-Coulomb
+    limit, reached at the stiff end of the range), and the cost has several
+    minima in (stiffness, zone), each needing the stiffness ``Ksp`` and the
+    damping to move with it. So: every combination of :data:`DAHL_GRID_SIGMA`,
+    the pre-sliding zones :data:`DAHL_GRID_ZONE` (if the Coulomb torque is
+    fitted; else the current torque), ``Ksp`` (with ``Kpp``: same equilibrium)
+    x 1 or 0.96 and the axis' viscous damping x 1 or 0.5 is simulated in one
+    batch; from the best
+    point of each of the ``n_starts`` best stiffnesses, and from the stiff end
+    (plain Coulomb friction), a short ``least_squares`` run (``nfev_start``
+    evaluations, all parameters free) is made, and the cheapest end point is the
+    start of the full fit. The search runs on at most ``max_windows`` windows
+    spread over the data (it only picks a start). A stiffness already inside the range (a prior from a
+    parameter file) is kept as the start.
+    """
+    full, x_full = prob, x0
+    prob = full.thinned(max_windows)
+    x0 = np.concatenate([x_full[:full.n_glob], np.zeros(prob.n - prob.n_glob)])
+    lo, hi = prob.bounds()
+    for sn, cn in _DAHL:
+        if sn not in prob.names:
+            continue
+        params, offs, ons = prob.decode(x0)
+        if getattr(params, sn) > 1.001 * PARAM_SPECS[sn].lo:
+            continue
+        rates = prob.rates(x0)
+        zones = DAHL_GRID_ZONE if cn in prob.names else (None,)
+        # the friction takes over part of the spring and of the damping: scale them with it
+        dn, kn = ("Dp", "Ksp") if sn == "presliding_pitch" else ("Dy", None)
+        kf = (1.0, 0.96) if kn in prob.names else (1.0,)
+        df = (1.0, 0.5) if dn in prob.names else (1.0,)
+        grid, X = [], []
+        for sg in DAHL_GRID_SIGMA:
+            for zz in zones:
+                c = getattr(params, cn) if zz is None else sg * zz
+                for a in kf:
+                    for b in df:
+                        ch = {sn: sg, cn: c}
+                        if a != 1.0:  # stiffness and thrust gain together: the same equilibrium
+                            ch.update(Ksp=params.Ksp * a, Kpp=params.Kpp * a if "Kpp" in prob.names else params.Kpp)
+                        if b != 1.0:
+                            ch[dn] = getattr(params, dn) * b
+                        grid.append((sg, c))
+                        X.append(np.clip(prob.encode(params.replace(**ch), offs, ons, rates), lo, hi))
+        X = np.stack(X)
+        cost = _robust_cost(prob.residuals_batch(X), loss, f_scale)
+        best = {}
+        for k in np.argsort(cost):
+            best.setdefault(grid[k][0], int(k))
+        stiff = max(DAHL_GRID_SIGMA)
+        picks = [best[sg] for sg in list(best)[:n_starts]]
+        if best[stiff] not in picks:
+            picks.append(best[stiff])
+        ends = []
+        for k in picks:
+            sol = least_squares(prob.fun, X[k], jac=prob.jac, bounds=(lo, hi), method="trf", x_scale=1.0,
+                                max_nfev=nfev_start, xtol=1e-6, ftol=1e-6, tr_solver="lsmr", loss=loss,
+                                f_scale=f_scale)
+            ends.append((float(sol.cost), k, sol.x))
+        _, k, x0 = min(ends, key=lambda e: e[0])
+        p_end, _, _ = prob.decode(x0)
+        notes.append(f"{sn}: started from {grid[k][0]:g} N m/rad, {cn} {grid[k][1]:.3g} N m (best of "
+                     f"{len(picks)} short fits from a grid of {len(grid)}; costs "
+                     + ", ".join(f"{e[0]:.5g}" for e in ends) + f"); at {getattr(p_end, sn):.4g} N m/rad after it"
+                     + (f"; on {prob.n_windows} of the {full.n_windows} windows" if prob is not full else ""))
+    flo, fhi = full.bounds()
+    return np.clip(np.concatenate([x0[:full.n_glob], x_full[full.n_glob:]]), flo, fhi)
 
 
 def _robust(J: np.ndarray, r: np.ndarray, loss: str, f_scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -1041,7 +1335,8 @@ def _cov(prob: _Problem, J: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 
 def _bootstrap(prob: _Problem, x: np.ndarray, n_boot: int, seed: int, block: float, dt: float) -> np.ndarray:
-    """Block-bootstrap standard errors (search scale): resample window blocks, one Gauss-Newton refit each."""
+    """Block-bootstrap replicates (n_boot, n) of the search vector: resample window blocks, one Gauss-Newton
+    refit each."""
     rng = np.random.default_rng(seed)
     J = prob.jac(x)
     r = prob.fun(x)
@@ -1057,7 +1352,7 @@ def _bootstrap(prob: _Problem, x: np.ndarray, n_boot: int, seed: int, block: flo
         rw = r * np.sqrt(wts)
         dx = np.linalg.lstsq(Jw, -rw, rcond=None)[0]
         reps.append(x + dx)
-    return np.std(np.array(reps), 0, ddof=1)
+    return np.array(reps)
 
 
 def _guess_onset(segments: list[Segment], name: str) -> float:
@@ -1105,6 +1400,8 @@ class HardwareModel:
             if s2.has_speed(m):
                 om[:, m] = seg.speed[starts, m]
         plant.om = om
+        if plant.dahl:  # friction state run along the measured angles up to each start (causal)
+            plant.z = window_dahl_states([self.params], seg, starts)[0]
         gam = np.zeros((len(starts), 2))
         V = seg.V
         if self.onset is not None:

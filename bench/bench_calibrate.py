@@ -47,6 +47,8 @@ def main(seeds=(0, 1, 2)) -> None:
                                 ("paper", ident.model_by_name("paper")),
                                 ("table1", ident.model_by_name("table1")),
                                 ("prior", ident.HardwareModel(HardwareParams())))}
+        pres = {n: res_all.kept_prior.get(n, "fitted") for n in ("presliding_pitch", "presliding_yaw")}
+        print(f"   pre-sliding stiffness (truth 0): {pres}")
         print(f"seed {seed}: simulate 60 s {t_sim:.1f} s; calibrate 60 s log {t_all:.1f} s "
               f"(nfev {res_all.nfev}), first 30 s {t_half:.1f} s (nfev {res.nfev}); max |z| "
               f"{max(abs(v) for v in z.values()):.2f}")
@@ -61,11 +63,17 @@ def main(seeds=(0, 1, 2)) -> None:
         from pipeline.logs import read_run
 
         t0 = time.perf_counter()
-        cal = calibrate_runs([read_run(real)], ["NO_WEIGHTS_4V"], holdout=0.5)
+        cal = calibrate_runs([read_run(real, mapping="quanser-open-loop-11")], ["NO_WEIGHTS_4V"], holdout=0.5)
         dt = time.perf_counter() - t0
         print(f"real NO_WEIGHTS_4V (88.8 s, first half fitted): {dt:.1f} s including scoring")
         for name, s in cal.scores.items():
             print(f"   {name:10s} " + "  ".join(f"{h}: {s.fits[h]['pitch']:.1f}" for h in s.fits))
+        ol = cal.open_loop.get("NO_WEIGHTS_4V") or {}
+        if ol:
+            e = ol["error"]
+            print(f"   natural frequency (free run vs measured) {100 * e['omega_d']:+.1f} %, steady pitch "
+                  f"{100 * e['steady_pitch_free_run']:+.1f} %; presliding_pitch "
+                  f"{cal.result.fitted.get('presliding_pitch', {}).get('value', 'kept prior')}")
 
 
 if __name__ == "__main__":

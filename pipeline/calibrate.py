@@ -463,10 +463,18 @@ def open_loop_check(params: HardwareParams, offset: float, seg: ident.Segment, c
     """Steady pitch and natural frequency, measured on ``seg`` versus the model.
 
     Only for constant-voltage segments where the pitch does not sit on a stop.
-    Measured: mean pitch over the segment; damped-sinusoid fit of its oscillation.
-    Model: (a) the plant's equilibrium for the segment's voltage and the
-    frequency linearised there (``omega_n``; ``omega_d`` with the fitted damping),
-    (b) the same estimator applied to the model's free run over the segment.
+    Measured: mean pitch over the segment; damped-sinusoid fit of its oscillation
+    (:func:`~aero2sim.identification.measured_natural_frequency`). Model: the
+    same estimator applied to the model's free run over the segment (from its
+    first measured state, the Dahl friction state run along the measured angles
+    before it): ``error.omega_d`` and ``error.steady_pitch_free_run`` compare
+    those, like with like. For information, ``model`` also holds the plant's
+    equilibrium (``error.steady_pitch``) and the frequency linearised there:
+    sliding (``omega_n``, ``omega_d`` with the viscous damping: ``sqrt(Ksp cos / Jp)``)
+    and, with a pre-sliding stiffness, for motion inside the pre-sliding zone
+    (``omega_n_presliding``: ``sqrt((Ksp cos + sigma) / Jp)``). With Dahl friction
+    the frequency depends on the amplitude, so only the free-run figure is
+    comparable with the measured one.
     """
     V = seg.V
     if np.ptp(V[:, 0]) > 1e-9 or np.ptp(V[:, 1]) > 1e-9 or np.abs(V).max() < 0.5:
@@ -483,7 +491,9 @@ def open_loop_check(params: HardwareParams, offset: float, seg: ident.Segment, c
         "voltage": [float(V[0, 0]), float(V[0, 1])],
         "measured": {"steady_pitch": float(np.mean(y)), "omega_d": meas["omega_d"], "omega_n": meas["omega_n"],
                      "zeta": meas["zeta"], "amplitude": meas["amplitude"]},
-        "model": {"steady_pitch": th_eq, "omega_n": wn, "omega_d": wd, "zeta": zeta},
+        "model": {"steady_pitch": th_eq, "omega_n": wn, "omega_d": wd, "zeta": zeta,
+                  "omega_n_presliding": float(math.sqrt(max(params.Ksp * math.cos(th_eq + offset), 0.0)
+                                                        + params.presliding_pitch) / math.sqrt(params.Jp))},
     }
     if cal_score is not None and cal_score.free_run:
         fr = cal_score.free_run[0][:, 0]
@@ -501,7 +511,9 @@ def open_loop_check(params: HardwareParams, offset: float, seg: ident.Segment, c
     m = out["measured"]
     out["error"] = {
         "steady_pitch": rel(th_eq, m["steady_pitch"]),
-        "omega_d": rel(wd, m["omega_d"]),
+        # like with like: the same estimator on the model's free run over the same span
+        "omega_d": rel(out.get("model_free_run", {}).get("omega_d", float("nan")), m["omega_d"]),
+        "omega_d_linearised": rel(wd, m["omega_d"]),
         "steady_pitch_free_run": rel(out.get("model_free_run", {}).get("steady_pitch", float("nan")),
                                      m["steady_pitch"]),
         "omega_d_free_run": rel(out.get("model_free_run", {}).get("omega_d", float("nan")), m["omega_d"]),
@@ -626,8 +638,10 @@ def calibration_document(cal: Calibration) -> dict:
         "format": FORMAT,
         "params": res.params.to_dict(),
         "calibration": {
-            "method": "equation-error least squares, then simulation-error (1 s windows, initial rates "
-                      "estimated per window) with scipy.optimize.least_squares (trf, bounds); standard errors "
+            "method": "equation-error least squares, then simulation-error (windows of the fit horizon, initial "
+                      "rates estimated per window, Dahl friction state run along the measured angles; pre-sliding "
+                      "stiffness started from a grid and short fits) with scipy.optimize.least_squares (trf, "
+                      "bounds); standard errors "
                       "cluster-robust from the Jacobian" + (", block bootstrap" if cal.settings["bootstrap"] else ""),
             "source_logs": srcs,
             "fitted": res.fitted,
@@ -775,15 +789,16 @@ def _param_table(cal: Calibration) -> str:
 def _open_loop_table(ol: dict) -> str:
     if not ol:
         return ""
-    rows = ["<tr><th>log</th><th>quantity</th><th>measured (held out)</th><th>calibrated model</th>"
-            "<th>model free run</th><th>error</th></tr>"]
+    rows = ["<tr><th>log</th><th>quantity</th><th>measured (held out)</th><th>calibrated model (equilibrium, "
+            "linearised sliding)</th><th>model free run</th><th>error (free run vs measured)</th></tr>"]
     for name, d in ol.items():
         if not d:
             continue
         m, mo, fr = d["measured"], d["model"], d.get("model_free_run", {})
         e = d["error"]
-        for q, lab in (("steady_pitch", "steady pitch [rad]"), ("omega_d", "natural frequency ω_d [rad/s]")):
-            err = e.get(q)
+        for q, lab, ek in (("steady_pitch", "steady pitch [rad]", "steady_pitch_free_run"),
+                           ("omega_d", "natural frequency ω_d [rad/s]", "omega_d")):
+            err = e.get(ek)
             rows.append(f"<tr><td>{html.escape(name)}</td><td>{lab}</td><td>{_f(m.get(q))}</td><td>{_f(mo.get(q))}</td>"
                         f"<td>{_f(fr.get(q))}</td><td>{'–' if err is None else f'{100 * err:+.1f} %'}</td></tr>")
     return "<h2>Open-loop characteristics</h2><table>" + "".join(rows) + "</table>"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "real"
@@ -31,7 +32,7 @@ def test_conventions_and_unreliable_channels(cal):
     assert any("voltage1 taken as 0" in n for n in lg.notes)  # m1_voltage reads 16 V, motor 1 never turns
     assert lg.segment.V[:, 1].max() == 0.0
     kept = cal.result.kept_prior
-    for n in ("Kyy", "Kyp", "Dy", "coulomb_yaw"):
+    for n in ("Kyy", "Kyp", "Dy", "coulomb_yaw", "presliding_yaw"):
         assert "yaw never moved" in kept[n]
 
 
@@ -46,6 +47,7 @@ def test_motor_constants_from_speed_and_current(cal):
 def test_held_out_fit_beats_the_paper_model_by_a_wide_margin(cal):
     c, paper = cal.scores["calibrated"].fits, cal.scores["paper"].fits
     assert c["1s"]["pitch"] > paper["1s"]["pitch"] + 15.0
+    assert c["1s"]["pitch"] >= 34.0  # not worse than before the pre-sliding parameter (34.0 %)
     assert c["0.5s"]["pitch"] > paper["0.5s"]["pitch"]
     assert c["free_run"]["pitch"] > paper["free_run"]["pitch"] + 100.0
     assert c["one_step"]["pitch"] > 95.0
@@ -57,8 +59,36 @@ def test_steady_pitch_within_5_percent(cal):
     assert abs(ol["error"]["steady_pitch_free_run"]) < 0.05
 
 
+def test_presliding_stiffness_searched_and_reported(cal):
+    """The pre-sliding stiffness is searched (grid + short fits, then the joint fit) and, where the data
+    do not determine it, kept at the prior 0 with the reason."""
+    res = cal.result
+    assert any(n.startswith("presliding_pitch: started from") for n in res.notes)
+    if "presliding_pitch" in res.fitted:
+        f = res.fitted["presliding_pitch"]
+        assert 0.0 < f["value"] <= 0.2 and f["rel_stderr"] <= 1.0
+    else:
+        assert "poorly determined" in res.kept_prior["presliding_pitch"] or \
+            "stiff end" in res.kept_prior["presliding_pitch"]
+        assert cal.params.presliding_pitch == 0.0
+
+
+def _free_run_frequency(cal, seg):
+    """Same estimator on the calibrated model's free run over ``seg`` (from its first measured state)."""
+    from aero2sim.identification import HardwareModel, measured_natural_frequency
+
+    lg = cal.logs[0]
+    m = HardwareModel(cal.params, cal.result.offset(lg.name), 2, onset=cal.result.onsets.get(lg.name))
+    y = m.windows(seg, np.array([0]), seg.n - 1)[0][:, 0]
+    return measured_natural_frequency(y, seg.dt)["omega_d"]
+
+
 def test_natural_frequency_held_out(cal):
-    """Model frequency vs the free oscillation of the training half (amplitude ~0.2 rad), then held out."""
+    """Model vs measured frequency, like with like: the estimator applied to the model's free run.
+
+    Training half (from the first peak, amplitude 0.23 -> 0.04 rad) and held-out half (0.035 -> 0.002
+    rad): the measured frequency rises with decreasing amplitude (friction).
+    """
     from aero2sim.identification import measured_natural_frequency
 
     ol = cal.open_loop["NO_WEIGHTS_4V"]
@@ -66,10 +96,11 @@ def test_natural_frequency_held_out(cal):
     k, _ = cal.splits[lg.name]
     train = lg.segment.slice(int(3.0 / lg.segment.dt), k)
     meas_train = measured_natural_frequency(train.q[:, 0], train.dt)["omega_d"]
-    assert abs(ol["model"]["omega_d"] / meas_train - 1) < 0.05
-    # on the held-out half the oscillation is ~10x smaller and faster (friction); the plant's
-    # Coulomb + viscous friction cannot make the frequency depend on amplitude: known gap
+    assert abs(_free_run_frequency(cal, train) / meas_train - 1) < 0.05
+    # the open-loop check compares the free run's frequency (not a linearisation)
+    assert ol["error"]["omega_d"] == pytest.approx(ol["model_free_run"]["omega_d"] / ol["measured"]["omega_d"] - 1)
     err = ol["error"]["omega_d"]
     if abs(err) >= 0.05:
-        pytest.xfail(f"held-out natural frequency off by {100 * err:+.1f} % (amplitude-dependent "
-                     "frequency; see docs/calibration.md, limitations)")
+        pytest.xfail(f"held-out natural frequency off by {100 * err:+.1f} % (model free run vs measured; the "
+                     "pre-sliding stiffness that would raise the small-amplitude frequency is not determined "
+                     "by 1 s windows of the training half; see docs/calibration.md, limitations)")

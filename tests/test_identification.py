@@ -64,7 +64,8 @@ def pd_case():
     seg = _segment(Y, U)
     n = seg.n
     train, test = seg.slice(0, n // 2), seg.slice(n // 2, n)
-    res = ident.calibrate([train], HardwareParams(), free=list(TRUE) + ["km", "Rm"], fit_offsets=False)
+    res = ident.calibrate([train], HardwareParams(), free=list(TRUE) + ["km", "Rm", "presliding_pitch", "presliding_yaw"],
+                          fit_offsets=False)
     return true, U, train, test, res
 
 
@@ -144,6 +145,74 @@ def test_pd_case_recovers_parameters_within_standard_errors(pd_case):
         z = (v["value"] - TRUE[name]) / v["stderr"]
         assert abs(z) < 3.0, f"{name}: fitted {v['value']:.4g} +- {v['stderr']:.2g}, true {TRUE[name]:.4g}"
         assert v["rel_stderr"] < 0.5
+
+
+def test_pd_case_without_presliding_keeps_the_prior(pd_case):
+    """The rig has plain Coulomb friction (sigma = 0): the pre-sliding stiffness is searched and dropped."""
+    *_, res = pd_case
+    for n in ("presliding_pitch", "presliding_yaw"):
+        assert n not in res.fitted
+        assert "poorly determined" in res.kept_prior[n] or "stiff end" in res.kept_prior[n]
+        assert getattr(res.params, n) == 0.0
+
+
+def _dahl_log(true: HardwareParams, duration: float = 24.0, dt: float = 0.002):
+    """Open-loop pitch log (voltage0 stepping between levels every 2 s, yaw locked): exact angles and voltages."""
+    T = int(round(duration / dt))
+    levels = (6.0, 7.5, 6.5, 8.0, 7.0, 6.2, 7.8)
+    V = np.zeros((T, 2))
+    V[:, 0] = [levels[int(k * dt // 2.0) % len(levels)] for k in range(T)]
+    plant = HardwarePlant([true], dt=dt, n_sub=2)
+    plant.om = true.steady_speed(V[0])[None].copy()
+    X = np.empty((T, 4))
+    for k in range(T):
+        X[k] = plant.states[0]
+        plant.step(V[k][None], np.zeros((1, 2)))
+    X[:, 1] = X[:, 3] = 0.0
+    return X, V
+
+
+def test_dahl_states_follow_the_plant():
+    """The friction state run along a path equals the plant's own z (Dahl is rate-independent)."""
+    p = HardwareParams(residual_imbalance=0.0, presliding_pitch=0.01, coulomb_pitch=2e-4, Ksp=0.012)
+    X, V = _dahl_log(p, duration=6.0)
+    plant = HardwarePlant([p], dt=0.002, n_sub=2)
+    plant.om = p.steady_speed(V[0])[None].copy()
+    Z = []
+    for k in range(V.shape[0]):
+        Z.append(plant.z[0, 0])
+        plant.step(V[k][None], np.zeros((1, 2)))
+    at = np.arange(0, V.shape[0], 250)
+    z = ident.dahl_states(X[:, 0], [p.presliding_pitch], [p.coulomb_pitch], at)[0]
+    zss = p.coulomb_pitch / p.presliding_pitch
+    np.testing.assert_allclose(z, np.array(Z)[at], atol=0.02 * zss)
+    assert np.abs(z).max() <= zss * (1 + 1e-9)
+    assert not ident.dahl_states(X[:, 0], [0.0], [2e-4], at).any()  # sigma = 0: no Dahl state
+
+
+def test_presliding_stiffness_recovered_within_its_standard_error():
+    """A rig with Dahl friction (sigma = 0.01 N m/rad, zone 0.02 rad): sigma and C fitted jointly from the prior 0.
+
+    Pitch quantised by a 16x finer encoder than the Aero 2's (46080 counts/rev, 0.14 mrad; rates
+    causal estimates with per-window corrections). With the Aero 2's own 2880 counts (the zone is
+    9 counts) the same log gives sigma at about half the truth (docs/calibration.md, limitations).
+    """
+    true = HardwareParams(residual_imbalance=0.0).replace(Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4,
+                                                          presliding_pitch=0.01)
+    X, V = _dahl_log(true)
+    r = 2 * np.pi / (16 * true.pitch_counts)
+    X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
+    seg = _segment(X, V)
+    res = ident.calibrate([seg], HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
+                          fit_offsets=False)
+    f = res.fitted
+    assert "presliding_pitch" in f, res.kept_prior
+    s = f["presliding_pitch"]
+    assert abs(s["value"] - 0.01) < 2 * s["stderr"]
+    assert s["value"] == pytest.approx(0.01, rel=0.1)
+    for n in ("Kpp", "Ksp", "coulomb_pitch"):
+        assert f[n]["value"] == pytest.approx(getattr(true, n), rel=0.05), n
+    assert "presliding_yaw" in res.kept_prior
 
 
 def test_pd_case_keeps_unobservable_motor_constants_with_reason(pd_case):
