@@ -9,10 +9,12 @@ Order of one control period ``k`` (time ``t_k = k dt``)::
 
     y_k      = sensors(x_k)                      measured states
     g_hat_k  = estimator.step(u_{k-1}, y_k)      (optional)
+    alarm_k  = detector.step(g_hat_k, weight_k)  (optional)
     u_k      = sat(accommodate(controller(r_k, y_k), g_hat_k))
     x_{k+1}  = plant(x_k, u_k held, gamma(t_k))
 
-and the log at ``t_k`` holds ``y_k``, ``r_k`` and ``u_k``.
+and the log at ``t_k`` holds ``y_k``, ``r_k`` and ``u_k`` (and ``gamma0``,
+``gamma1`` = ``g_hat_k``, ``detected`` = either motor's alarm active).
 """
 
 from __future__ import annotations
@@ -23,10 +25,18 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._validation import check_option
+from .accommodation import ACCOMMODATION_SPACES
+from .accommodation import accommodate as _accommodate
 from .control import LQRController
 from .errors import ParameterError
 from .faults import blade_break_effects, broken_blade_indices, loe_profile
-from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams, table1_matrices
+from .params import (
+    CONTROL_RATE,
+    PUBLISHED_A,
+    PUBLISHED_B,
+    HardwareParams,
+    table1_matrices,
+)
 from .plant import HardwarePlant, PaperPlant
 from .result import SimulationResult
 from .scenarios import Scenario, reference_signal, vary_params
@@ -80,8 +90,10 @@ def simulate(
     params: HardwareParams | None = None,
     saturate: bool = True,
     estimator=None,
+    detector=None,
     accommodate: bool = False,
     gamma_cap: float = 0.9,
+    accommodation: str = "thrust",
     n_sub: int = 1,
     rate: float = CONTROL_RATE,
     progress: bool = False,
@@ -107,11 +119,20 @@ def simulate(
         the published step figures uses ``False``.
     estimator : object with ``reset(n_runs)`` and ``step(u_prev, y) -> gamma_hat``, optional
         Online fault estimator (e.g. :class:`aero2sim.estimator.AugmentedKalmanFilter`);
-        its estimates are logged as ``gamma0``, ``gamma1``.
+        its estimates are logged as ``gamma0``, ``gamma1``. It is fed the
+        command actually applied (post-accommodation, post-saturation).
+    detector : object with ``reset(n_runs)`` and ``step(gamma_hat, weight) -> active``, optional
+        Online fault decision (e.g. :class:`aero2sim.detection.FaultDetector`) on the
+        estimates (weighted by the estimator's ``weight_``); needs ``estimator``.
+        Logged as ``detected`` (1 while either motor's alarm is active).
     accommodate : bool
         Scale the command by ``1/(1 - gamma_hat)`` (paper eq. 19); needs ``estimator``.
     gamma_cap : float
         Largest ``gamma_hat`` accommodation will act on (keeps the command bounded).
+    accommodation : {"thrust", "voltage"}
+        ``thrust``: divide the settled thrust of the estimator's actuator model
+        (:func:`aero2sim.accommodation.accommodate`; eq. 19 exactly for a linear
+        actuator); ``voltage``: divide the voltage, eq. 19 as printed.
     n_sub : int
         Plant integration substeps per control period (hardware model).
     rate : float
@@ -139,6 +160,9 @@ def simulate(
         raise ParameterError(f"all scenarios of a batch must share one duration; got {sorted(durations)}")
     if accommodate and estimator is None:
         raise ParameterError("accommodate=True needs an estimator")
+    if detector is not None and estimator is None:
+        raise ParameterError("a detector needs an estimator (it decides on the estimates)")
+    check_option("accommodation", accommodation, ACCOMMODATION_SPACES)
     n = len(scenarios)
     workers = int(workers)
     if workers < 1:
@@ -146,7 +170,8 @@ def simulate(
     if workers > 1 and n > 1:
         return _simulate_parallel(scenarios, min(workers, n), dict(
             model=model, controller=controller, params=params, saturate=saturate, estimator=estimator,
-            accommodate=accommodate, gamma_cap=gamma_cap, n_sub=n_sub, rate=rate))
+            detector=detector, accommodate=accommodate, gamma_cap=gamma_cap, accommodation=accommodation,
+            n_sub=n_sub, rate=rate))
     dt = 1.0 / rate
     T = int(round(scenarios[0].duration * rate))
     t = np.arange(T) * dt
@@ -215,6 +240,9 @@ def simulate(
     ctrl.reset(n)
     if estimator is not None:
         estimator.reset(n)
+    if detector is not None:
+        detector.reset(n)
+    acc_actuator = getattr(estimator, "actuator", None) if accommodation == "thrust" else None
 
     # in-loop sensor faults (on the measured states); others are applied after the loop
     loop_faults = [(i, STATE.index(sf.signal), sf) for i, sc in enumerate(scenarios)
@@ -224,6 +252,7 @@ def simulate(
     Y = np.empty((T, n, 4))
     U = np.empty((T, n, 2))
     GH = np.empty((T, n, 2)) if estimator is not None else None
+    DET = np.zeros((T, n, 1)) if detector is not None else None
     hw = model == "hardware"
     XR = np.empty((T, n, 10 if hw else 4))  # true state: q, w (, om, phi, Dahl z)
     ref_tm = np.ascontiguousarray(ref.transpose(1, 0, 2))  # (T, runs, 2)
@@ -250,10 +279,10 @@ def simulate(
         if estimator is not None:
             gh = estimator.step(u_prev, y)
             GH[k] = gh
+            if detector is not None:
+                DET[k, :, 0] = np.any(detector.step(gh, getattr(estimator, "weight_", None)), axis=1)
             if accommodate:
-                u = u / (1.0 - np.minimum(gh, gamma_cap))
-                if v_max is not None:
-                    u = np.clip(u, -v_max, v_max)
+                u = _accommodate(u, gh, v_max, gamma_cap, acc_actuator)
         if any_open:
             u = np.where(open_loop[:, None], zero_u, u)
         U[k] = u
@@ -264,6 +293,8 @@ def simulate(
     names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
     if GH is not None:
         names += ["gamma0", "gamma1"]
+    if DET is not None:
+        names += ["detected"]
     signals = np.empty((n, T, len(names)))
     # truth as run-major views of the time-major records (no copies)
     truth = {"gamma": gam.transpose(1, 0, 2), "states": XR.transpose(1, 0, 2)[..., :4]}
@@ -289,6 +320,8 @@ def simulate(
             parts += [speed, cur, angle, acc, gyro]
         if GH is not None:
             parts.append(GH[b])
+        if DET is not None:
+            parts.append(DET[b])
         signals[:, b] = np.concatenate(parts, -1).transpose(1, 0, 2)
     # sensor faults on logged-only signals
     for i, sc in enumerate(scenarios):
@@ -306,6 +339,7 @@ def simulate(
             "controller": "off" if open_loop[i] else controller,
             "reference": sc.reference, "variation": factors[i], "noise": sc.noise, "gust": sc.gust,
             "accommodation": bool(accommodate), "n_sub": int(n_sub), "saturate": bool(saturate),
+            **({"accommodation_space": accommodation} if accommodate else {}),
             "blade_effects": [b.to_dict() for b in breaks[i]] if hw else None,
         })
         labels.append(_labels(sc, tuple(b.gamma for b in breaks[i]) if hw else (0.0, 0.0)))
@@ -342,6 +376,8 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
     names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
     if kw["estimator"] is not None:
         names += ["gamma0", "gamma1"]
+    if kw.get("detector") is not None:
+        names += ["detected"]
     shapes = {"signals": (n, T, len(names)), "states": (n, T, 4), "gamma": (n, T, 2)}
     if hw:
         shapes["speed"] = (n, T, 2)

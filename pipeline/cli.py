@@ -25,6 +25,7 @@ SUBCOMMANDS = {
     "info": "info",
     "ingest": "ingest",
     "calibrate": "calibrate",
+    "diagnose": "diagnose",
 }
 
 

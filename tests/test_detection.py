@@ -1,7 +1,8 @@
 """Tests of aero2sim.detection: the CUSUM / threshold decision on gamma_hat.
 
-Closed-loop data come from the private simulator of ``test_estimator.py``
-(imported; cached, so both modules share the runs).
+The closed-loop requirements are tested on :func:`aero2sim.simulate.simulate` with the
+estimator and the detector running online in the loop; the runs are the cached ones of
+``test_estimator.py`` (imported, so both modules share them).
 """
 
 from __future__ import annotations
@@ -11,75 +12,81 @@ import functools
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from test_estimator import (
+    DT,
+    MISMATCH_GAMMAS,
+    ONSET,
+    fig7_run,
+    logged_gamma,
+    logs,
+    mismatch_runs,
+)
 
-from aero2sim.detection import Detection, FaultDetector
+from aero2sim.detection import Detection, Diagnosis, FaultDetector, diagnose
 from aero2sim.errors import ParameterError
-from aero2sim.estimator import ActuatorModel, AugmentedKalmanFilter
-from test_estimator import (DT, MISMATCH_GAMMAS, ONSET, closed_loop, estimate, fig7_data, healthy_data,  # noqa: I001
-                            mismatch_data, mismatched_models)
+from aero2sim.estimator import AugmentedKalmanFilter
+from aero2sim.scenarios import Scenario
+from aero2sim.simulate import simulate
 
 
 # ----------------------------------------------------------------------------- closed loop
-def test_fig7_detected_within_05s_on_both_motors():
-    d = fig7_data()
-    res = estimate("fig7")
-    det = FaultDetector().run(res.gamma_hat, d["t"])
-    assert det.detected.all()
+def test_fig7_detected_within_05s_on_both_motors_online_and_offline():
+    res = fig7_run()
+    online = res.signal("detected")[0] > 0.5  # the simulator's detector, in the loop
+    t_on = res.t[np.argmax(online)]
+    det = FaultDetector().run(logged_gamma(res), res.t)  # the same decision over the log
     delay = det.detection_time[0] - ONSET
+    assert det.detected.all()
     assert np.all(delay >= 0.0) and np.all(delay <= 0.5), f"detection delays {delay}"
+    assert_allclose(t_on, det.detection_time[0].min())
     assert det.summary()["motor1"]["detected"] is True
 
 
-def test_fig7_detected_online_in_the_loop():
-    """The same decision made sample by sample, as the simulator will: estimator.step -> detector.step."""
-    d = fig7_data()
-    T = int(12 / DT)
-    est, det = AugmentedKalmanFilter(), FaultDetector()
-    est.reset(1)
-    det.reset(1)
-    u_prev = np.zeros((1, 2))
-    for k in range(T):
-        g = est.step(u_prev, d["y"][:, k])
-        det.step(g, est.weight_)
-        u_prev = d["u"][:, k]
-    tm = det.detection.detection_time[0]
-    assert np.all((tm >= ONSET) & (tm <= ONSET + 0.5)), tm
+@functools.cache
+def healthy_runs(n: int = 50):
+    """n healthy hardware runs x 60 s in one batch: random steps, sensor noise, +-10 % variation.
+
+    The estimator (nominal constants, first 10 s as baseline) and the detector run online.
+    """
+    scs = [Scenario(duration=60.0, reference="steps", seed=1000 + i, variation=0.1, name="healthy")
+           for i in range(n)]
+    est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
+    return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
 
 
-def test_no_false_detection_on_20_healthy_runs_with_steps_and_noise():
-    d = healthy_data()
-    res = estimate("healthy")
-    det = FaultDetector().run(res.gamma_hat, d["t"], weight=res.weight)
-    assert not det.detected.any(), f"false alarms at {det.detection_time[det.detected]}"
+def test_no_false_detection_on_50_healthy_hardware_runs():
+    res = healthy_runs()
+    g = logged_gamma(res)[:, res.t >= 1.0]
+    assert g.max() < 0.1, f"healthy gamma_hat reached {g.max():.3f} (run {np.argmax(g.max((1, 2)))})"
+    assert not (res.signal("detected") > 0).any(), "false alarm in the loop"
+    u, y = logs(res, slice(0, 10))  # and offline, over the logs, with the decision over the whole log
+    diag = diagnose(u, y, res.t, estimator=AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET)))
+    assert not diag.detection.detected.any()
 
 
 def test_mismatch_no_false_alarm_and_faults_from_03_detected():
-    d = mismatch_data()
+    res = mismatch_runs()
+    det = FaultDetector(ignore_before=ONSET).run(logged_gamma(res), res.t)
     G = MISMATCH_GAMMAS
-    for kind in ("default", "robust"):  # without and with the baseline window
-        det = FaultDetector().run(estimate("mismatch", kind).gamma_hat, d["t"])
-        assert not (det.detected & (G == 0)).any(), "false alarm on a healthy motor"
-        assert det.detected[G >= 0.3].all(), "a fault of 0.3 or more was missed"
-        assert np.all(det.detection_time[G >= 0.3] >= ONSET)
+    assert not (det.detected & (G == 0)).any(), "false alarm on a healthy motor"
+    assert det.detected[G >= 0.3].all(), "a fault of 0.3 or more was missed"
+    assert np.all(det.detection_time[G >= 0.3] >= ONSET)
+    online = (res.signal("detected") > 0.5).any(1)
+    assert_allclose(online, (G >= 0.3).any(1))
 
 
-@functools.lru_cache(maxsize=None)
-def _lagged_healthy():
-    n = 6
-    A, B = mismatched_models(n, np.random.default_rng(11))
-    return closed_loop(60.0, (0.0, 0.0), n_runs=n, A_true=A, B_true=B, lag=0.04, seed=5)
-
-
-def test_reference_steps_with_motor_lag_and_mismatch_do_not_trip():
-    """The paper's spikes at reference changes: an unmodelled 40 ms thrust lag plus +-10 % mismatch."""
-    d = _lagged_healthy()
-    res = AugmentedKalmanFilter().run(d["u"], d["y"])
-    assert res.gamma_hat[:, d["t"] > 1.0].max() > 0.05  # the spikes are there ...
-    det = FaultDetector().run(res.gamma_hat, d["t"])
-    assert not det.detected.any()  # ... and do not trip the CUSUM
-    # modelling the lag removes most of the spike
-    lagged = AugmentedKalmanFilter(actuator=ActuatorModel(lag=0.04)).run(d["u"], d["y"])
-    assert lagged.gamma_hat[:, d["t"] > 1.0].max() < res.gamma_hat[:, d["t"] > 1.0].max()
+def test_diagnose_summarises_after_the_baseline():
+    res = mismatch_runs()
+    u, y = logs(res, slice(9, 10))  # gamma0 = 0.7 alone
+    diag = diagnose(u, y, res.t, estimator=AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET)))
+    assert isinstance(diag, Diagnosis) and diag.warmup == ONSET
+    s = diag.summary()
+    assert s["motor0"]["detected"] and not s["motor1"]["detected"]
+    assert abs(s["motor0"]["gamma"] - 0.7) < 0.05 and s["motor1"]["gamma_max"] < 0.1
+    assert ONSET <= s["motor0"]["detection_time"] <= ONSET + 3.0
+    assert diag.detected_signal.shape == (1, res.t.size)
+    with pytest.raises(ParameterError, match="dt"):
+        diagnose(u, y, res.t * 2, estimator=AugmentedKalmanFilter())
 
 
 # ----------------------------------------------------------------------------- the rule itself

@@ -1,11 +1,9 @@
 """Tests of aero2sim.estimator (paper eq. 12-18) and aero2sim.accommodation (eq. 19).
 
-The closed loops here run on a small private simulator (:func:`closed_loop`,
-below): the published linear model discretised exactly at 500 Hz, the paper's
-LQR with reference feedforward, +-24 V saturation, input ``(1 - gamma) u``,
-quantised encoders (2880 / 4096 counts) and software tachometers (backward
-difference + first-order 50 Hz low-pass). It is kept apart from
-``aero2sim.simulate`` on purpose, so it can be swapped for it later.
+The requirements of issue 3 are tested in closed loop on :func:`aero2sim.simulate.simulate`
+(the paper model for Fig. 7, the hardware plant with +-10 % parameter variation for the
+rest), with the estimator stepping online in the loop as the simulator calls it. The unit
+tests of the filter's algebra use exact open-loop records of the paper model.
 """
 
 from __future__ import annotations
@@ -16,149 +14,83 @@ import control as ct
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from scipy.linalg import expm
 
 from aero2sim.accommodation import Accommodator, accommodate
+from aero2sim.detection import FaultDetector
 from aero2sim.errors import ParameterError
-from aero2sim.estimator import ActuatorModel, AugmentedKalmanFilter, EstimatorResult, discretise, measurement_noise
-from aero2sim.params import LQR_Q, LQR_R, PUBLISHED_A, PUBLISHED_B, HardwareParams
+from aero2sim.estimator import (
+    ActuatorModel,
+    AugmentedKalmanFilter,
+    DCMotor,
+    EstimatorResult,
+    discretise,
+    measurement_noise,
+    model_matrices,
+)
+from aero2sim.params import PUBLISHED_A, PUBLISHED_B, HardwareParams
+from aero2sim.plant import HardwarePlant
+from aero2sim.scenarios import Scenario
+from aero2sim.simulate import STATE, simulate
+from pipeline.metrics import step_metrics, summarise_steps
 
 DT = 1.0 / 500.0
 RES = np.array([2 * np.pi / 2880, 2 * np.pi / 4096])
 ONSET = 10.0
 
-
-# ----------------------------------------------------------------------------- private simulator
-def square_reference(t, pitch_deg=20.0, yaw_deg=45.0):
-    """Pitch +-pitch_deg switching every 10 s, yaw +-yaw_deg every 12.5 s, (T, 2) [rad]."""
-    rp = np.deg2rad(pitch_deg) * np.where((t // 10.0) % 2 == 0, 1.0, -1.0)
-    ry = np.deg2rad(yaw_deg) * np.where((t // 12.5) % 2 == 0, 1.0, -1.0)
-    return np.stack([rp, ry], -1)
-
-
-def step_reference(t, rng):
-    """Random levels (pitch +-20 deg, yaw +-45 deg) held 3-10 s, (T, 2) [rad]."""
-    out = np.zeros((t.size, 2))
-    for j, amp in enumerate(np.deg2rad([20.0, 45.0])):
-        t0 = 0.0
-        while t0 <= t[-1]:
-            hold = rng.uniform(3.0, 10.0)
-            out[(t >= t0) & (t < t0 + hold), j] = rng.uniform(-amp, amp)
-            t0 += hold
-    return out
-
-
-def closed_loop(duration=60.0, gamma=(0.0, 0.0), onset=ONSET, *, n_runs=1, ref=None, A_true=None, B_true=None,
-                accel_noise=0.0, seed=0, estimator=None, accommodator=None, exact=False, v_max=24.0, lag=0.0):
-    """Batched closed loop; returns dict of t (T,), y, u, x (runs, T, .), gamma (runs, T, 2), gamma_hat.
-
-    Order of one period (as in aero2sim.simulate): y_k = sensors(x_k);
-    g_k = estimator.step(u_{k-1}, y_k); u_k = sat(accommodate(K (x_ss(r) - y_k) + u_ss(r), g_k));
-    x_{k+1} = Ad x_k + Bd (1 - gamma) u_k  (through a first-order thrust lag if ``lag`` > 0 [s]).
-    """
-    A, B = PUBLISHED_A, PUBLISHED_B
-    K, _, _ = ct.lqr(A, B, LQR_Q, LQR_R)
-    M_ff = -np.linalg.solve(B[2:], A[2:, :2])  # u_ss = M_ff r
-    T = int(round(duration / DT))
-    t = np.arange(T) * DT
-    A_true = np.broadcast_to(A if A_true is None else A_true, (n_runs, 4, 4))
-    B_true = np.broadcast_to(B if B_true is None else B_true, (n_runs, 4, 2))
-    Ad = np.empty((n_runs, 4, 4))
-    Bd = np.empty((n_runs, 4, 2))
-    for i in range(n_runs):
-        Mx = np.zeros((6, 6))
-        Mx[:4, :4], Mx[:4, 4:] = A_true[i], B_true[i]
-        E = expm(Mx * DT)
-        Ad[i], Bd[i] = E[:4, :4], E[:4, 4:]
-    r = np.broadcast_to(square_reference(t) if ref is None else ref, (n_runs, T, 2))
-    g_true = np.broadcast_to(np.asarray(gamma, float), (n_runs, 2))
-    rng = np.random.default_rng(seed)
-    off = rng.uniform(0, 1, (n_runs, 2)) * RES  # encoder sub-count offsets
-    a = np.exp(-2 * np.pi * 50.0 * DT)
-    x = np.zeros((n_runs, 4))  # starts at rest, as the rig does
-    ang_prev = RES * np.floor((x[:, :2] + off) / RES)
-    rate = np.zeros((n_runs, 2))
-    Y, U, X, G, GH = (np.empty((n_runs, T, m)) for m in (4, 2, 4, 2, 2))
-    if estimator is not None:
-        estimator.reset(n_runs)
-    u_prev = np.zeros((n_runs, 2))
-    gh = np.zeros((n_runs, 2))
-    thrust = np.zeros((n_runs, 2))
-    a_lag = np.exp(-DT / lag) if lag > 0 else 0.0
-    for k in range(T):
-        if exact:
-            y = x.copy()
-        else:
-            ang = RES * np.floor((x[:, :2] + off) / RES)
-            rate = a * rate + (1 - a) * (ang - ang_prev) / DT
-            ang_prev = ang
-            y = np.concatenate([ang, rate], 1)
-        if estimator is not None:
-            gh = estimator.step(u_prev, y)
-        e = np.concatenate([r[:, k] - y[:, :2], -y[:, 2:]], 1)
-        u = e @ K.T + r[:, k] @ M_ff.T
-        if accommodator is not None:
-            u = accommodator(u, gh)
-        u = np.clip(u, -v_max, v_max)
-        g = g_true if t[k] >= onset else np.zeros_like(g_true)
-        Y[:, k], U[:, k], X[:, k], G[:, k], GH[:, k] = y, u, x, g, gh
-        thrust = a_lag * thrust + (1 - a_lag) * (1 - g) * u
-        x = np.einsum("rij,rj->ri", Ad, x) + np.einsum("rij,rj->ri", Bd, thrust)
-        if accel_noise:
-            x[:, 2:] += rng.normal(0.0, accel_noise * DT, (n_runs, 2))
-        u_prev = u
-    return {"t": t, "y": Y, "u": U, "x": X, "gamma": G, "gamma_hat": GH}
-
-
-def mismatched_models(n, rng, spread=0.1):
-    """Per-run A, B with the nonzero rate-row entries scaled by U(1 - spread, 1 + spread)."""
-    A = np.repeat(PUBLISHED_A[None], n, 0).copy()
-    B = np.repeat(PUBLISHED_B[None], n, 0).copy()
-    for i in range(n):
-        for a, b in ((2, 0), (2, 2), (3, 3)):
-            A[i, a, b] *= rng.uniform(1 - spread, 1 + spread)
-        B[i, 2:] *= rng.uniform(1 - spread, 1 + spread, (2, 2))
-    return A, B
-
-
-#: gamma cases of the mismatch test: each motor alone and both, four sizes, plus healthy runs
+#: gamma cases of the hardware mismatch test: each motor alone and both, four sizes, plus healthy runs
 MISMATCH_GAMMAS = np.array([np.array(w) * g for g in (0.1, 0.3, 0.5, 0.7) for w in ((1, 0), (0, 1), (1, 1))]
-                           + [(0.0, 0.0)] * 4)
+                           + [(0.0, 0.0)] * 3)
 
 
-@functools.lru_cache(maxsize=None)
-def fig7_data():
-    """Paper Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square wave, quantised sensors, 60 s."""
-    return closed_loop(60.0, (0.7, 0.7))
+# ----------------------------------------------------------------------------- simulated data
+def logs(res, runs=slice(None)):
+    """(u, y) of a SimulationResult: applied voltages (runs, T, 2), measured states (runs, T, 4)."""
+    u = np.stack([res.signal("voltage0"), res.signal("voltage1")], -1)[runs]
+    y = np.stack([res.signal(k) for k in STATE], -1)[runs]
+    return u, y
 
 
-@functools.lru_cache(maxsize=None)
-def healthy_data(n=20):
-    """n healthy runs (seeds 0..n-1 in one batch): random steps, process noise, random encoder offsets."""
-    t = np.arange(int(60 / DT)) * DT
-    refs = np.stack([step_reference(t, np.random.default_rng(100 + s)) for s in range(n)])
-    return closed_loop(60.0, (0.0, 0.0), n_runs=n, ref=refs, accel_noise=0.05, seed=7)
+def logged_gamma(res) -> np.ndarray:
+    """The estimates the estimator produced online in the loop, (runs, T, 2)."""
+    return np.stack([res.signal("gamma0"), res.signal("gamma1")], -1)
 
 
-@functools.lru_cache(maxsize=None)
-def mismatch_data():
-    """+-10 % random mismatch of A and B per run, faults of MISMATCH_GAMMAS at 10 s."""
-    n = len(MISMATCH_GAMMAS)
-    A, B = mismatched_models(n, np.random.default_rng(1))
-    return closed_loop(60.0, MISMATCH_GAMMAS, n_runs=n, A_true=A, B_true=B, seed=3)
+@functools.cache
+def fig7_run():
+    """Paper Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square wave, paper model, 60 s, estimator online."""
+    sc = Scenario(duration=60.0, gamma=(0.7, 0.7), onset=ONSET, name="fig7")
+    return simulate(sc, model="paper", controller="lqr_ff", estimator=AugmentedKalmanFilter.for_model("paper"),
+                    detector=FaultDetector())
 
 
-def robust_filter(**kw):
-    """The estimator for a plant whose model is only known to +-10 %: baseline window before the onset."""
-    return AugmentedKalmanFilter(baseline=(0.0, ONSET), **kw)
+@functools.cache
+def mismatch_runs():
+    """Hardware plant, +-10 % parameter variation, faults MISMATCH_GAMMAS abrupt at 10 s, square wave, 40 s.
+
+    The estimator has the *nominal* hardware constants (HardwareParams()) and the first
+    10 s (healthy) as its baseline window; it and the detector run online in the loop.
+    """
+    scs = [Scenario(duration=40.0, seed=i, variation=0.1, gamma=tuple(g), onset=ONSET, name="mismatch")
+           for i, g in enumerate(MISMATCH_GAMMAS)]
+    est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
+    return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
 
 
-@functools.lru_cache(maxsize=None)
-def estimate(data: str, kind: str = "default"):
-    """Cached offline estimate of one data set ("fig7", "healthy", "mismatch") by one filter kind."""
-    d = {"fig7": fig7_data, "healthy": healthy_data, "mismatch": mismatch_data}[data]()
-    est = robust_filter() if kind == "robust" else AugmentedKalmanFilter()
-    return est.run(d["u"], d["y"])
+def true_params(res, i: int) -> HardwareParams:
+    """The varied hardware constants run ``i`` of a simulation had."""
+    base = HardwareParams()
+    return base.replace(**{k: getattr(base, k) * v for k, v in res.meta[i]["variation"].items()})
+
+
+def _open_loop(u, gamma, T):
+    """Open-loop record of the paper model under inputs u (T, 2) and fault gamma (2,), exact sensors."""
+    Ad, Bd, _ = discretise(PUBLISHED_A, PUBLISHED_B, DT)
+    x = np.zeros(4)
+    X = np.empty((T, 4))
+    for k in range(T):
+        X[k] = x
+        x = Ad @ x + Bd @ ((1 - np.asarray(gamma)) * u[k])
+    return X
 
 
 # ----------------------------------------------------------------------------- model and noise
@@ -167,16 +99,14 @@ def test_discretisation_matches_python_control():
     sysd = ct.c2d(ct.ss(PUBLISHED_A, PUBLISHED_B, np.eye(4), 0), DT, "zoh")
     assert_allclose(Ad, sysd.A, rtol=1e-12, atol=1e-15)
     assert_allclose(Bd, sysd.B, rtol=1e-12, atol=1e-15)
-    # an acceleration input is a unit column on the rate rows
     E = np.zeros((4, 2))
-    E[2, 0] = E[3, 1] = 1.0
+    E[2, 0] = E[3, 1] = 1.0  # an acceleration input is a unit column on the rate rows
     assert_allclose(Dd, ct.c2d(ct.ss(PUBLISHED_A, E, np.eye(4), 0), DT, "zoh").B, rtol=1e-12, atol=1e-15)
 
 
 def test_measurement_noise_matches_simulated_encoder_and_tachometer():
-    angle_sd, rate_sd = measurement_noise()
+    angle_sd, rate_sd = measurement_noise(tach_cutoff=50.0)
     assert_allclose(angle_sd, RES / np.sqrt(12))
-    # a slow random motion through the quantiser and tachometer gives about these SDs
     rng = np.random.default_rng(0)
     T = 50_000
     t = np.arange(T) * DT
@@ -191,9 +121,16 @@ def test_measurement_noise_matches_simulated_encoder_and_tachometer():
     assert_allclose((rate_q - rate_x)[100:].std(0), rate_sd, rtol=0.25)
 
 
+def test_tachometer_cutoff_follows_the_plant():
+    f = AugmentedKalmanFilter()
+    assert f.tach_cutoff == HardwareParams().tach_cutoff
+    assert_allclose(f.rate_noise, measurement_noise(tach_cutoff=HardwareParams().tach_cutoff)[1])
+    hw = AugmentedKalmanFilter.for_model("hardware", HardwareParams(tach_cutoff=2.0))
+    assert hw.tach_cutoff == 2.0 and not hw.use_rates  # angles only: the tachometer adds no information
+
+
 def test_first_stage_is_the_steady_state_kalman_filter():
     f = AugmentedKalmanFilter()
-    # the gain solves the DARE: P = Ad (P - P (P + R)^-1 P) Ad^T + Q
     from scipy.linalg import solve_discrete_are
 
     Pp = solve_discrete_are(f.Ad_.T, np.eye(4), f.Q_, f.R_)
@@ -201,19 +138,89 @@ def test_first_stage_is_the_steady_state_kalman_filter():
     assert np.all(np.abs(np.linalg.eigvals(f.F_)) < 1.0)
 
 
+def test_model_matrices_of_the_hardware_plant():
+    p = HardwareParams()
+    A, B = model_matrices("hardware", p)
+    assert_allclose(B[2, 0], p.Kpp * p.Dt / p.Jp)
+    assert_allclose(B[3, 0], p.Kyp * p.Dt / p.Jy)  # eq. 2's "Jp" read as Jy
+    assert_allclose(A[2, 0], -p.Ksp / p.Jp)
+    assert_allclose(model_matrices("paper")[1], PUBLISHED_B)
+
+
+# ----------------------------------------------------------------------------- actuator = the plant's motor
+def test_dc_motor_model_integrates_exactly_what_the_plant_does():
+    """Same ODE, same midpoint rule: the estimator's rotor speed and thrust are the hardware plant's."""
+    p = HardwareParams()
+    rng = np.random.default_rng(1)
+    T = 3000
+    V = np.clip(np.repeat(rng.uniform(-30, 30, (T // 100, 2)), 100, 0) + rng.normal(0, 3, (T, 2)), -24, 24)
+    plant = HardwarePlant([p])
+    om = np.empty((T, 2))
+    for k in range(T):
+        om[k] = plant.om[0]
+        plant.step(V[k][None], np.zeros((1, 2)))
+    act = ActuatorModel.hardware(p)
+    om_est, mid = act._motor_records(V[None], DT, None)
+    assert_allclose(om_est[0, :T], om, rtol=0, atol=1e-7)
+    g, _ = act.apply(V[None], DT)
+    assert_allclose(g[0], plant.g_coef[0] * mid[0] * np.abs(mid[0]), rtol=1e-9, atol=1e-9)
+    assert np.abs(np.diff(om, axis=0)).max() / DT > 0.9 * p.km * p.i_max / p.Jr  # the current limit acts
+
+
+def test_actuator_online_equals_offline_and_sensitivities_match_finite_differences():
+    p = HardwareParams()
+    rng = np.random.default_rng(0)
+    T = 2500
+    V = np.stack([6 * np.sign(np.sin(np.arange(T) * DT * 2)) + rng.normal(0, 3, T),
+                  np.where(np.arange(T) < 1000, 24.0, -10.0)], -1)[None]
+    act = ActuatorModel.hardware(p)
+    g, a, dg, da = act._apply_with_sensitivities(V, DT)
+    om, s = np.zeros((1, 2)), np.zeros((1, 2, 2))
+    for k in range(T):
+        s, dg_k, da_k = act.step_sensitivities(om, s, V[:, k], DT)
+        om, g_k, a_k = act.step(om, V[:, k], DT)
+        assert_allclose(g_k, g[:, k], atol=1e-9)
+        assert_allclose(dg_k, dg[:, k], atol=1e-7)
+    eps = 1e-6
+    for j, name in enumerate(ActuatorModel.SENSITIVITY_PARAMETERS):
+        motor = DCMotor.from_params(p.replace(**{name: getattr(p, name) * (1 + eps)}))
+        g2, a2 = ActuatorModel(v_max=act.v_max, thrust_map=act.thrust_map, reaction=act.reaction,
+                               motor=motor).apply(V, DT)
+        assert_allclose((g2 - g) / eps, dg[..., j], atol=1e-3 * np.abs(dg[..., j]).max())
+        assert_allclose((a2[..., 1] - a[..., 1]) / eps, da[..., 0, j], atol=1e-3 * np.abs(da).max())
+
+
+def test_steady_thrust_is_the_hardware_secant_gain_and_inverts():
+    p = HardwareParams()
+    act = ActuatorModel.hardware(p)
+    assert_allclose(act.steady_thrust(p.v_op), p.v_op, rtol=1e-9)  # the paper's gains hold at v_op
+    assert act.steady_thrust(4.0) < 4.0 < 16.0 < act.steady_thrust(16.0)  # thrust ~ Omega|Omega|
+    v = np.linspace(-24, 24, 97)
+    assert_allclose(act.steady_voltage(act.steady_thrust(v)), v, atol=1e-3)
+    assert ActuatorModel().is_linear and not act.is_linear
+
+
 # ----------------------------------------------------------------------------- online = offline
-@pytest.mark.parametrize("kw", [
-    {},
-    {"baseline": (0.0, 1.5)},
-    {"disturbance": True},
-    {"actuator": ActuatorModel.hardware(), "gate_saturation": True},
-    {"pitch_stop": 0.2, "excitation_knee": 3.0},
-], ids=["default", "baseline", "disturbance", "hardware-actuator", "knee+stop"])
-def test_step_by_step_equals_offline_run(kw):
-    d = fig7_data()
-    T = 2500  # 5 s, with the start-up transient
-    u, y = d["u"][:, :T], d["y"][:, :T]
-    f = AugmentedKalmanFilter(**kw)
+@functools.cache
+def _short_hardware_run():
+    sc = Scenario(duration=5.0, seed=3, variation=0.1, gamma=(0.4, 0.2), onset=2.0)
+    return simulate(sc, model="hardware")
+
+
+@pytest.mark.parametrize("make", [
+    lambda: AugmentedKalmanFilter(),
+    lambda: AugmentedKalmanFilter(baseline=(0.0, 1.5)),
+    lambda: AugmentedKalmanFilter(disturbance=True),
+    lambda: AugmentedKalmanFilter(pitch_stop=0.2, excitation_knee=3.0),
+    lambda: AugmentedKalmanFilter.for_model("hardware"),
+    lambda: AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, 1.5)),
+    lambda: AugmentedKalmanFilter.for_model("hardware", actuator=ActuatorModel.hardware(wiener=True),
+                                            gate_saturation=True),
+], ids=["paper", "baseline", "disturbance", "knee+stop", "hardware", "hardware+baseline", "wiener+gate"])
+def test_step_by_step_equals_offline_run(make):
+    u, y = logs(_short_hardware_run())
+    T = u.shape[1]
+    f = make()
     res = f.run(u, y)
     f.reset(1)
     g = np.empty((T, 2))
@@ -225,16 +232,17 @@ def test_step_by_step_equals_offline_run(kw):
         u_prev = u[:, k]
     assert_allclose(g, res.gamma_hat[0], atol=1e-9)
     assert_allclose(xs, res.state_hat[0], atol=1e-9)
+    assert_allclose(f.gamma_raw_[0], res.gamma_raw[0, -1], atol=1e-9)
     assert_allclose(f.innovation_[0], res.innovation[0, -1], atol=1e-9)
 
 
 def test_run_accepts_single_record_and_batches_independently():
-    d = fig7_data()
-    u, y = d["u"][0, :3000], d["y"][0, :3000]
+    u, y = logs(fig7_run())
+    u, y = u[0, :3000], y[0, :3000]
     f = AugmentedKalmanFilter()
     one = f.run(u, y)
     assert one.gamma_hat.shape == (3000, 2) and one.state_hat.shape == (3000, 4)
-    both = f.run(np.stack([u, 0.5 * u]), np.stack([y, y]), chunk=1)
+    both = f.run(np.stack([u, 0.5 * u]), np.stack([y, y]))
     assert isinstance(both, EstimatorResult)
     assert_allclose(both.gamma_hat[0], one.gamma_hat, atol=1e-12)
     assert not np.allclose(both.gamma_hat[1], one.gamma_hat)
@@ -242,83 +250,82 @@ def test_run_accepts_single_record_and_batches_independently():
 
 # ----------------------------------------------------------------------------- paper Fig. 7
 def test_fig7_both_motors_within_003_from_3s_after_onset():
-    d = fig7_data()
-    res = estimate("fig7")
-    late = d["t"] >= ONSET + 3.0
-    err = np.abs(res.gamma_hat[0, late] - 0.7).max(0)
-    assert np.all(err <= 0.03), f"max |gamma_hat - 0.7| from 13 s on: {err}"
-    # motor1 (back rotor) is not worse than motor0 (the paper's was, from the coupling)
-    assert err[1] <= 0.03
-    # and before the fault the estimate stays near zero
-    pre = (d["t"] > 1.0) & (d["t"] < ONSET)
-    assert res.gamma_hat[0, pre].max() < 0.05
+    res = fig7_run()
+    g = logged_gamma(res)[0]
+    late = res.t >= ONSET + 3.0
+    err = np.abs(g[late] - 0.7).max(0)
+    assert np.all(err <= 0.03), f"max |gamma_hat - 0.7| from 13 s on: {err}"  # motor1 not worse than motor0
+    pre = (res.t > 1.0) & (res.t < ONSET)
+    assert g[pre].max() < 0.05
+    u, y = logs(res)  # the online estimates are exactly what the offline run gives on the log
+    assert_allclose(AugmentedKalmanFilter.for_model("paper").run(u, y).gamma_hat[0], g, atol=1e-9)
 
 
 def test_fig7_with_the_paper_augmented_filter():
-    d = fig7_data()
+    u, y = logs(fig7_run())
     T = int(20 / DT)  # the per-step Riccati filter is slow: 20 s is enough
-    res = AugmentedKalmanFilter(method="augmented").run(d["u"][:, :T], d["y"][:, :T])
-    late = d["t"][:T] >= ONSET + 3.0
+    res = AugmentedKalmanFilter(method="augmented").run(u[:, :T], y[:, :T])
+    late = fig7_run().t[:T] >= ONSET + 3.0
     assert np.abs(res.gamma_hat[0, late] - 0.7).max() <= 0.03
 
 
 def test_coupling_must_be_modelled_for_motor1():
     """With the cross terms of B dropped (a decoupled model), motor1's estimate is biased."""
-    d = fig7_data()
+    res = fig7_run()
+    u, y = logs(res)
     B_diag = PUBLISHED_B.copy()
     B_diag[2, 1] = B_diag[3, 0] = 0.0
-    late = d["t"] >= ONSET + 3.0
-    full = estimate("fig7").gamma_hat[0, late]
-    diag = AugmentedKalmanFilter(B=B_diag).run(d["u"], d["y"]).gamma_hat[0, late]
-    assert np.abs(full[:, 1] - 0.7).max() <= 0.03
+    late = res.t >= ONSET + 3.0
+    diag = AugmentedKalmanFilter(B=B_diag).run(u, y).gamma_hat[0, late]
+    assert np.abs(logged_gamma(res)[0, late, 1] - 0.7).max() <= 0.03
     assert np.abs(diag[:, 1] - 0.7).max() > 0.1
 
 
-# ----------------------------------------------------------------------------- healthy runs
-def test_healthy_runs_stay_below_01_after_first_second():
-    d = healthy_data()
-    res = estimate("healthy")
-    after = d["t"] >= 1.0
-    worst = res.gamma_hat[:, after].max()
-    assert worst < 0.1, f"healthy gamma_hat reached {worst:.3f}"
+def test_unequal_faults_do_not_bias_each_other():
+    """Per-motor forgetting must not leak one motor's fault into the other's estimate."""
+    T = int(40 / DT)
+    t = np.arange(T) * DT
+    u = np.stack([4 + 3 * np.sign(np.sin(2 * np.pi * t / 7)), 0.4 + 2 * np.sign(np.sin(2 * np.pi * t / 5))], -1)
+    u[t > 20, 1] *= 0.05  # motor 1 barely excited later: it forgets slower than motor 0
+    y = _open_loop(u, (0.0, 0.7), T)
+    res = AugmentedKalmanFilter().run(u, y)
+    late = t >= 10
+    assert np.abs(res.gamma_hat[late, 0]).max() < 0.005
+    assert np.abs(res.gamma_hat[late, 1] - 0.7).max() < 0.005
 
 
-# ----------------------------------------------------------------------------- model mismatch
-def test_mismatch_10pct_within_005_with_baseline_calibration():
-    d = mismatch_data()
-    res = estimate("mismatch", "robust")
-    late = d["t"] >= ONSET + 3.0
-    err = np.abs(res.gamma_hat[:, late] - MISMATCH_GAMMAS[:, None, :]).max(1)
+# ----------------------------------------------------------------------------- hardware plant
+def test_hardware_mismatch_10pct_within_005_from_3s_after_onset():
+    """Nominal constants in the estimator, +-10 % in the plant, the first 10 s as healthy baseline."""
+    res = mismatch_runs()
+    late = res.t >= ONSET + 3.0
+    err = np.abs(logged_gamma(res)[:, late] - MISMATCH_GAMMAS[:, None, :]).max(1)
     assert err.max() <= 0.05, f"max error per case:\n{np.round(err, 3)}"
-    healthy = np.all(MISMATCH_GAMMAS == 0, axis=1)
-    assert res.gamma_hat[healthy][:, d["t"] >= 1.0].max() < 0.1
+    assert np.abs(res.signals[..., [6, 7]]).max() <= 24.0
 
 
-def test_gain_error_is_a_fault_without_baseline():
-    """A 10 % weaker B column looks exactly like gamma = 0.1; the baseline window removes it."""
-    B = PUBLISHED_B.copy()
-    B[:, 0] *= 0.9
-    d = closed_loop(25.0, (0.0, 0.0), B_true=B, onset=1e9)
-    after = d["t"] >= 12.0
-    plain = AugmentedKalmanFilter().run(d["u"], d["y"])
-    assert_allclose(np.median(plain.gamma_raw[0, after, 0]), 0.1, atol=0.02)
-    base = robust_filter(calibrate="gain").run(d["u"], d["y"])
-    assert np.abs(base.gamma_hat[0, after]).max() < 0.03
-    assert_allclose(base.baseline[0, 0], 0.9, atol=0.02)
+def test_hardware_model_is_the_plant():
+    """With the plant's own constants (no baseline) the estimate is right to about the encoder's resolution."""
+    res = mismatch_runs()
+    u, y = logs(res)
+    late = res.t >= ONSET + 3.0
+    for i in range(len(MISMATCH_GAMMAS)):
+        g = AugmentedKalmanFilter.for_model("hardware", true_params(res, i)).run(u[i], y[i]).gamma_hat
+        assert np.abs(g[late] - MISMATCH_GAMMAS[i]).max() <= 0.025, i
+
+
+def test_model_error_is_a_fault_without_baseline():
+    """+-10 % mismatch reads as gamma of order 0.1 without the baseline window; linear gains are far worse."""
+    res = mismatch_runs()
+    u, y = logs(res)
+    late = res.t >= ONSET + 3.0
+    plain = AugmentedKalmanFilter.for_model("hardware").run(u, y).gamma_hat
+    assert np.abs(plain[:, late] - MISMATCH_GAMMAS[:, None, :]).max() > 0.1
+    linear = AugmentedKalmanFilter(*model_matrices("hardware")).run(u, y).gamma_hat  # paper's linear thrust
+    assert np.abs(linear[:, late] - MISMATCH_GAMMAS[:, None, :]).max() > 0.5
 
 
 # ----------------------------------------------------------------------------- observability
-def _open_loop(u, gamma, T):
-    """Open-loop record of the paper model under inputs u (T, 2) and fault gamma (2,), exact sensors."""
-    Ad, Bd, _ = discretise(PUBLISHED_A, PUBLISHED_B, DT)
-    x = np.zeros(4)
-    X = np.empty((T, 4))
-    for k in range(T):
-        X[k] = x
-        x = Ad @ x + Bd @ ((1 - np.asarray(gamma)) * u[k])
-    return X
-
-
 def test_unexcited_motor_holds_its_estimate():
     """Without excitation gamma_i is unobservable: the estimate and its information must hold."""
     T = int(30 / DT)
@@ -330,13 +337,10 @@ def test_unexcited_motor_holds_its_estimate():
     res = AugmentedKalmanFilter().run(u, y)
     k8, k29 = int(8 / DT) - 1, int(29 / DT)
     assert_allclose(res.gamma_hat[k8], (0.3, 0.6), atol=0.02)
-    # held for 21 s (14 memories) without excitation; not exactly, since the per-motor forgetting
-    # of the cross information is an approximation (docs/estimator.md)
-    assert_allclose(res.gamma_hat[k29, 1], 0.6, atol=0.05)
+    assert_allclose(res.gamma_hat[k29, 1], 0.6, atol=0.02)  # held for 21 s (14 memories)
     assert res.gamma_std[k29, 1] <= 1.5 * res.gamma_std[k8, 1]  # nothing learned, nothing forgotten
     assert_allclose(res.gamma_hat[k29, 0], 0.3, atol=0.02)  # the excited motor goes on being estimated
-    # with plain forgetting (knee far below any input) the information decays: the estimate
-    # becomes uncertain (its SD grows to the prior's) and free to wander with noise
+    # with plain forgetting (knee far below any input) the information decays
     plain = AugmentedKalmanFilter(excitation_knee=1e-6).run(u, y)
     assert plain.gamma_std[k29, 1] > 3 * res.gamma_std[k29, 1]
 
@@ -364,32 +368,27 @@ def test_pitch_stop_gates_the_update():
     assert ungated.gamma_hat[-1, 0] > 0.5
 
 
-# ----------------------------------------------------------------------------- actuator model
-def test_hardware_actuator_is_linear_at_v_op_and_lags():
-    p = HardwareParams()
-    act = ActuatorModel.hardware(p)
-    assert not act.is_linear and ActuatorModel().is_linear
-    v = np.full((1, 3000, 2), p.v_op)
-    g, a = act.apply(v, DT)
-    assert_allclose(g[0, -1], p.v_op, rtol=1e-6)  # secant match at the operating point
-    k63 = np.argmax(g[0, :, 0] > (1 - np.exp(-1)) ** 2 * p.v_op)  # speed at 63 % -> thrust (0.63)^2
-    assert_allclose(k63 * DT, p.motor_time_constant, rtol=0.1)
-    assert a[0, 0, 1] != 0.0 and a[0, -1, 1] == pytest.approx(0.0, abs=1e-9)  # reaction only while spinning up
-    g4, _ = act.apply(np.full((1, 3000, 2), 4.0), DT)
-    assert g4[0, -1, 0] < 4.0  # thrust ~ speed^2: below the linear model under v_op
-
-
 # ----------------------------------------------------------------------------- accommodation
 def test_accommodate_formula_cap_and_saturation():
     u = np.array([[6.0, -3.0], [20.0, 1.0]])
     g = np.array([[0.5, 0.0], [0.5, 0.99]])
-    out = accommodate(u, g)
-    assert_allclose(out, [[12.0, -3.0], [24.0, 10.0]])  # 40 V saturated; 0.99 capped at 0.9
-    # estimates outside [0, 1] act as their clipped values (0 and the cap)
+    assert_allclose(accommodate(u, g), [[12.0, -3.0], [24.0, 10.0]])  # 40 V saturated; 0.99 capped at 0.9
     assert_allclose(accommodate(u, np.array([[-0.2, 1.5], [0.0, 0.0]])), [[6.0, -24.0], [20.0, 1.0]])
+    assert_allclose(accommodate(u, g, v_max=None)[1, 0], 40.0)
     assert_allclose(Accommodator(enabled=False)(np.array([[30.0, -2.0]]), np.array([[0.5, 0.5]])), [[24.0, -2.0]])
     acc = Accommodator(only_detected=True)
     assert_allclose(acc(u, g, active=np.array([[False, True], [True, False]])), [[6.0, -3.0], [24.0, 1.0]])
+
+
+def test_accommodation_in_thrust_space_restores_the_thrust():
+    """On a thrust ~ Omega|Omega| rotor the settled thrust, not the voltage, is divided by 1 - gamma_hat."""
+    act = ActuatorModel.hardware()
+    u = np.array([[3.0, -5.0], [8.0, 1.0]])
+    g = np.array([[0.5, 0.3], [0.2, 0.6]])
+    cmd = accommodate(u, g, actuator=act)
+    assert_allclose(act.steady_thrust(cmd) * (1 - g), act.steady_thrust(u), rtol=1e-4)
+    assert np.all(np.abs(cmd) < np.abs(u / (1 - g)))  # less than eq. 19 in volts: thrust grows faster than V
+    assert_allclose(accommodate(u, g, actuator=ActuatorModel()), accommodate(u, g))  # linear: eq. 19
 
 
 @pytest.mark.parametrize("call, match", [
@@ -398,45 +397,56 @@ def test_accommodate_formula_cap_and_saturation():
     (lambda: accommodate(np.zeros((2, 2)), np.zeros((3, 2))), "gamma_hat"),
     (lambda: accommodate(np.zeros((1, 2)), np.zeros((1, 2)), v_max=0), "v_max"),
     (lambda: Accommodator(only_detected=True)(np.zeros((1, 2)), np.zeros((1, 2))), "active"),
+    (lambda: Accommodator(actuator="hardware"), "actuator"),
 ])
 def test_accommodation_errors_name_the_argument(call, match):
     with pytest.raises(ParameterError, match=match):
         call()
 
 
-def _step_metrics(t, y, t_step, window=8.0):
-    m = (t >= t_step) & (t < t_step + window)
-    yy, tt = y[m], t[m] - t_step
-    z = (yy - yy[0]) / (yy[-500:].mean() - yy[0])
-    rise = tt[np.argmax(z >= 0.9)] - tt[np.argmax(z >= 0.1)]
-    return rise, max(0.0, z.max() - 1.0) * 100.0
+def _step_summary(res, i, axis, t_from):
+    other = "yaw" if axis == "pitch" else "pitch"
+    v = "voltage0" if axis == "pitch" else "voltage1"
+    rec = step_metrics(res.t, res.signal(axis)[i], res.signal(f"{axis}_ref")[i], res.signal(f"{other}_ref")[i],
+                       res.signal(v)[i])
+    return summarise_steps([r for r in rec if r["t0"] >= t_from])
 
 
-def test_accommodation_restores_rise_time_and_overshoot():
-    """gamma = 0.5 on either motor, accommodation on: within 15 % of healthy, |V| <= 24.
+@functools.cache
+def accommodation_runs():
+    """Hardware plant: healthy, gamma0 = 0.5, gamma1 = 0.5 at 10 s; +-5 / +-10 deg square wave; 45 s."""
+    kw = dict(duration=45.0, seed=1, onset=ONSET, pitch_amp=float(np.deg2rad(5.0)), yaw_amp=float(np.deg2rad(10.0)))
+    scs = [Scenario(**kw), Scenario(gamma=(0.5, 0.0), **kw), Scenario(gamma=(0.0, 0.5), **kw)]
+    return {acc: simulate(scs, model="hardware", estimator=AugmentedKalmanFilter.for_model("hardware"),
+                          accommodate=acc) for acc in (False, True)}
 
-    Steps of +-5 deg pitch / +-10 deg yaw: the healthy rig then needs at most
-    (1 - gamma) 24 V most of the time, so the fault is accommodable at all (a step
-    that saturates a healthy rig cannot be restored with half the thrust; see
-    docs/estimator.md). Exact measurements, as the paper model's sensors.
+
+def test_accommodation_restores_rise_time_and_overshoot_on_the_hardware_plant():
+    """gamma = 0.5 on either motor, accommodation on: pitch and yaw within 15 % of healthy, |V| <= 24.
+
+    Steps of +-5 deg pitch / +-10 deg yaw: a healthy rig then needs at most about
+    (1 - gamma) 24 V, so the fault is accommodable at all; the +-20 / +-45 deg square wave
+    saturates the healthy rig for most of the rise, which half the thrust cannot restore
+    (docs/estimator.md has both).
     """
-    t = np.arange(int(40 / DT)) * DT
-    ref = square_reference(t, 5.0, 10.0)
-    G = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])
-    d = closed_loop(40.0, G, n_runs=3, ref=ref, exact=True, estimator=AugmentedKalmanFilter(),
-                    accommodator=Accommodator())
-    assert np.abs(d["u"]).max() <= 24.0 + 1e-12
-    for axis, t_step in ((0, 20.0), (1, 25.0)):
-        rise0, os0 = _step_metrics(t, d["x"][0, :, axis], t_step)
+    runs = accommodation_runs()
+    healthy, acc = runs[False], runs[True]
+    assert np.abs(acc.signals[..., [6, 7]]).max() <= 24.0 + 1e-12
+    for axis in ("pitch", "yaw"):
+        h = _step_summary(healthy, 0, axis, ONSET + 5.0)
+        assert h["steps"] >= 2
         for i in (1, 2):
-            rise, os_ = _step_metrics(t, d["x"][i, :, axis], t_step)
-            assert abs(rise / rise0 - 1) <= 0.15, (axis, i, rise, rise0)
-            assert abs(os_ / os0 - 1) <= 0.15, (axis, i, os_, os0)
-    # without accommodation the same fault visibly degrades the loop
-    plain = closed_loop(40.0, G[1:2], ref=ref, exact=True)
-    _, os_plain = _step_metrics(t, plain["x"][0, :, 0], 20.0)
-    _, os0 = _step_metrics(t, d["x"][0, :, 0], 20.0)
-    assert os_plain > 1.5 * os0
+            m = _step_summary(acc, i, axis, ONSET + 5.0)
+            assert abs(m["rise_time"] / h["rise_time"] - 1) <= 0.15, (axis, i, m["rise_time"], h["rise_time"])
+            assert abs(m["overshoot"] / h["overshoot"] - 1) <= 0.15, (axis, i, m["overshoot"], h["overshoot"])
+    g = logged_gamma(acc)[:, acc.t >= ONSET + 3.0]
+    assert_allclose(np.median(g, 1), [[0, 0], [0.5, 0], [0, 0.5]], atol=0.02)  # fed what was applied
+    # without accommodation the fault slows the faulty axis
+    for axis, i in (("pitch", 1), ("yaw", 2)):
+        slow = _step_summary(healthy, i, axis, ONSET + 5.0)["rise_time"]
+        fixed = _step_summary(acc, i, axis, ONSET + 5.0)["rise_time"]
+        h = _step_summary(healthy, 0, axis, ONSET + 5.0)["rise_time"]
+        assert abs(fixed / h - 1) < abs(slow / h - 1)
 
 
 # ----------------------------------------------------------------------------- argument checks
@@ -452,10 +462,27 @@ def test_accommodation_restores_rise_time_and_overshoot():
     ({"angle_noise": (1e-3, 1e-3, 1e-3)}, "angle_noise"),
     ({"actuator": "hardware"}, "actuator"),
     ({"method": "augmented", "baseline": (0.0, 5.0)}, "calibrate='gain'"),
+    ({"spring": "cubic"}, "spring must be one of"),
+    ({"coulomb": -1.0}, "coulomb"),
+    ({"use_rates": False, "rate_noise": 0.1}, "rate_noise"),
+    ({"tach_cutoff": 0.0}, "tach_cutoff"),
 ])
 def test_constructor_errors_name_the_argument(kw, match):
     with pytest.raises(ParameterError, match=match):
         AugmentedKalmanFilter(**kw)
+
+
+def test_factory_and_actuator_errors_name_the_argument():
+    with pytest.raises(ParameterError, match="model must be one of"):
+        AugmentedKalmanFilter.for_model("quadrotor")
+    with pytest.raises(ParameterError, match="params"):
+        AugmentedKalmanFilter.for_model("hardware", params={"km": 0.04})
+    with pytest.raises(ParameterError, match="either motor"):
+        ActuatorModel(lag=0.04, motor=DCMotor())
+    with pytest.raises(ParameterError, match="Jr"):
+        DCMotor(Jr=0.0)
+    with pytest.raises(ParameterError, match="DCMotor"):
+        ActuatorModel().motor_sensitivities(np.zeros((1, 5, 2)), DT)
 
 
 def test_step_and_run_errors_name_the_argument():

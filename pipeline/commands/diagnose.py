@@ -1,0 +1,221 @@
+"""``aero2 diagnose LOG``: estimate each rotor's loss of effectiveness in a log and decide fault / no fault.
+
+Reads any log :func:`pipeline.logs.read_run` reads (state and command topics
+suffice), runs the fault estimator (:class:`aero2sim.estimator.AugmentedKalmanFilter`,
+configured for the plant model by :meth:`~aero2sim.estimator.AugmentedKalmanFilter.for_model`)
+and the detector (:class:`aero2sim.detection.FaultDetector`) over the whole log,
+and prints per motor the final estimate, its mean and max after the warm-up,
+whether a fault was detected and when. ``--write OUT`` writes a copy of the log
+with the estimates on ``/aero2/diagnosis`` (``gamma0``, ``gamma1``, ``detected``).
+
+Model uncertainty: a gain error of the model is indistinguishable from a fault,
+so on the hardware model without a calibrated rig (``--params``) the estimate is
+taken relative to a healthy stretch at the start of the log (``--baseline``, by
+default the first 10 s, at most a third of the log); a log faulty from its start
+then needs ``--params`` (or ``--baseline none``). ``docs/estimator.md`` has the numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from aero2sim.detection import Diagnosis, FaultDetector, diagnose
+from aero2sim.estimator import MODELS, AugmentedKalmanFilter
+
+from ..errors import InputError
+from ..run import COMMAND_SIGNALS, STATE_SIGNALS, Run
+
+__all__ = ["register", "diagnose_run", "DEFAULT_BASELINE"]
+
+log = logging.getLogger("pipeline")
+
+#: Default healthy window [s]: the first 10 s of the log, at most a third of it
+DEFAULT_BASELINE = 10.0
+#: A motor whose logged voltage exceeds this [V] while its logged speed and current stay below
+#: the next two limits was not driven by that voltage (the log's voltage row is wrong)
+_UNDRIVEN_V, _UNDRIVEN_SPEED, _UNDRIVEN_CURRENT = 1.0, 1.0, 0.05
+
+
+def _baseline(text: str):
+    t = text.strip().lower()
+    if t in ("auto", "none"):
+        return t
+    parts = t.split(",")
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected auto, none or T0,T1 in seconds; got {text!r}") from None
+    if len(vals) != 2 or not 0 <= vals[0] < vals[1]:
+        raise argparse.ArgumentTypeError(f"expected a window T0,T1 with 0 <= T0 < T1; got {text!r}")
+    return vals
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "diagnose",
+        help="estimate each rotor's loss of effectiveness in a log; fault detected yes/no",
+        description="Run the fault estimator and detector over a log (MCAP, MAT, CSV or Parquet; state and "
+                    "command signals suffice) and report per motor the estimated loss of effectiveness "
+                    "gamma (0 healthy .. 1 dead), whether a fault was detected and when.",
+    )
+    p.add_argument("log", metavar="LOG", help="log file")
+    p.add_argument("--json", action="store_true",
+                   help='print one JSON object: {"motor0": {"gamma", "gamma_mean", "gamma_max", "detected", '
+                        '"detection_time", "driven", "gamma_model"}, "motor1": {...}, "faulty", "baseline", ...}')
+    p.add_argument("--write", metavar="OUT", type=Path,
+                   help="write a copy of the log with /aero2/diagnosis (gamma0, gamma1, detected); "
+                        "the format follows the suffix (.mcap, .csv, .parquet)")
+    p.add_argument("--model", choices=MODELS,
+                   help="plant model the estimator assumes (default: the log's own model if it names one, "
+                        "else hardware, i.e. a real rig)")
+    p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
+    p.add_argument("--baseline", type=_baseline, default="auto", metavar="auto|none|T0,T1",
+                   help="healthy window [s from the log's start] the estimate is relative to: auto = the first "
+                        f"{DEFAULT_BASELINE:g} s (at most a third of the log) for the hardware model without "
+                        "--params, else none; none = relative to the model")
+    p.add_argument("--map", dest="mapping", metavar="MAP",
+                   help="mapping for foreign logs: a preset name, a YAML file or an inline mapping")
+    p.set_defaults(func=run)
+
+
+def _undriven_motors(run: Run) -> list[int]:
+    """Motors whose logged voltage is not what reached them: voltage on, no speed and no current."""
+    out = []
+    for m in range(2):
+        if not run.has(f"voltage{m}", f"speed{m}", f"current{m}"):
+            continue
+        v, w, i = (np.abs(run.data[f"{k}{m}"].to_numpy(dtype=float)) for k in ("voltage", "speed", "current"))
+        if np.nanmedian(v) > _UNDRIVEN_V and np.nanmax(w) < _UNDRIVEN_SPEED and np.nanmax(i) < _UNDRIVEN_CURRENT:
+            out.append(m)
+    return out
+
+
+def diagnose_run(run: Run, *, model: str = "hardware", params=None, baseline="auto",
+                 detector: FaultDetector | None = None) -> tuple[Diagnosis, dict]:
+    """Estimator and detector over one :class:`Run`.
+
+    Parameters
+    ----------
+    run : Run
+        Needs ``pitch, yaw, pitch_rate, yaw_rate, voltage0, voltage1``.
+    model : {"paper", "table1", "hardware"}
+        Plant model of the estimator (:meth:`AugmentedKalmanFilter.for_model`).
+    params : HardwareParams, optional
+        Rig constants (``hardware``).
+    baseline : "auto", "none" or (float, float)
+        Healthy window [s from the first sample]; ``auto``: the first
+        :data:`DEFAULT_BASELINE` s (at most a third of the log) for the
+        ``hardware`` model without ``params`` (an uncalibrated rig), none otherwise.
+    detector : FaultDetector, optional
+
+    Returns
+    -------
+    (Diagnosis, dict)
+        The diagnosis and notes: ``{"model", "baseline", "undriven", "warnings"}``.
+    """
+    run.require(STATE_SIGNALS + COMMAND_SIGNALS, "diagnosing a log")
+    t = run.t
+    if t.size < 2:
+        raise InputError(f"the log has {t.size} sample(s); diagnosing needs at least 2")
+    arr = run.array(STATE_SIGNALS + COMMAND_SIGNALS)
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        cols = [c for c, b in zip(STATE_SIGNALS + COMMAND_SIGNALS, bad.any(0)) if b]
+        raise InputError(f"signal(s) {', '.join(cols)} hold NaN or infinite values "
+                         f"({int(bad.sum())} in all); diagnose needs complete state and command signals")
+    rate = float(run.meta.sample_rate)
+    if not np.isfinite(rate) or rate <= 0:
+        raise InputError(f"the log's sample rate is not usable: {run.meta.sample_rate!r}")
+    y, u = arr[:, :4], arr[:, 4:].copy()
+    notes: dict = {"model": model, "warnings": []}
+    undriven = _undriven_motors(run)
+    for m in undriven:
+        u[:, m] = 0.0
+        notes["warnings"].append(f"voltage{m} reads {np.median(np.abs(run.data[f'voltage{m}'])):.3g} V but motor "
+                                 f"{m} shows no speed and no current: it was not driven; its voltage is taken "
+                                 f"as 0 and its gamma cannot be estimated")
+    notes["undriven"] = undriven
+    if baseline == "auto":  # an uncalibrated rig needs a healthy reference; the linear models are exact
+        baseline = None if (params is not None or model != "hardware") else \
+            (0.0, min(DEFAULT_BASELINE, t.size / rate / 3.0))
+    elif baseline == "none":
+        baseline = None
+    if baseline is not None and baseline[1] <= baseline[0]:
+        baseline = None
+    notes["baseline"] = None if baseline is None else [float(baseline[0]), float(baseline[1])]
+    est = AugmentedKalmanFilter.for_model(model, params, dt=1.0 / rate,
+                                          **({} if baseline is None else {"baseline": baseline}))
+    det = detector or FaultDetector(dt=1.0 / rate)
+    diag = diagnose(u, y, t, estimator=est, detector=det)
+    # the estimate against the model itself: says whether the model fits the log at all
+    absolute = diag if baseline is None else diagnose(
+        u, y, t, estimator=AugmentedKalmanFilter.for_model(model, params, dt=1.0 / rate), detector=det)
+    after = t - t[0] >= diag.warmup
+    notes["gamma_model"] = [None if m in undriven else float(np.median(absolute.gamma_raw[0, after, m]))
+                            for m in range(2)]
+    for m, g in enumerate(notes["gamma_model"]):
+        if g is not None and g > 1.2:  # effectiveness below -0.2: the rotor pushes the other way
+            notes["warnings"].append(
+                f"against the model, motor {m} acts with the wrong sign (effectiveness {1 - g:+.2f}): the log's "
+                f"sign convention for {('pitch', 'yaw')[m]} or voltage{m} differs from aero2's "
+                f"(docs/model.md: positive voltage{m} {('raises the nose', 'turns yaw positive')[m]}); "
+                f"the relative estimate is only as good as the baseline window")
+    return diag, notes
+
+
+def _model_of(run: Run, requested: str | None) -> str:
+    if requested:
+        return requested
+    return run.meta.model if run.meta.model in MODELS else "hardware"
+
+
+def run(args) -> int:
+    from ..logs import read_run, write_run
+    from .simulate import load_params
+
+    if args.write is not None and args.write.suffix.lower() not in (".mcap", ".csv", ".parquet", ".pq"):
+        raise InputError(f"--write must end in .mcap, .csv or .parquet; got {args.write.name!r}")
+    params = load_params(args.params)
+    r = read_run(args.log, args.mapping) if args.mapping else read_run(args.log)
+    model = _model_of(r, args.model)
+    if params is not None and model != "hardware":
+        log.warning("--params describe the hardware plant; model %r does not use them", model)
+    diag, notes = diagnose_run(r, model=model, params=params, baseline=args.baseline)
+    summary = diag.summary(0)
+    for m in range(2):  # an undriven motor keeps its prior (0): nothing was learned about it
+        summary[f"motor{m}"]["driven"] = m not in notes["undriven"]
+        summary[f"motor{m}"]["gamma_model"] = notes["gamma_model"][m]
+    out = {**summary, "file": str(args.log), "model": model, "baseline": notes["baseline"],
+           "warmup_s": diag.warmup, "duration_s": float(r.t[-1] - r.t[0]), "sample_rate_hz": r.meta.sample_rate,
+           "faulty": any(summary[f"motor{m}"]["detected"] for m in range(2)),
+           "warnings": list(r.warnings) + notes["warnings"]}
+    if args.write is not None:
+        d = r.data.copy()
+        d["gamma0"], d["gamma1"] = diag.gamma_hat[0, :, 0], diag.gamma_hat[0, :, 1]
+        d["detected"] = diag.detected_signal[0]
+        written = write_run(Run(d, r.meta, r.labels, list(r.warnings)), args.write)
+        out["written"] = str(written)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    base = "the model" if out["baseline"] is None else f"the healthy window {out['baseline'][0]:g}-" \
+                                                        f"{out['baseline'][1]:g} s"
+    print(f"{args.log}: model {model}, gamma relative to {base}, summary after {diag.warmup:g} s")
+    for m in range(2):
+        s = out[f"motor{m}"]
+        if not s["driven"]:
+            print(f"  motor{m}: not driven in this log (no estimate)")
+            continue
+        when = "" if s["detection_time"] is None else f" at {s['detection_time']:.2f} s"
+        print(f"  motor{m}: gamma {s['gamma']:.3f} (mean {s['gamma_mean']:.3f}, max {s['gamma_max']:.3f}), "
+              f"fault {'DETECTED' + when if s['detected'] else 'not detected'}")
+    for w in notes["warnings"]:
+        print(f"  note: {w}")
+    if "written" in out:
+        print(f"  wrote {out['written']}")
+    return 0
