@@ -10,3 +10,11 @@ stages:
       - simulate
     outs:
       - data/paper
+  fig7:
+    desc: The paper's Fig. 7 -- Gamma = [0.7, 0.7] at 10 s on the paper model, estimator with and without accommodation
+    cmd: aero2 simulate --scenario fig7 --out data/fig7
+    deps:
+      - aero2sim
+      - pipeline/commands/simulate.py
+    outs:
+      - data/fig7
