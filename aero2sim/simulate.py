@@ -48,7 +48,7 @@ log = logging.getLogger("aero2sim")
 
 #: time block of the post-loop signal computation [samples]; fixed, since the
 #: per-run noise streams are drawn block by block
-_BLOCK = 1024
+_BLOCK = 256
 
 MODELS = ("paper", "table1", "hardware")
 STATE = ("pitch", "yaw", "pitch_rate", "yaw_rate")
@@ -98,6 +98,7 @@ def simulate(
     rate: float = CONTROL_RATE,
     progress: bool = False,
     workers: int = 1,
+    _signals_out: np.ndarray | None = None,
 ) -> SimulationResult:
     """Simulate a batch of runs in closed loop.
 
@@ -141,8 +142,10 @@ def simulate(
         Show a tqdm progress bar.
     workers : int
         Processes to split the batch over (each steps its share of the runs as
-        arrays). Results are identical for any number of workers, since a run's
-        arithmetic does not depend on its batch.
+        arrays, writing into shared memory). Plant, sensors and controller give
+        identical bytes for any number of workers, since a run's arithmetic does
+        not depend on its batch; an estimator's BLAS products may differ in the
+        last bits (~1e-15).
 
     Returns
     -------
@@ -295,7 +298,10 @@ def simulate(
         names += ["gamma0", "gamma1"]
     if DET is not None:
         names += ["detected"]
-    signals = np.empty((n, T, len(names)))
+    shape = (n, T, len(names))
+    if _signals_out is not None and _signals_out.shape != shape:
+        raise ParameterError(f"_signals_out must have shape {shape}; got {_signals_out.shape}")
+    signals = np.empty(shape) if _signals_out is None else _signals_out
     # truth as run-major views of the time-major records (no copies)
     truth = {"gamma": gam.transpose(1, 0, 2), "states": XR.transpose(1, 0, 2)[..., :4]}
     if hw:
@@ -381,26 +387,51 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
     shapes = {"signals": (n, T, len(names)), "states": (n, T, 4), "gamma": (n, T, 2)}
     if hw:
         shapes["speed"] = (n, T, 2)
-    blocks = {k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8))
-              for k, v in shapes.items()}
-    try:
-        bounds = np.linspace(0, n, workers + 1).astype(int)
-        jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()})
-                for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-        methods = mp.get_all_start_methods()
-        ctx = mp.get_context("fork" if "fork" in methods else "spawn")
-        with ctx.Pool(len(jobs)) as pool:
-            parts = pool.starmap(_worker, jobs)
-        out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
-    finally:
-        for m in blocks.values():
-            m.close()
-            m.unlink()
+    bounds = np.linspace(0, n, workers + 1).astype(int)
+    spans = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    if "fork" in mp.get_all_start_methods():
+        # anonymous shared mappings made before the fork: the workers write their runs in
+        # place, and the parent's arrays need no copy
+        import mmap
+
+        global _SHARED
+        out = {k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float,
+                                count=int(np.prod(v))).reshape(v) for k, v in shapes.items()}
+        _SHARED = out
+        try:
+            with mp.get_context("fork").Pool(len(spans)) as pool:
+                parts = pool.starmap(_worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
+        finally:
+            _SHARED = None
+    else:
+        blocks = {k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8))
+                  for k, v in shapes.items()}
+        try:
+            jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()})
+                    for a, b in spans]
+            with mp.get_context("spawn").Pool(len(jobs)) as pool:
+                parts = pool.starmap(_worker, jobs)
+            out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
+        finally:
+            for m in blocks.values():
+                m.close()
+                m.unlink()
     meta = [m for part in parts for m in part[0]]
     labels = [lab for part in parts for lab in part[1]]
     truth = {k: out[k] for k in shapes if k != "signals"}
     return SimulationResult(t=np.arange(T) / kw["rate"], signals=out["signals"], names=tuple(names),
                             sample_rate=float(kw["rate"]), meta=meta, labels=labels, truth=truth)
+
+
+_SHARED: dict | None = None  # output arrays a forked worker writes into
+
+
+def _worker_fork(scenarios, a, b, kw):
+    out = _SHARED
+    res = simulate(scenarios, workers=1, _signals_out=out["signals"][a:b], **kw)
+    for k, v in res.truth.items():
+        out[k][a:b] = v
+    return res.meta, res.labels
 
 
 def _worker(scenarios, a, b, kw, blocks):
