@@ -19,6 +19,7 @@ from aero2sim.identification import FITTABLE
 
 from .._io import atomic_write
 from ..errors import InputError
+from ._common import add_map_argument
 
 __all__ = ["register", "run"]
 
@@ -60,8 +61,7 @@ def register(sub) -> None:
     )
     p.add_argument("logs", nargs="*", metavar="LOG", help="logs of one rig configuration (any format aero2 reads)")
     p.add_argument("--out", type=Path, help="parameter file to write (YAML)")
-    p.add_argument("--map", dest="mapping", help="column/row mapping or preset for logs not in the canonical "
-                                                 "layout (see 'aero2 ingest --help'), e.g. quanser-open-loop-11")
+    add_map_argument(p)
     p.add_argument("--holdout", type=float, default=0.5,
                    help="fraction at the end of each log kept out of the fit (default 0.5; 0 = fit on all, "
                         "no held-out figures)")

@@ -29,6 +29,7 @@ from aero2sim.estimator import MODELS, AugmentedKalmanFilter
 
 from ..errors import InputError
 from ..run import COMMAND_SIGNALS, STATE_SIGNALS, Run
+from ._common import add_map_argument
 
 __all__ = ["register", "diagnose_run", "DEFAULT_BASELINE"]
 
@@ -78,8 +79,7 @@ def register(sub) -> None:
                    help="healthy window [s from the log's start] the estimate is relative to: auto = the first "
                         f"{DEFAULT_BASELINE:g} s (at most a third of the log) for the hardware model without "
                         "--params, else none; none = relative to the model")
-    p.add_argument("--map", dest="mapping", metavar="MAP",
-                   help="mapping for foreign logs: a preset name, a YAML file or an inline mapping")
+    add_map_argument(p)
     p.set_defaults(func=run)
 
 

@@ -9,8 +9,16 @@ import math
 import numpy as np
 
 from ..logs import SIGNAL_UNITS, detect_format, read_run
-from ..run import (COMMAND_SIGNALS, DIAGNOSIS_SIGNALS, IMU_SIGNALS, MOTOR_SIGNALS, REFERENCE_SIGNALS,
-                   STATE_SIGNALS, Run)
+from ..run import (
+    COMMAND_SIGNALS,
+    DIAGNOSIS_SIGNALS,
+    IMU_SIGNALS,
+    MOTOR_SIGNALS,
+    REFERENCE_SIGNALS,
+    STATE_SIGNALS,
+    Run,
+)
+from ._common import add_map_argument
 
 __all__ = ["register", "summarize", "format_summary", "GROUPS"]
 
@@ -34,9 +42,7 @@ def register(subparsers) -> None:
                     "present, fault labels, provenance, min/max per signal, warnings.",
     )
     p.add_argument("log", metavar="LOG", help="log file")
-    p.add_argument("--map", dest="mapping", metavar="MAP",
-                   help="mapping for foreign logs: a preset name, a YAML file or an inline mapping "
-                        "(docs/log-format.md)")
+    add_map_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=_main)
 

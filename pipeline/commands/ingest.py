@@ -18,6 +18,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..run import FaultLabels, Run
+from ._common import add_map_argument
 
 __all__ = ["register", "ingest", "parse_labels"]
 
@@ -38,10 +39,7 @@ def register(sub) -> None:
     )
     p.add_argument("file", metavar="FILE", help="input log")
     p.add_argument("--out", required=True, metavar="OUT", help="output file, e.g. run.mcap")
-    p.add_argument("--map", dest="mapping", metavar="MAP",
-                   help="preset name (quanser-pd-2dof, quanser-open-loop-11, ros2-aero2), a YAML file, "
-                        "'VAR:t,voltage0,pitch_ref,pitch,...' (MAT rows / table columns by position) or "
-                        "'/topic.field=signal[unit],...' (MCAP fields, table columns)")
+    add_map_argument(p)
     p.add_argument("--labels", metavar="LABELS",
                    help="fault labels: JSON ('{\"blades\": [1, 0]}'), @file.json, or key=value pairs "
                         "('blades=1,0,gamma=0.3,0,onset=12'); keys: " + ", ".join(_LABEL_KEYS))
