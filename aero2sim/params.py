@@ -206,7 +206,3 @@ class HardwareParams:
         """Small-signal speed time constant at ``v_op`` [s]."""
         w = self.omega_op
         return self.Jr / (self.km**2 / self.Rm + 2 * self.motor_drag * w)
-
-
-def _fields_documented() -> list[str]:  # used by the docs meta-test
-    return [f.name for f in fields(HardwareParams)]

@@ -3,7 +3,7 @@
 The angle encoders and tachometers feed the controller, so :class:`EncoderTach`
 runs inside the closed loop. Everything only logged (motor speed, current,
 rotor angle, IMU) is computed after the loop from the recorded true trajectory,
-vectorised over time and runs (:func:`motor_channels`, :func:`imu_channels`).
+vectorised over time and runs (:class:`MotorTach`, :func:`imu_channels`).
 Those work on time-major blocks (Tb, runs, ...). Formulas: ``docs/model.md``.
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 
 from .params import CONTROL_RATE
 
-__all__ = ["quantise", "EncoderTach", "software_tachometer", "MotorTach", "imu_channels"]
+__all__ = ["quantise", "EncoderTach", "MotorTach", "imu_channels"]
 
 
 def quantise(x, resolution, offset=0.0):
@@ -66,15 +66,6 @@ class EncoderTach:
         self._rate += self.a * ((ang - self._prev) / self.dt - self._rate)
         self._prev = ang
         return np.concatenate([ang, self._rate], 1)
-
-
-def software_tachometer(angle: np.ndarray, dt: float, fc: float, axis: int = 0) -> np.ndarray:
-    """Rate from a quantised angle record: backward difference + first-order low-pass along ``axis``."""
-    from scipy.signal import lfilter
-
-    raw = np.diff(angle, axis=axis, prepend=np.take(angle, [0], axis=axis)) / dt
-    a = _lowpass_coef(fc, dt)
-    return lfilter([a], [1.0, -(1.0 - a)], raw, axis=axis)
 
 
 class MotorTach:
