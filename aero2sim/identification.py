@@ -262,6 +262,30 @@ class Segment:
         return Segment(self.q[a:b], self.w[a:b], self.V[a:b], self.dt, self.log, cut(self.speed),
                        cut(self.current), self.t0 + a * self.dt, cut(self.speed_hint), hist, qh)
 
+    def decimated(self, f: int, onset: float | None = None, offset: float = 0.0,
+                  rate_window: float | None = None) -> "Segment":
+        """Every ``f``-th sample, voltages averaged over each block of ``f`` (their impulse kept).
+
+        ``onset`` [s]: a fitted switch-on applied to the voltages first; ``offset``
+        [rad]: added to the pitch (so the result needs none); ``rate_window`` [s]:
+        rates re-derived from the angles by a centred Savitzky-Golay derivative
+        over that window (for fits whose window starts need no causality). The
+        angle history (for the Dahl state) is kept at the full rate.
+        """
+        V = self.V if onset is None else _onset_voltage(self.V, np.array([float(onset)]), self)[0]
+        if f <= 1 and onset is None and offset == 0.0:
+            return self
+        T = (self.n // f) * f
+        pick = lambda x: None if x is None else x[:T:f]  # noqa: E731
+        mean = lambda x: x[:(x.shape[0] // f) * f].reshape(-1, f, 2).mean(1) if x.size else x  # noqa: E731
+        # sample k of the result holds from t_k to t_k + f dt: its voltage is the mean over that block
+        q = self.q[:T:f] + np.array([offset, 0.0])
+        qh = self.q_hist + np.array([offset, 0.0]) if self.q_hist.size else self.q_hist
+        w = self.w if rate_window is None else derivatives_sg(self.q, self.dt, rate_window, 2, 1)
+        out = Segment(q, w[:T:f], mean(V[:T]), self.dt * f, self.log, pick(self.speed), pick(self.current),
+                      self.t0, pick(self.speed_hint), mean(self.V_hist), qh)
+        return out
+
     def path(self, j: int) -> np.ndarray:
         """Angle ``j`` over the history and the segment (history first)."""
         return np.concatenate([self.q_hist[:, j], self.q[:, j]]) if self.q_hist.size else self.q[:, j]
@@ -698,6 +722,9 @@ class CalibrationResult:
     stage1 : dict
         Equation-error estimates (starting point).
     cost, n_windows, nfev, elapsed : diagnostics
+    stages : list of dict
+        The simulation-error stages run: horizon, sample period, windows, evaluations, fitted names
+        (and, for the long-window stage, the training fit at its horizon before and after).
     bootstrap : dict or None
         Bootstrap standard errors (if requested).
     notes : list of str
@@ -716,6 +743,7 @@ class CalibrationResult:
     elapsed: float = 0.0
     bootstrap: dict | None = None
     notes: list = field(default_factory=list)
+    stages: list = field(default_factory=list)
 
     @property
     def stderr(self) -> dict[str, float]:
@@ -849,6 +877,7 @@ class _Problem:
         if extra_rates is not None:
             R0 = R0 + np.asarray(extra_rates)[:, None, :]
         out, wid = [], []
+        self._shapes = []
         w0 = 0
         for si, (s, st) in enumerate(zip(self.segments, self.starts)):
             if st.size == 0:
@@ -875,6 +904,7 @@ class _Problem:
                     parts.append((Ip[..., m] - s.current[idx, m][None]) * self.weights[si][4 + m])
             r = np.stack(parts, -1)  # (C, W, K, S)
             out.append(r.reshape(C, -1))
+            self._shapes.append(r.shape[1:])
             wid.append(np.repeat(np.arange(w0, w0 + st.size), r.shape[2] * r.shape[3]))
             w0 += st.size
         self._wid = np.concatenate(wid)
@@ -977,6 +1007,8 @@ def calibrate(
     use_speed: bool = True,
     fit_rates: bool = True,
     pitch_limit: float | None = None,
+    long_horizon: float | str | None = "auto",
+    long_dt: float = 0.01,
     tr_solver: str = "lsmr",
     loss: str = "soft_l1",
     f_scale: float = 0.1,
@@ -1075,54 +1107,45 @@ def calibrate(
     sim_prior = prior.replace(residual_imbalance=0.0)
     p1, info1 = equation_error(segments, sim_prior, set(names), exc=exc)
     # ---- weights: 1/scale of each signal (signals that never moved are left out) ----
-    weights = []
-    for s in segments:
-        w = []
-        for j, ax in enumerate(("pitch", "yaw")):
-            w.append(1.0 / max(np.std(s.q[:, j]), 0.01) if exc[ax] and np.ptp(s.q[:, j]) > 0.02 else 0.0)
-        for m in range(2):
-            if s.has_speed(m) and np.ptp(s.speed[:, m]) > 5.0:
-                w.append(0.5 / max(np.std(s.speed[:, m]), 0.05 * np.abs(s.speed[:, m]).mean(), 1.0))
-            else:
-                w.append(0.0)
-        for m in range(2):
-            if s.has_speed(m) and s.has_current(m) and np.ptp(s.speed[:, m]) > 5.0:
-                w.append(0.5 / max(np.std(s.current[:, m]), 0.05 * np.abs(s.current[:, m]).mean(), 0.01))
-            else:
-                w.append(0.0)
-        weights.append(w)
+    weights = _signal_weights(segments, exc)
     if not any(w[0] > 0 or w[1] > 0 for w in weights):
         notes.append("no angle moved: nothing to fit by simulation error; the prior is kept")
     logs = sorted({s.log for s in segments}) if (fit_offsets and exc["pitch"]) else []
     onset_logs = [g for g in onset_logs if any(s.log == g for s in segments)]
-    prob = _Problem(segments, sim_prior, names, logs, onset_logs, horizon=H, stride=stride, n_sub=n_sub,
-                    burn_in=int(round(burn_in / dt)), window_step=max(step, 1), weights=weights,
-                    use_speed=use_speed, block=block, fit_rates=fit_rates)
-    if prob.n_windows == 0:
-        raise ParameterError(f"the calibration data are shorter than one {horizon} s window")
-    onset0 = {g: _guess_onset(segments, g) for g in onset_logs}
-    lo, hi = prob.bounds()
-    x_prior = np.clip(prob.encode(sim_prior, {}, onset0), lo, hi)
-    x_s1 = np.clip(prob.encode(p1, {}, onset0), lo, hi)
-    if prob.n == 0 or not any(w[0] > 0 or w[1] > 0 for w in weights):
-        res_x, nfev = x_prior, 0
-        J = np.zeros((0, 0))
-    else:
-        R = prob.residuals_batch(np.stack([x_prior, x_s1]))
-        costs = 0.5 * np.sum(R * R, 1)
-        x0 = x_s1 if costs[1] <= costs[0] else x_prior
-        if costs[1] > costs[0]:
-            notes.append("equation-error estimates predicted worse than the prior; started from the prior")
-        nfev = 0
+    fit_kw = dict(stride=stride, n_sub=n_sub)
+
+    def solve(segs, wts, names_s, logs_s, onset_s, H_s, step_s, p_start, off_start, on_start, use_speed_s,
+              blk, eq_start=None, rates_s=fit_rates):
+        dt_s = segs[0].dt
+        """Simulation-error fit over windows of ``H_s`` samples; parameters the data do not determine keep
+        the prior (see ``max_rel_se``), offsets that are not determined are fixed at 0, and the rest refit."""
+        kw = dict(fit_kw, horizon=H_s, window_step=max(step_s, 1), weights=wts, use_speed=use_speed_s, block=blk,
+                  burn_in=int(round(burn_in / dt_s)), fit_rates=rates_s)
+        prob = _Problem(segs, sim_prior, names_s, logs_s, onset_s, **kw)
+        if prob.n_windows == 0:
+            raise ParameterError(f"the calibration data are shorter than one {H_s * dt_s:g} s window")
+        lo, hi = prob.bounds()
+        if prob.n == 0 or not any(w[0] > 0 or w[1] > 0 for w in wts):
+            return prob, np.clip(prob.encode(p_start, off_start, on_start), lo, hi), np.zeros((0, 0)), 0
+        if eq_start is not None:  # the equation-error estimates, where they predict better than the start
+            x_a = np.clip(prob.encode(p_start, off_start, on_start), lo, hi)
+            x_b = np.clip(prob.encode(eq_start, off_start, on_start), lo, hi)
+            costs = 0.5 * np.sum(prob.residuals_batch(np.stack([x_a, x_b])) ** 2, 1)
+            x0 = x_b if costs[1] <= costs[0] else x_a
+            if costs[1] > costs[0]:
+                notes.append("equation-error estimates predicted worse than the prior; started from the prior")
+        else:
+            x0 = np.clip(prob.encode(p_start, off_start, on_start), lo, hi)
+        nfev_s = 0
         x0 = _dahl_start(prob, x0, loss, f_scale, notes)
+        J = np.zeros((0, 0))
         for attempt in range(4):
             sol = least_squares(prob.fun, x0, jac=prob.jac, bounds=(lo, hi), method="trf", x_scale=1.0,
                                 max_nfev=max_nfev, xtol=1e-6, ftol=1e-6, tr_solver=tr_solver, loss=loss,
                                 f_scale=f_scale)
-            nfev += sol.nfev
+            nfev_s += sol.nfev
             res_x = sol.x
             J, r = _robust(prob.jac_at(res_x), prob.fun(res_x), loss, f_scale)
-            # identifiability: relative SE too large -> keep the prior and refit
             cov = _cov(prob, J, r)
             se = np.sqrt(np.maximum(np.diag(cov), 0))
             # 1. pitch offsets first: an offset the data cannot pin down trades off against the
@@ -1136,12 +1159,15 @@ def calibrate(
                     spec = PARAM_SPECS[n]
                     val, sev = vals[i], ses[i]
                     rel = _rel_se(spec, val, sev)
-                    if not np.isfinite(rel) or rel > max_rel_se:
-                        bad.append((n, rel))
-                    elif spec.transform == "logabs" and _zone_unresolved(prob, res_x, n):
+                    if spec.transform == "logabs" and _zone_unresolved(prob, res_x, n):
                         bad.append((n, None))  # at the stiff end: no pre-sliding zone seen
+                    elif not np.isfinite(rel) or rel > max_rel_se:
+                        if spec.transform != "logabs" and np.isfinite(sev) and \
+                                abs(val - getattr(sim_prior, n)) > PRIOR_REJECT_Z * sev:
+                            continue  # weak, but the data reject the prior: the estimate is kept
+                        bad.append((n, rel))
             if not bad and not bad_off:
-                break
+                return prob, res_x, J, nfev_s
             for g in bad_off:
                 j = prob.logs.index(g)
                 notes.append(f"pitch offset of {g} not determined by the data (standard error "
@@ -1155,56 +1181,182 @@ def calibrate(
                     kept[n] = (f"poorly determined by these data (relative standard error {100 * rel:.0f} % "
                                f"> {100 * max_rel_se:.0f} %)")
             keep_names = [n for n in prob.names if n not in dict(bad)]
-            logs = [g for g in prob.logs if g not in bad_off]
             p_cur, off_cur, on_cur = prob.decode(res_x)
             rates_cur = prob.rates(res_x)
             p_cur = p_cur.replace(**{n: getattr(sim_prior, n) for n, _ in bad})
-            if bad_off:  # back to the equation-error start for the parameters the offset distorted
-                p_cur = p_cur.replace(**{n: getattr(p1, n) for n in keep_names if n in _BODY})
-            prob = _Problem(segments, sim_prior, keep_names, logs, onset_logs, horizon=H, stride=stride,
-                            n_sub=n_sub, burn_in=int(round(burn_in / dt)), window_step=max(step, 1),
-                            weights=weights, use_speed=use_speed, block=block, fit_rates=fit_rates)
+            if bad_off and eq_start is not None:  # back to the equation-error start for what the offset distorted
+                p_cur = p_cur.replace(**{n: getattr(eq_start, n) for n in keep_names if n in _BODY})
+            prob = _Problem(segs, sim_prior, keep_names, [g for g in prob.logs if g not in bad_off], onset_s, **kw)
             lo, hi = prob.bounds()
             x0 = np.clip(prob.encode(p_cur, off_cur, on_cur, rates_cur), lo, hi)
             if prob.n == 0:
-                res_x, J = x0, np.zeros((0, 0))
-                break
+                return prob, x0, np.zeros((0, 0)), nfev_s
             x0 = _dahl_start(prob, x0, loss, f_scale, notes)
+        return prob, res_x, J, nfev_s
+
+    # ---- stage 2: simulation error over short windows (all parameters) ----
+    prob, res_x, J, nfev = solve(segments, weights, names, logs, onset_logs, H, step, sim_prior, {},
+                                 {g: _guess_onset(segments, g) for g in onset_logs}, use_speed, block, eq_start=p1)
     params, offsets, onsets = prob.decode(res_x)
+    stages = [{"horizon_s": horizon, "dt_s": dt, "windows": prob.n_windows, "nfev": nfev,
+               "fitted": list(prob.names)}]
+    final = {n: prob for n in prob.names}  # the problem whose covariance gives each parameter's error
+    final_x = {id(prob): res_x}
+    # ---- stage 3: the body's slow dynamics over long windows ----
+    body = [n for n in names if n in _BODY]
+    if long_horizon == "auto" and body and prob.n and J.size:
+        long_horizon = round(_oscillation_period(segments, exc), 2)
+        notes.append(f"long windows of {long_horizon:g} s: one period of the oscillation in the training data")
+    if long_horizon and body and prob.n and J.size:
+        f = max(1, int(round(long_dt / dt)))
+        segL = [s.decimated(f, onset=onsets.get(s.log), offset=offsets.get(s.log, 0.0), rate_window=LONG_RATE_WINDOW)
+                for s in segments]
+        HL = int(round(long_horizon / (dt * f)))
+        ok = [s for s in segL if s.n > HL + 1]
+        changes = max(float(np.mean(np.any(np.abs(np.diff(s.V, axis=0)) > 1e-3, axis=1))) if s.n > 1 else 0.0
+                      for s in segments)
+        fitL = _window_fit(params, ok, HL, max(HL // 2, 1), stride, burn_in) if ok and changes <= LONG_MAX_CHANGES \
+            else {}
+        moved = [ax for ax in ("pitch", "yaw") if exc[ax]]
+        if changes > LONG_MAX_CHANGES:
+            notes.append(f"long-window stage skipped: the voltages change in {100 * changes:.0f} % of the samples "
+                         "(feedback control): the short windows see the slow dynamics through the loop, and "
+                         f"averaging the voltages to {long_dt:g} s ahead of the motors' current limit would bias "
+                         "the gains")
+        elif not ok:
+            notes.append(f"long-window stage skipped: no segment is longer than {long_horizon:g} s")
+        elif any(fitL.get(ax) is None or fitL[ax] < LONG_GATE for ax in moved):
+            notes.append(f"long-window stage skipped: with the logged voltages replayed, the short-window fit "
+                         f"predicts the angles {long_horizon:g} s ahead at "
+                         + ", ".join(f"{ax} " + ("n/a" if fitL.get(ax) is None else f"{fitL[ax]:.0f} %")
+                                     for ax in moved)
+                         + f" (< {LONG_GATE:g} %): the log does not determine the slow dynamics without its "
+                         "feedback (closed loop), and the short-window estimates are kept")
+        else:
+            for n in body:
+                kept.pop(n, None)
+            # a stiffness reverted by the short windows starts again from the prior 0 (searched by the grid)
+            wL = _signal_weights(ok, exc, speed=False)
+            probL, xL, JL, nfevL = solve(ok, wL, body, [], [], HL, max(HL // 2, 1), params, {}, {}, False,
+                                         max(block, long_horizon), rates_s=False)
+            pL, _, _ = probL.decode(xL)
+            params = params.replace(**{n: getattr(pL, n) for n in body})
+            for n in body:
+                final.pop(n, None)
+            for n in probL.names:
+                final[n] = probL
+            final_x[id(probL)] = xL
+            nfev += nfevL
+            after = _window_fit(params, ok, HL, max(HL // 2, 1), stride, burn_in)
+            stages.append({"horizon_s": long_horizon, "dt_s": dt * f, "windows": probL.n_windows, "nfev": nfevL,
+                           "fitted": list(probL.names),
+                           "fit_before": {k: round(v, 2) for k, v in fitL.items() if v is not None},
+                           "fit_after": {k: round(v, 2) for k, v in after.items() if v is not None}})
+            notes.append(f"long-window stage: {probL.n_windows} windows of {long_horizon:g} s at "
+                         f"{1 / (dt * f):g} Hz refit {', '.join(probL.names) or 'nothing'}; fit "
+                         f"{long_horizon:g} s ahead (training) "
+                         + ", ".join(f"{ax} {fitL[ax]:.1f} -> {after[ax]:.1f} %" for ax in moved))
     params = params.replace(residual_imbalance=prior.residual_imbalance)
     fitted, off_out = {}, {}
-    if prob.n and J.size:
-        J, r = _robust(prob.jac_at(res_x), prob.fun(res_x), loss, f_scale)
-        cov = _cov(prob, J, r)
-        se = np.sqrt(np.maximum(np.diag(cov), 0))
-        r0 = prob.fun(res_x)
-        cost = float(0.5 * r0 @ r0)
-    else:
-        cov = np.zeros((prob.n, prob.n))
-        se = np.zeros(prob.n)
-        cost = float("nan")
     boot = None
+    covs = {}
+    for pr in {id(p): p for p in final.values()}.values():
+        x = final_x[id(pr)]
+        Jp, rp = _robust(pr.jac_at(x), pr.fun(x), loss, f_scale)
+        covs[id(pr)] = _cov(pr, Jp, rp)
+    r0 = prob.fun(res_x) if prob.n and J.size else None
+    cost = float(0.5 * r0 @ r0) if r0 is not None else float("nan")
     if n_boot and prob.n and J.size:
         boot = _bootstrap(prob, res_x, n_boot, seed, block, dt)
         _, boot_se = prob.values_se(res_x, np.atleast_2d(np.cov(boot.T)))
-    vals, ses = prob.values_se(res_x, cov)
-    for i, n in enumerate(prob.names):
+        boot_se = dict(zip(prob.names, boot_se))
+    for n in names:
+        pr = final.get(n)
+        if pr is None or n not in pr.names:
+            continue
+        vals, ses = pr.values_se(final_x[id(pr)], covs[id(pr)])
+        i = pr.names.index(n)
         spec = PARAM_SPECS[n]
         val, sev = vals[i], ses[i]
         fitted[n] = {"value": val, "stderr": sev, "prior": float(getattr(prior, n)),
                      "rel_stderr": _rel_se(spec, val, sev)}
-        if boot is not None:
-            fitted[n]["bootstrap_stderr"] = boot_se[i]
+        if pr is not prob:
+            fitted[n]["method"] = (f"simulation error, {long_horizon:.3g} s windows at "
+                                   f"{1 / pr.segments[0].dt:.0f} Hz")
+        if boot is not None and n in boot_se and pr is prob:
+            fitted[n]["bootstrap_stderr"] = boot_se[n]
+    cov = covs.get(id(prob), np.zeros((prob.n, prob.n)))
+    se = np.sqrt(np.maximum(np.diag(cov), 0)) if cov.size else np.zeros(prob.n)
     k = len(prob.names)
     for j, g in enumerate(prob.logs):
         off_out[g] = {"value": float(offsets[g]), "stderr": float(OFFSET_SPEC.scale * se[k + j])}
     for g in sorted({s.log for s in segments}):
         off_out.setdefault(g, {"value": 0.0, "stderr": None})
-    kept_out = {n: kept[n] for n in FITTABLE if n in kept}
+    kept_out = {n: kept[n] for n in FITTABLE if n in kept and n not in fitted}
     return CalibrationResult(params=params, prior=prior, fitted=fitted, kept_prior=kept_out, offsets=off_out,
                              onsets={g: float(v) for g, v in onsets.items()}, stage1=info1, cost=cost,
-                             n_windows=prob.n_windows, nfev=nfev, elapsed=time.perf_counter() - t_start,
-                             bootstrap=None if boot is None else {"replicates": n_boot}, notes=notes)
+                             n_windows=sum(s["windows"] for s in stages), nfev=nfev,
+                             elapsed=time.perf_counter() - t_start,
+                             bootstrap=None if boot is None else {"replicates": n_boot}, notes=notes, stages=stages)
+
+
+def _signal_weights(segments: list[Segment], exc: dict, speed: bool = True) -> list[list[float]]:
+    """Residual weight (1/scale) of pitch, yaw, speeds and currents per segment; 0 for signals that never moved."""
+    weights = []
+    for s in segments:
+        w = []
+        for j, ax in enumerate(("pitch", "yaw")):
+            w.append(1.0 / max(np.std(s.q[:, j]), 0.01) if exc[ax] and np.ptp(s.q[:, j]) > 0.02 else 0.0)
+        for m in range(2):
+            ok = speed and s.has_speed(m) and np.ptp(s.speed[:, m]) > 5.0
+            w.append(0.5 / max(np.std(s.speed[:, m]), 0.05 * np.abs(s.speed[:, m]).mean(), 1.0) if ok else 0.0)
+        for m in range(2):
+            ok = speed and s.has_speed(m) and s.has_current(m) and np.ptp(s.speed[:, m]) > 5.0
+            w.append(0.5 / max(np.std(s.current[:, m]), 0.05 * np.abs(s.current[:, m]).mean(), 0.01) if ok else 0.0)
+        weights.append(w)
+    return weights
+
+
+def _oscillation_period(segments: list[Segment], exc: dict, lo: float = 3.0, hi: float = 20.0,
+                        default: float = 6.0) -> float:
+    """One period [s] of the dominant 0.05-2 Hz oscillation of the longest segment's moved angles.
+
+    The long-window stage sees the oscillation's frequency and its amplitude-dependent friction
+    over one whole period; clipped to ``[lo, hi]``; ``default`` if no oscillation stands out.
+    """
+    s = max(segments, key=lambda g: g.n)
+    periods = []
+    for j, ax in enumerate(("pitch", "yaw")):
+        if not exc[ax] or s.n * s.dt < 2 * lo:
+            continue
+        a = _breakaway(s, j)
+        f = max(1, int(round(0.01 / s.dt)))
+        w = measured_natural_frequency(s.q[a::f, j], s.dt * f, fmin=0.05, fmax=2.0)["omega_d"]
+        if np.isfinite(w) and w > 0:
+            periods.append(2 * np.pi / w)
+    return float(np.clip(max(periods), lo, hi)) if periods else default
+
+
+def _window_fit(params: HardwareParams, segments: list[Segment], H: int, step: int, stride: int,
+                burn_in: float) -> dict:
+    """Fit [%] of the angles over windows of ``H`` samples (every ``stride``-th sample, windows every ``step``),
+    pooled; windows before an axis breaks away from rest are left out, as in the fit."""
+    ys, yh = {0: [], 1: []}, {0: [], 1: []}
+    for s in segments:
+        st = np.arange(0, s.n - H - 1, step)
+        if st.size == 0:
+            continue
+        Qp, _, _ = _window_sim([params], np.zeros(1), s, st, H, stride, 1, int(round(burn_in / s.dt)))
+        idx = st[:, None] + stride * np.arange(1, H // stride + 1)[None, :]
+        for j in range(2):
+            use = st >= _breakaway(s, j)
+            ys[j].append(s.q[idx[use], j].ravel())
+            yh[j].append(Qp[0, use, :, j].ravel())
+    out = {}
+    for j, ax in enumerate(("pitch", "yaw")):
+        y = np.concatenate(ys[j]) if ys[j] else np.zeros(0)
+        out[ax] = fit_percent(y, np.concatenate(yh[j])) if y.size else None
+    return out
 
 
 def _zone_unresolved(prob: _Problem, x: np.ndarray, name: str) -> bool:
@@ -1220,6 +1372,18 @@ def _zone_unresolved(prob: _Problem, x: np.ndarray, name: str) -> bool:
 #: Start grid of the Dahl pre-sliding stiffness [N m/rad] and of the pre-sliding zone C / sigma [rad]
 DAHL_GRID_SIGMA = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.2)
 DAHL_GRID_ZONE = (1e-3, 3e-3, 1e-2, 3e-2)
+#: A parameter whose relative standard error exceeds ``max_rel_se`` keeps the prior only where the prior
+#: lies within this many standard errors of the estimate (else the data reject the prior: a damping
+#: estimated near 0 +- its error is not "undetermined" when the prior is 3 errors away).
+PRIOR_REJECT_Z = 2.0
+#: Minimum fit [%] of the short-window model ``long_horizon`` s ahead for the long-window stage to run
+#: (below 0 the replay is worse than the mean: the logged voltages do not keep the model near the data).
+LONG_GATE = 0.0
+#: The long-window stage runs on open-loop experiments only: voltages piecewise constant, changing in at most
+#: this fraction of the samples (there the average over ``long_dt`` is the voltage itself).
+LONG_MAX_CHANGES = 0.02
+#: Centred rate estimate at the starts of the long windows [s] (offline: no causality needed, no lag).
+LONG_RATE_WINDOW = 0.3
 
 
 def _robust_cost(R: np.ndarray, loss: str, f_scale: float) -> np.ndarray:
@@ -1329,9 +1493,47 @@ def _robust(J: np.ndarray, r: np.ndarray, loss: str, f_scale: float) -> tuple[np
 
 
 def _cov(prob: _Problem, J: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Cluster-robust covariance; clusters are blocks of ``prob.block`` seconds of consecutive windows."""
+    """Covariance of the search variables.
+
+    Cluster-robust (sandwich), clusters being blocks of ``prob.block`` seconds of
+    consecutive windows, where there are at least :data:`MIN_CLUSTERS` of them;
+    with fewer (a few long windows) the sandwich has almost no degrees of freedom
+    and comes out far too small, so the ordinary covariance ``s^2 (J'J)^-1`` is
+    inflated by the residuals' autocorrelation within windows instead
+    (:func:`_autocorrelation_factor`).
+    """
     per = max(1, int(round(prob.block / (prob.window_step * prob.segments[0].dt))))
-    return _cluster_cov(J, r, prob._wid // per, J.shape[1])
+    clusters = prob._wid // per
+    if np.unique(clusters).size >= MIN_CLUSTERS:
+        return _cluster_cov(J, r, clusters, J.shape[1])
+    dof = max(r.size - J.shape[1], 1)
+    s2 = float(r @ r) / dof
+    return s2 * _autocorrelation_factor(r, prob._shapes) * np.linalg.pinv(J.T @ J)
+
+
+#: Fewest independent clusters for the sandwich covariance (below: autocorrelation-inflated covariance).
+MIN_CLUSTERS = 8
+
+
+def _autocorrelation_factor(r: np.ndarray, shapes: list) -> float:
+    """Variance inflation ``1 + 2 sum_k (1 - k/K) rho_k`` (>= 1) of residuals correlated along each window.
+
+    ``r`` is laid out as blocks of shape (windows, K samples, signals) per segment (``shapes``);
+    ``rho_k`` is the lag-``k`` autocorrelation along the samples, pooled over windows and signals
+    (Bartlett weights, all lags of a window).
+    """
+    c = None
+    i = 0
+    for W, K, S in shapes:
+        x = r[i:i + W * K * S].reshape(W, K, S)
+        i += W * K * S
+        ck = np.array([np.sum(x[:, k:] * x[:, :K - k]) for k in range(K)])
+        c = ck if c is None else c + ck  # one horizon per problem: every window has K samples
+    if c is None or c[0] <= 0:
+        return 1.0
+    K = c.size
+    rho = c[1:] / c[0]
+    return float(max(1.0, 1.0 + 2.0 * np.sum((1.0 - np.arange(1, K) / K) * rho)))
 
 
 def _bootstrap(prob: _Problem, x: np.ndarray, n_boot: int, seed: int, block: float, dt: float) -> np.ndarray:

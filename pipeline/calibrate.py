@@ -331,7 +331,8 @@ def _models(cal_params: HardwareParams, prior: HardwareParams, offset: float, on
 
 def calibrate_runs(runs: list[Run], names: list[str] | None = None, *, holdout: float = 0.5,
                    prior: HardwareParams | None = None, free=None, signs="auto", horizon: float = 1.0,
-                   rate_window="auto", n_sub: int = 1, n_sub_score: int = 2, n_boot: int = 0,
+                   long_horizon: float | str | None = "auto", rate_window="auto", n_sub: int = 1, n_sub_score: int = 2,
+                   n_boot: int = 0,
                    seed: int = 0, score_step: float = 0.05, fit_offsets: bool = True) -> Calibration:
     """Calibrate on the first ``1 - holdout`` of each log; score every model on the rest.
 
@@ -353,6 +354,10 @@ def calibrate_runs(runs: list[Run], names: list[str] | None = None, *, holdout: 
         See :func:`prepare_run`.
     horizon : float
         Window of the simulation-error fit [s].
+    long_horizon : float, "auto" or None
+        Windows of the long-window stage on open-loop logs [s] ("auto": one period
+        of the training data's oscillation; None: off); see
+        :func:`aero2sim.identification.calibrate`.
     rate_window : float or "auto"
         Window of the causal rate estimates [s] (see :func:`prepare_run`).
     n_sub, n_sub_score : int
@@ -406,6 +411,7 @@ def calibrate_runs(runs: list[Run], names: list[str] | None = None, *, holdout: 
     stops = [abs(lg.stop) for lg in logs if lg.stop is not None]
     res = ident.calibrate(train, prior, free=free, fit_offsets=fit_offsets,
                           onset_logs=[lg.name for lg in logs if lg.constant_voltage], horizon=horizon,
+                          long_horizon=long_horizon,
                           n_sub=n_sub, n_boot=n_boot, seed=seed)
     if stops:
         lim = max(abs(lg.stop + res.offset(lg.name)) for lg in logs if lg.stop is not None)
@@ -423,7 +429,8 @@ def calibrate_runs(runs: list[Run], names: list[str] | None = None, *, holdout: 
                 open_loop[lg.name] = open_loop_check(res.params, res.offset(lg.name), test[lg.name],
                                                      per_log[lg.name].get("calibrated"),
                                                      per_log[lg.name].get("paper"))
-    settings = {"holdout": holdout, "horizon_s": horizon, "rate_window_s": rate_window, "n_sub_fit": n_sub,
+    settings = {"holdout": holdout, "horizon_s": horizon, "long_horizon_s": long_horizon,
+                "rate_window_s": rate_window, "n_sub_fit": n_sub,
                 "n_sub_score": n_sub_score, "score_step_s": score_step, "bootstrap": n_boot, "seed": seed,
                 "signs": signs if signs == "auto" else list(signs)}
     return Calibration(res, logs, holdout, splits, scores, per_log, open_loop, settings, test)
@@ -640,7 +647,8 @@ def calibration_document(cal: Calibration) -> dict:
         "calibration": {
             "method": "equation-error least squares, then simulation-error (windows of the fit horizon, initial "
                       "rates estimated per window, Dahl friction state run along the measured angles; pre-sliding "
-                      "stiffness started from a grid and short fits) with scipy.optimize.least_squares (trf, "
+                      "stiffness started from a grid and short fits; on open-loop logs the body parameters refit "
+                      "over long windows at 100 Hz) with scipy.optimize.least_squares (trf, "
                       "bounds); standard errors "
                       "cluster-robust from the Jacobian" + (", block bootstrap" if cal.settings["bootstrap"] else ""),
             "source_logs": srcs,
@@ -654,7 +662,7 @@ def calibration_document(cal: Calibration) -> dict:
             "stage1": res.stage1,
             "settings": cal.settings,
             "diagnostics": {"cost": res.cost, "windows": res.n_windows, "nfev": res.nfev,
-                            "elapsed_s": round(res.elapsed, 3), "notes": res.notes},
+                            "elapsed_s": round(res.elapsed, 3), "stages": res.stages, "notes": res.notes},
         },
     }
     return _clean(doc)

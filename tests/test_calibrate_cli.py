@@ -82,6 +82,8 @@ def test_validate_prints_fits_for_another_log(calibrated, capsys):
     (["calibrate", "LOG", "--out", "x.yaml", "--signs", "2,1"], "--signs must be"),
     (["calibrate", "nope.csv", "--out", "x.yaml"], "no such file"),
     (["calibrate"], "at least one LOG"),
+    (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "soon"], "--long-horizon must be auto"),
+    (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "0.5"], "longer than --horizon"),
 ])
 def test_bad_input_exits_2_with_one_line(calibrated, tmp_path, capsys, argv, msg):
     log = str(calibrated[1])

@@ -47,7 +47,9 @@ def test_motor_constants_from_speed_and_current(cal):
 def test_held_out_fit_beats_the_paper_model_by_a_wide_margin(cal):
     c, paper = cal.scores["calibrated"].fits, cal.scores["paper"].fits
     assert c["1s"]["pitch"] > paper["1s"]["pitch"] + 15.0
-    assert c["1s"]["pitch"] >= 34.0  # not worse than before the pre-sliding parameter (34.0 %)
+    # the long-window stage trades a few points of 1 s fit (36.8 % with short windows only) for the
+    # frequency and the free run; it must not give up more than that
+    assert c["1s"]["pitch"] >= 31.0
     assert c["0.5s"]["pitch"] > paper["0.5s"]["pitch"]
     assert c["free_run"]["pitch"] > paper["free_run"]["pitch"] + 100.0
     assert c["one_step"]["pitch"] > 95.0
@@ -87,7 +89,8 @@ def test_natural_frequency_held_out(cal):
     """Model vs measured frequency, like with like: the estimator applied to the model's free run.
 
     Training half (from the first peak, amplitude 0.23 -> 0.04 rad) and held-out half (0.035 -> 0.002
-    rad): the measured frequency rises with decreasing amplitude (friction).
+    rad): the measured frequency rises with decreasing amplitude (pre-sliding friction), which the
+    long-window stage identifies (short windows alone gave -13 %).
     """
     from aero2sim.identification import measured_natural_frequency
 
@@ -100,7 +103,14 @@ def test_natural_frequency_held_out(cal):
     # the open-loop check compares the free run's frequency (not a linearisation)
     assert ol["error"]["omega_d"] == pytest.approx(ol["model_free_run"]["omega_d"] / ol["measured"]["omega_d"] - 1)
     err = ol["error"]["omega_d"]
-    if abs(err) >= 0.05:
-        pytest.xfail(f"held-out natural frequency off by {100 * err:+.1f} % (model free run vs measured; the "
-                     "pre-sliding stiffness that would raise the small-amplitude frequency is not determined "
-                     "by 1 s windows of the training half; see docs/calibration.md, limitations)")
+    assert abs(err) < 0.05, f"held-out natural frequency off by {100 * err:+.1f} %"
+    assert abs(ol["error"]["steady_pitch_free_run"]) < 0.05
+
+
+def test_long_window_stage_ran_and_improved_its_own_fit(cal):
+    st = cal.result.stages
+    assert st[0]["horizon_s"] == 1.0
+    assert 5.0 < st[1]["horizon_s"] < 7.0  # "auto": one period of the oscillation (about 6 s)
+    assert st[1]["fit_after"]["pitch"] > st[1]["fit_before"]["pitch"]
+    assert "s windows at 100 Hz" in cal.result.fitted["presliding_pitch"]["method"]
+    assert "method" not in cal.result.fitted["km"]  # the motor constants stay with the short windows

@@ -147,6 +147,50 @@ def test_pd_case_recovers_parameters_within_standard_errors(pd_case):
         assert v["rel_stderr"] < 0.5
 
 
+def test_pd_case_skips_the_long_windows_with_the_reason(pd_case):
+    """Feedback voltages change every sample: averaged to 100 Hz ahead of the current limit they would bias
+    the gains, so the long-window stage does not run on a closed-loop log (and says so)."""
+    res = pd_case[-1]
+    assert [s["horizon_s"] for s in res.stages] == [1.0]
+    assert any("long-window stage skipped: the voltages change" in n for n in res.notes)
+
+
+def test_decimated_segment_keeps_the_voltage_impulse_and_applies_onset_and_offset():
+    dt = 0.002
+    t = np.arange(1000) * dt
+    q = np.stack([0.1 * np.sin(t), np.zeros_like(t)], 1)
+    V = np.stack([np.where(t >= 0.5, 8.0, 0.0), np.zeros_like(t)], 1)
+    seg = ident.Segment(q, np.gradient(q, dt, axis=0), V, dt, "x")
+    d = seg.decimated(5, onset=None, offset=0.2, rate_window=0.1)
+    assert d.dt == pytest.approx(0.01) and d.n == 200
+    assert d.V[:, 0].sum() * d.dt == pytest.approx(V[:, 0].sum() * dt)  # volt-seconds kept
+    np.testing.assert_allclose(d.q[:, 0], q[::5, 0] + 0.2)
+    np.testing.assert_allclose(d.w[20:-20, 0], 0.1 * np.cos(t[::5][20:-20]), atol=1e-4)  # centred rate
+    on = seg.decimated(5, onset=1.0)
+    assert on.V[:99, 0].max() == 0.0 and on.V[101:, 0].min() == 8.0
+
+
+def test_long_windows_identify_presliding_on_the_aero2_encoder():
+    """The rig of the test below, but with the Aero 2's own 2880-count encoder: the short windows alone
+    bias sigma to about half the truth; the long windows (one period, 100 Hz) bring it within 10 %."""
+    true = HardwareParams(residual_imbalance=0.0).replace(Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4,
+                                                          presliding_pitch=0.01)
+    X, V = _dahl_log(true)
+    r = 2 * np.pi / true.pitch_counts
+    X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
+    seg = _segment(X, V)
+    res = ident.calibrate([seg], HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
+                          fit_offsets=False)
+    assert len(res.stages) == 2, res.notes
+    s = res.fitted["presliding_pitch"]
+    assert "s windows at 100 Hz" in s["method"]
+    # 0.0105 +- 0.0001 (short windows alone: 0.005 +- 0.0014): the bias is gone, but the long-window
+    # standard errors are optimistic (few windows, so few clusters; docs/calibration.md, limitations)
+    assert s["value"] == pytest.approx(0.01, rel=0.1), s
+    for n in ("Kpp", "Ksp"):
+        assert res.fitted[n]["value"] == pytest.approx(getattr(true, n), rel=0.05), n
+
+
 def test_pd_case_without_presliding_keeps_the_prior(pd_case):
     """The rig has plain Coulomb friction (sigma = 0): the pre-sliding stiffness is searched and dropped."""
     *_, res = pd_case

@@ -76,6 +76,9 @@ def register(sub) -> None:
     p.add_argument("--fix", help="comma-separated parameters to keep at the prior")
     p.add_argument("--no-offset", action="store_true", help="do not fit a pitch offset per log")
     p.add_argument("--horizon", type=float, default=1.0, help="window of the simulation-error fit [s] (default 1)")
+    p.add_argument("--long-horizon", default="auto", metavar="S",
+                   help="windows of the long-window stage that refits the body's slow dynamics on open-loop "
+                        "logs [s] (default auto: one period of the logged oscillation; 0: no such stage)")
     p.add_argument("--bootstrap", type=int, default=0, metavar="N",
                    help="block-bootstrap replicates for the standard errors (default 0: Jacobian only)")
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
@@ -127,6 +130,14 @@ def run(args) -> int:
         raise InputError(f"--holdout must be in [0, 1); got {args.holdout}")
     if args.horizon <= 0.05:
         raise InputError(f"--horizon must be > 0.05 s; got {args.horizon}")
+    long_horizon = args.long_horizon
+    if long_horizon != "auto":
+        try:
+            long_horizon = float(long_horizon)
+        except ValueError:
+            raise InputError(f"--long-horizon must be auto, 0 (off) or seconds; got {args.long_horizon!r}") from None
+        if long_horizon < 0 or 0 < long_horizon <= args.horizon:
+            raise InputError(f"--long-horizon must be 0 (off) or longer than --horizon; got {args.long_horizon}")
     if args.bootstrap < 0:
         raise InputError(f"--bootstrap must be >= 0; got {args.bootstrap}")
     free = _names(args.free, "--free")
@@ -142,7 +153,8 @@ def run(args) -> int:
     if len(set(names)) != len(names):
         names = [f"{i}-{n}" for i, n in enumerate(names)]
     cal = cal_mod.calibrate_runs(runs, names, holdout=args.holdout, prior=prior, free=free, signs=args.signs,
-                                 horizon=args.horizon, n_boot=args.bootstrap, seed=args.seed,
+                                 horizon=args.horizon, long_horizon=long_horizon or None,
+                                 n_boot=args.bootstrap, seed=args.seed,
                                  fit_offsets=not args.no_offset)
     for lg, p in zip(cal.logs, args.logs):
         lg.source["file"] = str(p)
