@@ -18,3 +18,17 @@ stages:
       - pipeline/commands/simulate.py
     outs:
       - data/fig7
+  features_paper:
+    desc: Feature table (one row per log; time response, voltages, spectral peak, motors, rotor-harmonic vibration, estimator) of the paper's five conditions
+    cmd: aero2 features data/paper --out data/features/paper.parquet --model ${simulate.model}
+    deps:
+      - data/paper
+      - pipeline/features.py
+      - pipeline/metrics.py
+      - pipeline/vibration.py
+      - pipeline/diagnosis.py
+      - pipeline/commands/features.py
+    params:
+      - simulate.model
+    outs:
+      - data/features

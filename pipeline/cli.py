@@ -26,6 +26,7 @@ SUBCOMMANDS = {
     "ingest": "ingest",
     "calibrate": "calibrate",
     "diagnose": "diagnose",
+    "features": "features",
 }
 
 

@@ -86,7 +86,10 @@ def step_metrics(t, y, ref, other_ref=None, voltage=None, window: float = 1.0, m
         d = seg.size
         s = (y[sl] - seg.before) / d
         ts = t[sl] - t[seg.start]
-        info = ct.step_info(s, ts, yfinal=1.0)
+        try:
+            info = ct.step_info(s, ts, yfinal=1.0)
+        except (IndexError, ValueError):  # the response never reached 90 % of the step (an axis that did not follow)
+            info = {"RiseTime": np.nan, "Overshoot": np.nan}
         # end of the quiet stretch: next change of either reference after the start
         nxt = changes[changes > seg.start]
         end = int(nxt[0]) if nxt.size else y.size

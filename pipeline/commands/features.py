@@ -1,0 +1,105 @@
+"""``aero2 features LOG|DIR... --out table.parquet``: the feature table of logged runs (one row per log)."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from aero2sim.estimator import MODELS
+
+from .._io import atomic_write
+from ..errors import InputError
+from ..features import feature_table
+from ..logs import read_run
+from ._common import add_map_argument
+
+__all__ = ["register", "collect_logs", "write_table"]
+
+log = logging.getLogger("pipeline")
+
+#: Log suffixes picked up from a directory argument.
+LOG_SUFFIXES = (".mcap", ".parquet", ".pq", ".csv", ".mat")
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "features",
+        help="extract the diagnosis features of logs into one table (Parquet or CSV)",
+        description="Read logs (MCAP, MAT, CSV or Parquet; a directory means every log in it) and write one "
+                    "row of features per log: time response per axis (rise time, overshoot, steady-state "
+                    "error and SD), voltage statistics, the tracking error's spectral peak, rotor speed and "
+                    "current, rotor-harmonic vibration (orders 1 and 2) and the fault estimator's output, "
+                    "with the logs' fault labels in label_* columns. See docs/features.md.",
+    )
+    p.add_argument("logs", nargs="+", metavar="LOG|DIR", help="log files or directories of logs")
+    p.add_argument("--out", type=Path, required=True, help="table to write (.parquet or .csv)")
+    p.add_argument("--model", choices=MODELS, default="hardware",
+                   help="plant model of the fault estimator (default hardware)")
+    p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
+    p.add_argument("--no-estimator", action="store_true", help="leave out the estimator features (faster)")
+    p.add_argument("--json", action="store_true", help='print {"out", "rows", "columns", "missing", "warnings"} as JSON')
+    add_map_argument(p)
+    p.set_defaults(func=run)
+
+
+def collect_logs(items) -> list[Path]:
+    """Files named, and the logs (by suffix) inside directories named, in order; at least one."""
+    out = []
+    for it in items:
+        p = Path(it)
+        if p.is_dir():
+            found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in LOG_SUFFIXES)
+            if not found:
+                raise InputError(f"{p}: no logs ({', '.join(LOG_SUFFIXES)}) in this directory")
+            out += found
+        elif p.exists():
+            out.append(p)
+        else:
+            raise InputError(f"no such file or directory: {p}")
+    return out
+
+
+def write_table(df, path: Path) -> Path:
+    """Write a feature table atomically; the suffix picks the format."""
+    suffix = path.suffix.lower()
+    if suffix in (".parquet", ".pq"):
+        with atomic_write(path) as f:
+            df.to_parquet(f)
+    elif suffix == ".csv":
+        with atomic_write(path, "w") as f:
+            df.to_csv(f)
+    else:
+        raise InputError(f"--out must end in .parquet, .pq or .csv; got {path.name!r}")
+    return path
+
+
+def run(args) -> int:
+    if args.out.suffix.lower() not in (".parquet", ".pq", ".csv"):
+        raise InputError(f"--out must end in .parquet, .pq or .csv; got {args.out.name!r}")
+    if args.out.is_dir():
+        raise InputError(f"--out {args.out} is a directory")
+    paths = collect_logs(args.logs)
+    params = None
+    if args.params is not None:
+        from ..calibrate import read_calibration
+
+        params, _ = read_calibration(args.params)
+    runs = [read_run(p, args.mapping) for p in paths]
+    names = [p.stem for p in paths]
+    if len(set(names)) != len(names):
+        names = [str(p) for p in paths]
+    df = feature_table(runs, names, estimator=not args.no_estimator, model=args.model, params=params,
+                       progress=len(runs) > 20 and not args.json)
+    write_table(df, args.out)
+    for name, gone in df.attrs["missing"].items():
+        log.info("%s: no %s signals (their features are NaN)", name, ", ".join(gone))
+    for name, notes in df.attrs["warnings"].items():
+        for n in notes:
+            log.warning("%s: %s", name, n)
+    if args.json:
+        print(json.dumps({"out": str(args.out), "rows": int(len(df)), "columns": list(df.columns),
+                          "missing": df.attrs["missing"], "warnings": df.attrs["warnings"]}))
+    else:
+        print(f"{len(df)} run(s) x {len(df.columns)} columns -> {args.out}")
+    return 0

@@ -1,0 +1,146 @@
+"""Feature extraction (pipeline.features) and ``aero2 features``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from aero2sim.scenarios import paper_scenarios
+from aero2sim.simulate import simulate
+from pipeline.cli import main
+from pipeline.features import LABEL_COLUMNS, _peak_frequency, feature_names, feature_table, run_features
+from pipeline.logs import write_run
+from pipeline.metrics import step_metrics, summarise_steps
+from pipeline.run import Run, runs_from_simulation
+
+REAL = Path(__file__).resolve().parents[2] / "shared" / "real"
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    sc = paper_scenarios(duration=60.0, seed=3)
+    runs = runs_from_simulation(simulate(sc))
+    return runs, [s.name for s in sc]
+
+
+@pytest.fixture(scope="module")
+def table(paper_runs):
+    runs, names = paper_runs
+    return feature_table(runs, names)
+
+
+def test_table_layout_and_labels(table, paper_runs):
+    runs, names = paper_runs
+    assert list(table.index) == names
+    assert list(table.columns) == feature_names() + list(LABEL_COLUMNS)
+    assert table.attrs["missing"] == {}
+    assert table.loc["healthy", "label_location"] == "none"
+    assert table.loc["1-blade", "label_location"] == "motor0"
+    assert table.loc["8-blade", "label_blades1"] == 4
+    assert table.loc["1-blade", "label_gamma0"] == pytest.approx(runs[1].labels.gamma[0])
+    # a simulated run carries every signal: no NaN feature
+    assert not table[feature_names()].isna().any().any(), table.columns[table.isna().any()].tolist()
+
+
+def test_faults_move_the_features_they_should(table):
+    h, one, eight = table.loc["healthy"], table.loc["1-blade"], table.loc["8-blade"]
+    # one broken blade unbalances rotor 0: once-per-revolution vibration
+    assert one["rotor0_1p_accel"] > 4 * h["rotor0_1p_accel"]
+    assert one["rotor0_1p_gyro"] > 4 * h["rotor0_1p_gyro"]
+    # less blade area: the rotors spin faster at the same voltage
+    assert eight["speed0_mean"] > 1.1 * h["speed0_mean"] and eight["speed1_mean"] > 1.1 * h["speed1_mean"]
+    # the estimator sees the thrust loss (labels: effective gamma 0.31 per rotor)
+    assert h["gamma0_median"] < 0.05 and h["detected0"] == 0.0
+    assert eight["gamma0_median"] > 0.15 and eight["gamma1_median"] > 0.15
+    assert eight["pitch_rise_time"] > h["pitch_rise_time"]
+
+
+def test_time_response_features_are_the_step_metrics(paper_runs, table):
+    run = paper_runs[0][0]
+    d = run.data
+    rec = step_metrics(run.t, d["pitch"].to_numpy(), d["pitch_ref"].to_numpy(), other_ref=d["yaw_ref"].to_numpy(),
+                       voltage=d["voltage0"].to_numpy())
+    s = summarise_steps(rec)
+    for k in ("rise_time", "overshoot", "sse", "sd", "voltage_sd"):
+        assert table.loc["healthy", f"pitch_{k}"] == pytest.approx(s[k])
+
+
+def test_missing_signal_groups_give_nan_and_are_listed(paper_runs):
+    run = paper_runs[0][1]
+    keep = ["pitch", "yaw", "pitch_rate", "yaw_rate", "voltage0", "voltage1"]
+    bare = Run(run.data[keep].copy(), run.meta, run.labels)
+    df = feature_table([bare], ["bare"], estimator=False)
+    assert df.attrs["missing"] == {"bare": ["reference", "motor", "imu"]}
+    for c in ("pitch_rise_time", "rotor0_1p_accel", "speed0_mean", "gamma0_median"):
+        assert np.isnan(df.loc["bare", c]), c
+    assert np.isfinite(df.loc["bare", "pitch_peak_freq"])  # deviation from the mean angle instead
+
+
+def test_peak_frequency_of_a_damped_oscillation():
+    fs = 500.0
+    t = np.arange(0, 60, 1 / fs)
+    x = 0.1 * np.exp(-0.02 * t) * np.sin(1.2 * t) + 0.001 * np.random.default_rng(0).standard_normal(t.size)
+    assert _peak_frequency(x, fs) == pytest.approx(1.2, rel=0.03)
+    assert np.isnan(_peak_frequency(np.zeros(5000), fs))
+
+
+def test_locked_axis_has_no_spectral_feature(paper_runs):
+    run = paper_runs[0][0]
+    d = run.data.copy()
+    d["yaw"] = 0.0
+    d["yaw_rate"] = 0.0
+    f = run_features(Run(d, run.meta, run.labels), estimator=False)
+    assert np.isnan(f["yaw_peak_freq"]) and np.isfinite(f["pitch_peak_freq"])
+
+
+def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
+    runs, names = paper_runs
+    d = tmp_path / "logs"
+    for r, n in zip(runs[:2], names[:2]):
+        write_run(r, d / f"{n}.mcap")
+    out = tmp_path / "f.parquet"
+    assert main(["features", str(d), "--out", str(out), "--no-estimator"]) == 0
+    df = pd.read_parquet(out)
+    assert sorted(df.index) == sorted(names[:2])
+    assert np.isnan(df["gamma0_median"]).all()  # --no-estimator
+    assert df.loc["1-blade", "rotor0_1p_accel"] > 4 * df.loc["healthy", "rotor0_1p_accel"]
+    csv = tmp_path / "f.csv"
+    assert main(["features", str(d / "healthy.mcap"), "--out", str(csv), "--no-estimator", "--json"]) == 0
+    assert '"rows": 1' in capsys.readouterr().out
+    assert pd.read_csv(csv, index_col=0).shape == (1, df.shape[1])
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["features", "nope.mcap", "--out", "OUT.parquet"], "no such file or directory"),
+    (["features", "EMPTY", "--out", "OUT.parquet"], "no logs"),
+    (["features", "BAD", "--out", "OUT.parquet"], "bad.mcap"),
+    (["features", "EMPTY", "--out", "OUT.txt"], "--out must end in"),
+])
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, argv, msg):
+    (tmp_path / "empty").mkdir()
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "bad.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
+    sub = {"EMPTY": str(tmp_path / "empty"), "BAD": str(bad), "OUT.parquet": str(tmp_path / "out.parquet"),
+           "OUT.txt": str(tmp_path / "out.txt")}
+    assert main([sub.get(a, a) for a in argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert msg in err and len(err.splitlines()) == 1, err
+    assert not list(tmp_path.glob("out*")) and not list(tmp_path.glob(".out*"))
+
+
+@pytest.mark.skipif(not (REAL / "NO_WEIGHTS_4V.mat").exists(), reason=f"real logs not found in {REAL}")
+def test_real_open_loop_log():
+    from pipeline.logs import read_run
+
+    run = read_run(REAL / "NO_WEIGHTS_4V.mat")  # preset detected from the layout
+    warn = []
+    f = run_features(run, warnings=warn)
+    assert f["pitch_peak_freq"] == pytest.approx(1.05, rel=0.05)  # the free oscillation (docs/calibration.md)
+    assert f["speed0_mean"] == pytest.approx(108.3, rel=0.02)
+    assert np.isnan(f["yaw_peak_freq"])  # yaw locked
+    assert np.isnan(f["pitch_rise_time"])  # no reference: open loop
+    assert any("wrong sign" in w for w in warn)  # this lab's pitch goes down with positive voltage0
