@@ -19,7 +19,7 @@ import numpy as np
 
 from ._validation import check_option, check_range
 from .errors import ParameterError
-from .params import HardwareParams
+from .params import MOTOR_ARMATURE_INERTIA, HardwareParams
 
 __all__ = [
     "LOE_PROFILES",
@@ -160,6 +160,11 @@ def blade_break_effects(
     r_c = 0.5 * (r_cut + R)  # centroid of the removed piece
     # mean r^2 of a uniform rod segment [r_cut, R]
     r2 = (R**3 - r_cut**3) / (3.0 * np.maximum(R - r_cut, 1e-12))
+    # the blades' inertia cannot exceed the propeller's share of Jr (Jr minus the motor's armature): with
+    # the priors (1 g blades: 1.3e-5 kg m^2 for eight, Jr - Jm = 7e-6) the removed inertia is scaled by
+    # that share, so Jr stays above the armature's and the motor stays a first-order lag (docs/model.md 3)
+    blades_inertia = nb * p.blade_mass * (R**3 - rh**3) / (3.0 * (R - rh))
+    share = min(1.0, max(p.Jr - MOTOR_ARMATURE_INERTIA, 0.0) / blades_inertia) if blades_inertia > 0 else 0.0
     phase = np.exp(2j * np.pi * idx / nb)
     imbalance = complex(-np.sum(dm * r_c * phase))
     # thrust centre of a blade at 3/4 of its span; healthy share 1/nb of thrust each
@@ -172,7 +177,7 @@ def blade_break_effects(
         thrust_retention=float(eta_t),
         drag_retention=float(eta_q),
         mass_removed=float(np.sum(dm)),
-        inertia_removed=float(np.sum(dm * r2)),
+        inertia_removed=float(share * np.sum(dm * r2)),
         imbalance=imbalance,
         hub_moment_arm=hub,
         gamma=float(np.clip(gamma, 0.0, 1.0)),

@@ -83,6 +83,10 @@ PUBLISHED_B = np.array(
 PUBLISHED_C = np.eye(4)
 
 #: LQR weights of the paper (section II-C).
+#: Inertia of the motor's own rotor (armature) [kg m^2] (Quanser Aero 2 manual, FACTS.md): the part of
+#: ``HardwareParams.Jr`` no blade break removes.
+MOTOR_ARMATURE_INERTIA = 4.0e-6
+
 LQR_Q = np.diag([150.0, 75.0, 0.0, 0.0])
 LQR_R = np.diag([0.01, 0.01])
 

@@ -195,23 +195,22 @@ def feature_table(runs: Iterable[Run], names: Iterable[str] | None = None, *, pr
                   **kw) -> pd.DataFrame:
     """Feature table: one row per run (index ``run``), feature columns then ``label_*`` columns.
 
-    ``names``: one per run (default ``run0, run1, ...``); ``kw`` go to :func:`run_features`.
+    ``names``: one per run (default ``run0, run1, ...``; with names, ``runs`` may be an iterator, consumed
+    one run at a time); ``kw`` go to :func:`run_features`.
     The table's ``attrs`` hold the feature version and, per run, the signal groups that were missing
     and the estimator's warnings.
     """
-    runs = list(runs)
+    runs = list(runs) if names is None else runs  # with names, runs may be a generator (read one at a time)
     names = [f"run{i}" for i in range(len(runs))] if names is None else list(names)
-    if len(names) != len(runs):
-        raise InputError(f"{len(names)} names for {len(runs)} runs")
     if len(set(names)) != len(names):
         raise InputError("run names must be unique")
-    it = runs
+    it = iter(runs)
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(runs, desc="features", unit="run", leave=False)
+        it = tqdm(it, desc="features", unit="run", leave=False, total=len(names), disable=None)
     rows, missing, warned = [], {}, {}
-    for name, run in zip(names, it):
+    for name, run in zip(names, it, strict=True):
         notes = []
         row = run_features(run, warnings=notes, **kw)
         if notes:

@@ -100,3 +100,22 @@ def test_sensor_faults():
     assert 50 < n_out < 150  # about rate * duration = 100
     with pytest.raises(ParameterError):
         SensorFault("pitch", "glitch")
+
+
+@pytest.mark.parametrize("pattern", ["spread", "adjacent"])
+def test_all_blades_broken_keeps_the_rotor_inertia_positive_and_the_run_finite(pattern):
+    """Eight blades cut at 98 %: the blades' inertia is bounded by the propeller's share of Jr
+    (unscaled, the priors gave Jr <= 0 and NaN within 0.1 s)."""
+    from dataclasses import replace as dc_replace
+
+    from aero2sim.params import MOTOR_ARMATURE_INERTIA
+    from aero2sim.scenarios import Scenario
+    from aero2sim.simulate import simulate
+
+    p = HardwareParams()
+    e = blade_break_effects(range(8), 0.98, p)
+    assert p.Jr - e.inertia_removed >= MOTOR_ARMATURE_INERTIA * (1 - 1e-9)
+    sc = [Scenario(duration=2.0, blades=(8, 7), break_fraction=0.98, pattern=pattern, seed=1),
+          Scenario(duration=2.0, blades=(0, 8), break_fraction=1.0, pattern=pattern, seed=2)]
+    res = simulate([dc_replace(s, reference="square") for s in sc])
+    assert np.isfinite(np.asarray(res.signals)).all()

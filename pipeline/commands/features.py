@@ -85,12 +85,12 @@ def run(args) -> int:
         from ..calibrate import read_calibration
 
         params, _ = read_calibration(args.params)
-    runs = [read_run(p, args.mapping) for p in paths]
+    runs = (read_run(p, args.mapping) for p in paths)  # one log in memory at a time
     names = [p.stem for p in paths]
     if len(set(names)) != len(names):
         names = [str(p) for p in paths]
     df = feature_table(runs, names, estimator=not args.no_estimator, model=args.model, params=params,
-                       progress=len(runs) > 20 and not args.json)
+                       progress=len(paths) > 20 and not args.json)
     write_table(df, args.out)
     for name, gone in df.attrs["missing"].items():
         log.info("%s: no %s signals (their features are NaN)", name, ", ".join(gone))
