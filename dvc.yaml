@@ -32,3 +32,15 @@ stages:
       - simulate.model
     outs:
       - data/features
+  report:
+    desc: HTML report -- the paper's Tables 2-6 beside ours, with the differences (Table 6 not reproduced yet, and said so)
+    cmd: aero2 report data/features/paper.parquet --out reports/index.html --metrics reports/paper_tables.json
+    deps:
+      - data/features/paper.parquet
+      - pipeline/report.py
+      - pipeline/commands/report.py
+    outs:
+      - reports/index.html
+    metrics:
+      - reports/paper_tables.json:
+          cache: false

@@ -27,6 +27,7 @@ SUBCOMMANDS = {
     "calibrate": "calibrate",
     "diagnose": "diagnose",
     "features": "features",
+    "report": "report",
 }
 
 

@@ -1,0 +1,62 @@
+"""``aero2 report FEATURES --out report.html``: the paper's Tables 2-6 beside ours (HTML)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from .._io import atomic_write
+from ..errors import InputError
+from ..report import compare, render_report
+
+__all__ = ["register", "read_table"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "report",
+        help="HTML report: the paper's Tables 2-6 beside ours, from a feature table of the paper's conditions",
+        description="Read a feature table (from 'aero2 features' on the runs of 'aero2 simulate --scenario "
+                    "paper') and write one self-contained HTML page with the paper's Tables 2-6, our values "
+                    "and the differences.",
+    )
+    p.add_argument("features", type=Path, metavar="FEATURES", help="feature table (.parquet or .csv)")
+    p.add_argument("--out", type=Path, required=True, help="HTML file to write")
+    p.add_argument("--metrics", type=Path, help="also write the compared numbers as JSON (e.g. for dvc metrics)")
+    p.add_argument("--json", action="store_true", help="print the compared numbers as JSON")
+    p.set_defaults(func=run)
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A feature table from Parquet or CSV (index = run name)."""
+    if not path.exists():
+        raise InputError(f"no such file: {path}")
+    suffix = path.suffix.lower()
+    try:
+        if suffix in (".parquet", ".pq"):
+            return pd.read_parquet(path)
+        if suffix == ".csv":
+            return pd.read_csv(path, index_col=0)
+    except (ValueError, OSError) as e:
+        raise InputError(f"{path}: not a readable feature table ({type(e).__name__}: {str(e)[:120]})") from None
+    raise InputError(f"{path}: a feature table ends in .parquet, .pq or .csv")
+
+
+def run(args) -> int:
+    if args.out.suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"--out must end in .html; got {args.out.name!r}")
+    table = read_table(args.features)
+    numbers = compare(table)
+    page = render_report(table, source=str(args.features))
+    with atomic_write(args.out, "w") as f:
+        f.write(page)
+    if args.metrics is not None:
+        with atomic_write(args.metrics, "w") as f:
+            json.dump(numbers, f, indent=1)
+    if args.json:
+        print(json.dumps(numbers))
+    else:
+        print(f"report -> {args.out}")
+    return 0

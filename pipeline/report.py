@@ -1,0 +1,162 @@
+"""HTML report: the paper's Tables 2-6 beside ours, from a feature table of the paper's conditions.
+
+The published values are transcribed from the reference paper (``Fault Detection and
+Tolerant Control for Aero2 2DOF Two-rotor Helicopter``, Tables 2-6, measured on a real
+Aero 2). Ours come from the feature table (:mod:`pipeline.features`) of runs named after
+the five conditions (``aero2 simulate --scenario paper`` writes ``healthy``, ``1-blade``,
+``2-blade``, ``4-blade``, ``8-blade``). Every cell shows the paper's value, ours and the
+difference; nothing is hidden or rescaled to agree. Where a table is not reproduced, the
+report says why.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .errors import InputError
+
+__all__ = ["CONDITIONS", "PAPER_TABLES", "compare", "render_report"]
+
+#: The paper's fault conditions, as run names.
+CONDITIONS = ("healthy", "1-blade", "2-blade", "4-blade", "8-blade")
+_LABEL = {"healthy": "Healthy propellers", "1-blade": "1 blade break", "2-blade": "2-blade breaks",
+          "4-blade": "4-blade breaks", "8-blade": "8-blade breaks"}
+_DEG = 180.0 / math.pi
+
+
+@dataclass(frozen=True)
+class Column:
+    """One measured quantity of a paper table: header, our feature, factor from the feature's unit."""
+
+    header: str
+    feature: str | None
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class PaperTable:
+    key: str
+    title: str
+    columns: tuple
+    published: dict  # condition -> tuple of values (None: not measured)
+    note: str = ""
+
+
+PAPER_TABLES = (
+    PaperTable("table2", "Table 2 — pitch trajectory tracking", (
+        Column("SSE (%)", "pitch_sse"), Column("Rise time (s)", "pitch_rise_time"),
+        Column("Overshoot (%)", "pitch_overshoot")), {
+        "healthy": (0.04, 0.64, 5.29), "1-blade": (0.00, 0.67, 5.70), "2-blade": (0.09, 0.76, 0.83),
+        "4-blade": (0.10, 0.74, 0.83), "8-blade": (0.09, 1.18, 2.25)},
+        "Ours: mean over the settled reference steps of the run (±20° square wave, LQI). The paper's rig "
+        "flew its own references; our ±20° steps saturate the amplifier, hence the larger overshoot "
+        "(docs/model.md §9)."),
+    PaperTable("table3", "Table 3 — yaw trajectory tracking", (
+        Column("SSE (%)", "yaw_sse"), Column("Rise time (s)", "yaw_rise_time"),
+        Column("Overshoot (%)", "yaw_overshoot")), {
+        "healthy": (1.6, 1.6, 16.60), "1-blade": (2.22, 1.58, 19.53), "2-blade": (0.68, 1.59, 18.65),
+        "4-blade": (2.16, 1.56, 20.11), "8-blade": (2.5, 1.44, 32.72)},
+        "Ours: ±45° yaw square wave, LQI (its integral action leaves less SSE than the paper's controller)."),
+    PaperTable("table4", "Table 4 — steady-state SD of the pitch angle and of motor 0's voltage", (
+        Column("Pitch angle SD (deg)", "pitch_sd", _DEG), Column("Motor0 voltage SD (V)", "pitch_voltage_sd")), {
+        "healthy": (0.049, 2.247), "1-blade": (0.07, 3.096), "2-blade": (0.049, 2.014),
+        "4-blade": (0.042, 2.139), "8-blade": (0.044, 2.187)},
+        "The software tachometer's cut-off was calibrated to the paper's healthy voltage SD (2.25-2.34 V over "
+        "seeds, docs/model.md); the angle SDs sit near the encoder's quantisation (0.125° per count)."),
+    PaperTable("table5", "Table 5 — steady-state SD of the yaw angle and of motor 1's voltage", (
+        Column("Yaw angle SD (deg)", "yaw_sd", _DEG), Column("Motor1 voltage SD (V)", "yaw_voltage_sd")), {
+        "healthy": (0.156, 1.413), "1-blade": (0.211, 1.962), "2-blade": (0.185, 1.220),
+        "4-blade": (0.148, 1.380), "8-blade": (0.161, 1.347)}, ""),
+    PaperTable("table6", "Table 6 — open-loop natural frequency of the pitch", (
+        Column("ωn (rad/s)", None),), {
+        "healthy": (0.70,), "1-blade": (0.73,), "2-blade": (0.80,), "4-blade": (0.85,), "8-blade": (None,)},
+        "Not reproduced yet: it needs open-loop runs of each condition, which the pipeline does not simulate "
+        "yet (the feature table's spectral peak is the closed-loop tracking error's, a different quantity). "
+        "Removing blade mass lowers Jp by at most 0.5 %, far too little for the paper's +21 % (docs/model.md §9)."),
+)
+
+
+def compare(features: pd.DataFrame) -> dict:
+    """``{table key: {"title", "note", "headers", "rows": [{"condition", "cells": [{"paper", "ours", "diff"}]}]}}``.
+
+    ``features`` must hold a row per condition of :data:`CONDITIONS` (index = run name).
+    """
+    missing = [c for c in CONDITIONS if c not in features.index]
+    if missing:
+        raise InputError(f"the feature table has no row(s) {', '.join(missing)}: the report needs the paper's five "
+                         "conditions (aero2 simulate --scenario paper, then aero2 features)")
+    out = {}
+    for tab in PAPER_TABLES:
+        need = [c.feature for c in tab.columns if c.feature and c.feature not in features.columns]
+        if need:
+            raise InputError(f"the feature table lacks {', '.join(need)}; re-extract it with 'aero2 features'")
+        rows = []
+        for cond in CONDITIONS:
+            cells = []
+            for col, pub in zip(tab.columns, tab.published[cond]):
+                ours = None
+                if col.feature is not None:
+                    v = float(features.loc[cond, col.feature]) * col.scale
+                    ours = v if np.isfinite(v) else None
+                diff = ours - pub if (ours is not None and pub is not None) else None
+                cells.append({"paper": pub, "ours": ours, "diff": diff})
+            rows.append({"condition": cond, "cells": cells})
+        out[tab.key] = {"title": tab.title, "note": tab.note, "headers": [c.header for c in tab.columns],
+                        "rows": rows}
+    return out
+
+
+def _fmt(v, digits: int = 3) -> str:
+    return "—" if v is None else f"{v:.{digits}g}"
+
+
+def render_report(features: pd.DataFrame, *, source: str = "") -> str:
+    """The report as one self-contained HTML page (no external files)."""
+    import jinja2
+
+    tables = compare(features)
+    env = jinja2.Environment(autoescape=True)
+    env.filters["num"] = _fmt
+    tpl = env.from_string(_TEMPLATE)
+    vib = [c for c in ("rotor0_1p_accel", "rotor1_1p_accel", "speed0_mean", "speed1_mean", "gamma0_median",
+                       "gamma1_median") if c in features.columns]
+    extra = [{"condition": cond, "values": [float(features.loc[cond, c]) for c in vib]} for cond in CONDITIONS]
+    return tpl.render(tables=tables.values(), labels=_LABEL, source=source, vib=vib, extra=extra)
+
+
+_TEMPLATE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>aero2-fdd: the paper's Tables 2-6 beside ours</title>
+<style>
+body{font-family:system-ui,sans-serif;max-width:70em;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:0.5em 0 0.3em}td,th{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}
+th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}.paper{color:#555}.diff{color:#a40}
+.note{font-size:0.9em;color:#444;max-width:60em}
+</style></head><body>
+<h1>The paper's Tables 2–6 beside ours</h1>
+<p>Paper: measured on a real Aero 2. Ours: the hardware-like simulator (<code>aero2sim</code>), one run per
+condition{% if source %}, feature table <code>{{ source }}</code>{% endif %}. Each cell: <span class="paper">paper</span>
+/ ours / <span class="diff">ours − paper</span>. Differences are shown, not hidden; their causes are in
+<code>docs/model.md</code> §9.</p>
+{% for t in tables %}
+<h2>{{ t.title }}</h2>
+<table><tr><th rowspan="2">condition</th>{% for h in t.headers %}<th colspan="3">{{ h }}</th>{% endfor %}</tr>
+<tr>{% for h in t.headers %}<th>paper</th><th>ours</th><th>Δ</th>{% endfor %}</tr>
+{% for r in t.rows %}<tr><td>{{ labels[r.condition] }}</td>{% for c in r.cells %}<td class="paper">{{ c.paper|num }}</td><td>{{ c.ours|num }}</td><td class="diff">{{ c.diff|num(2) }}</td>{% endfor %}</tr>
+{% endfor %}</table>
+{% if t.note %}<p class="note">{{ t.note }}</p>{% endif %}
+{% endfor %}
+{% if vib %}
+<h2>Beyond the paper: what finds the fault</h2>
+<table><tr><th>condition</th>{% for c in vib %}<th>{{ c }}</th>{% endfor %}</tr>
+{% for r in extra %}<tr><td>{{ labels[r.condition] }}</td>{% for v in r["values"] %}<td>{{ v|num }}</td>{% endfor %}</tr>
+{% endfor %}</table>
+<p class="note">Order-1 (1P) vibration per rotor [m/s²], mean rotor speed [rad/s] and the augmented Kalman estimate of
+the loss of effectiveness (docs/features.md): the 1P line finds a rotor with an odd set of broken blades, speed and
+estimate grow with the damage whatever its symmetry, while the time response of Tables 2–3 barely changes.</p>
+{% endif %}
+</body></html>
+"""

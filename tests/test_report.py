@@ -1,0 +1,73 @@
+"""The HTML report of the paper's Tables 2-6 (pipeline.report, ``aero2 report``)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from markupsafe import escape
+
+from pipeline.cli import main
+from pipeline.features import feature_names
+from pipeline.report import CONDITIONS, PAPER_TABLES, compare, render_report
+
+
+@pytest.fixture()
+def table():
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame(rng.uniform(0.1, 2.0, (len(CONDITIONS), len(feature_names()))), index=CONDITIONS,
+                      columns=feature_names())
+    df.loc["1-blade", "pitch_sd"] = math.radians(0.07)  # exactly the paper's 0.07 deg
+    df.loc["8-blade", "yaw_rise_time"] = np.nan
+    return df
+
+
+def test_compare_puts_ours_beside_the_published_values(table):
+    t = compare(table)
+    assert list(t) == ["table2", "table3", "table4", "table5", "table6"]
+    row = t["table4"]["rows"][1]
+    assert row["condition"] == "1-blade"
+    assert row["cells"][0]["paper"] == 0.07
+    assert row["cells"][0]["ours"] == pytest.approx(0.07)  # rad -> deg
+    assert row["cells"][0]["diff"] == pytest.approx(0.0, abs=1e-12)
+    v = t["table2"]["rows"][0]["cells"][1]  # healthy pitch rise time
+    assert v["paper"] == 0.64 and v["ours"] == pytest.approx(table.loc["healthy", "pitch_rise_time"])
+    assert v["diff"] == pytest.approx(v["ours"] - 0.64)
+    assert t["table3"]["rows"][4]["cells"][1]["ours"] is None  # NaN feature: shown as missing, not 0
+    assert all(c["ours"] is None for r in t["table6"]["rows"] for c in r["cells"])  # not reproduced: said so
+    assert sum(len(tab.published) for tab in PAPER_TABLES) == 25
+
+
+def test_html_shows_every_published_number_and_the_gap(table):
+    page = render_report(table, source="x.parquet")
+    for tab in PAPER_TABLES:
+        assert str(escape(tab.title)) in page
+    for pub in ("5.29", "32.7", "3.1", "1.41", "0.85"):
+        assert pub in page
+    assert "Not reproduced yet" in page
+    assert page.count("<table>") == 6  # five paper tables and the vibration table
+
+
+def test_missing_condition_is_a_clear_error(table, tmp_path, capsys):
+    p = tmp_path / "f.parquet"
+    table.drop(index="4-blade").to_parquet(p)
+    out = tmp_path / "r.html"
+    assert main(["report", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "4-blade" in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_cli_writes_html_and_metrics(table, tmp_path, capsys):
+    p = tmp_path / "f.csv"
+    table.to_csv(p)
+    out, met = tmp_path / "r.html", tmp_path / "m.json"
+    assert main(["report", str(p), "--out", str(out), "--metrics", str(met), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert json.loads(met.read_text()) == printed
+    assert "<html" in out.read_text()
+    assert main(["report", str(p), "--out", str(tmp_path / "r.txt")]) == 2
+    assert main(["report", str(tmp_path / "nope.parquet"), "--out", str(out)]) == 2
