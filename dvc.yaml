@@ -31,12 +31,32 @@ stages:
     params:
       - simulate.model
     outs:
-      - data/features
+      - data/features/paper.parquet
+  simulate_freedecay:
+    desc: Table 6's experiment -- each of the five conditions released from 0.35 rad pitch, open loop (controller and motors off)
+    cmd: aero2 simulate --scenario paper --reference freedecay --format parquet --out data/freedecay --duration ${simulate.duration} --seed ${simulate.seed} --model ${simulate.model}
+    deps:
+      - aero2sim
+      - pipeline/commands/simulate.py
+    params:
+      - simulate
+    outs:
+      - data/freedecay
+  features_freedecay:
+    desc: Feature table of the free decays (pitch_free_omega_n is Table 6's natural frequency)
+    cmd: aero2 features data/freedecay --out data/features/freedecay.parquet --no-estimator
+    deps:
+      - data/freedecay
+      - pipeline/features.py
+      - pipeline/commands/features.py
+    outs:
+      - data/features/freedecay.parquet
   report:
-    desc: HTML report -- the paper's Tables 2-6 beside ours, with the differences (Table 6 not reproduced yet, and said so)
-    cmd: aero2 report data/features/paper.parquet --out reports/index.html --metrics reports/paper_tables.json
+    desc: HTML report -- the paper's Tables 2-6 beside ours, with the differences
+    cmd: aero2 report data/features/paper.parquet --open-loop data/features/freedecay.parquet --out reports/index.html --metrics reports/paper_tables.json
     deps:
       - data/features/paper.parquet
+      - data/features/freedecay.parquet
       - pipeline/report.py
       - pipeline/commands/report.py
     outs:

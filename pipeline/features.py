@@ -42,7 +42,7 @@ __all__ = ["FEATURE_VERSION", "LABEL_COLUMNS", "feature_names", "run_features", 
 log = logging.getLogger("pipeline")
 
 #: Bumped whenever a feature's definition changes (stored in the table's metadata).
-FEATURE_VERSION = 1
+FEATURE_VERSION = 2
 #: Label columns of a feature table (from :class:`~pipeline.run.FaultLabels`).
 LABEL_COLUMNS = ("label_location", "label_blades0", "label_blades1", "label_gamma0", "label_gamma1")
 
@@ -61,6 +61,7 @@ def feature_names() -> list[str]:
     names = []
     for ax, _ in _AXES:
         names += [f"{ax}_{k}" for k in _STEP_KEYS] + [f"{ax}_steps", f"{ax}_track_rms", f"{ax}_peak_freq"]
+    names += ["pitch_free_omega_n", "pitch_free_zeta"]
     for m in range(2):
         names += [f"voltage{m}_mean", f"voltage{m}_sd", f"voltage{m}_saturated"]
     for m in range(2):
@@ -95,6 +96,19 @@ def _peak_frequency(x: np.ndarray, fs: float, band=SPECTRAL_BAND) -> float:
     else:
         fk = f[k]
     return float(2 * np.pi * fk)
+
+
+def _free_oscillation(y: np.ndarray, fs: float) -> tuple[float, float]:
+    """``(omega_n [rad/s], zeta)`` of a free oscillation by the damped-sinusoid fit used in calibration.
+
+    ``aero2sim.identification.measured_natural_frequency`` on the angle resampled to 100 Hz
+    (the fit needs no more for oscillations below 2 Hz); NaN if no oscillation stands out.
+    """
+    from aero2sim.identification import measured_natural_frequency
+
+    f = max(1, int(round(fs / 100.0)))
+    m = measured_natural_frequency(y[::f], f / fs)
+    return float(m["omega_n"]), float(m["zeta"])
 
 
 def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", params: HardwareParams | None = None,
@@ -154,6 +168,10 @@ def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", p
             out[f"{ax}_track_rms"] = float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else float("nan")
         if np.ptp(y) >= MIN_MOTION:  # an axis that never moved (locked) has no spectrum to speak of
             out[f"{ax}_peak_freq"] = _peak_frequency(err[after], fs)
+        open_loop = ref is None or run.meta.controller == "off"
+        if ax == "pitch" and open_loop and np.ptp(y) >= MIN_MOTION and after.sum() > 2 * fs:
+            # open loop (no reference): natural frequency and damping of the free pitch oscillation
+            out["pitch_free_omega_n"], out["pitch_free_zeta"] = _free_oscillation(y[after], fs)
     for m in range(2):
         for k in ("speed", "current"):
             x = _col(run, f"{k}{m}")

@@ -72,26 +72,46 @@ PAPER_TABLES = (
         "healthy": (0.156, 1.413), "1-blade": (0.211, 1.962), "2-blade": (0.185, 1.220),
         "4-blade": (0.148, 1.380), "8-blade": (0.161, 1.347)}, ""),
     PaperTable("table6", "Table 6 — open-loop natural frequency of the pitch", (
-        Column("ωn (rad/s)", None),), {
+        Column("ωn (rad/s)", "pitch_free_omega_n"),), {
         "healthy": (0.70,), "1-blade": (0.73,), "2-blade": (0.80,), "4-blade": (0.85,), "8-blade": (None,)},
-        "Not reproduced yet: it needs open-loop runs of each condition, which the pipeline does not simulate "
-        "yet (the feature table's spectral peak is the closed-loop tracking error's, a different quantity). "
-        "Removing blade mass lowers Jp by at most 0.5 %, far too little for the paper's +21 % (docs/model.md §9)."),
+        "Ours: free decay of each condition from 0.35 rad, controller and motors off (a second feature table, "
+        "--open-loop), damped-sinusoid fit. Removing blade mass lowers Jp by at most 0.5 %, far too little for "
+        "the paper's +21 %; and our healthy ωn is the paper's own model's (√(Ksp/Jp) = 0.566 rad/s), not its "
+        "measured 0.70 (docs/model.md §9)."),
 )
+#: Tables whose runs are open-loop (read from the ``open_loop`` table of :func:`compare`).
+OPEN_LOOP_TABLES = ("table6",)
+_NOT_REPRODUCED = ("Not reproduced: no open-loop feature table was given (--open-loop; dvc repro simulates "
+                   "the free decays into data/freedecay).")
 
 
-def compare(features: pd.DataFrame) -> dict:
+def _check_rows(table: pd.DataFrame, what: str) -> None:
+    missing = [c for c in CONDITIONS if c not in table.index]
+    if missing:
+        raise InputError(f"the {what} feature table has no row(s) {', '.join(missing)}: the report needs the paper's "
+                         "five conditions (aero2 simulate --scenario paper, then aero2 features)")
+
+
+def compare(features: pd.DataFrame, open_loop: pd.DataFrame | None = None) -> dict:
     """``{table key: {"title", "note", "headers", "rows": [{"condition", "cells": [{"paper", "ours", "diff"}]}]}}``.
 
-    ``features`` must hold a row per condition of :data:`CONDITIONS` (index = run name).
+    ``features`` must hold a row per condition of :data:`CONDITIONS` (index = run name);
+    ``open_loop`` the same for the open-loop (free-decay) runs of Table 6 (without it, Table 6
+    shows the paper's values only and says why).
     """
-    missing = [c for c in CONDITIONS if c not in features.index]
-    if missing:
-        raise InputError(f"the feature table has no row(s) {', '.join(missing)}: the report needs the paper's five "
-                         "conditions (aero2 simulate --scenario paper, then aero2 features)")
+    _check_rows(features, "closed-loop")
+    if open_loop is not None:
+        _check_rows(open_loop, "open-loop")
     out = {}
     for tab in PAPER_TABLES:
-        need = [c.feature for c in tab.columns if c.feature and c.feature not in features.columns]
+        src_table = open_loop if tab.key in OPEN_LOOP_TABLES else features
+        if src_table is None:
+            rows = [{"condition": cond, "cells": [{"paper": pub, "ours": None, "diff": None}
+                                                   for pub in tab.published[cond]]} for cond in CONDITIONS]
+            out[tab.key] = {"title": tab.title, "note": _NOT_REPRODUCED, "headers": [c.header for c in tab.columns],
+                            "rows": rows}
+            continue
+        need = [c.feature for c in tab.columns if c.feature and c.feature not in src_table.columns]
         if need:
             raise InputError(f"the feature table lacks {', '.join(need)}; re-extract it with 'aero2 features'")
         rows = []
@@ -100,7 +120,7 @@ def compare(features: pd.DataFrame) -> dict:
             for col, pub in zip(tab.columns, tab.published[cond]):
                 ours = None
                 if col.feature is not None:
-                    v = float(features.loc[cond, col.feature]) * col.scale
+                    v = float(src_table.loc[cond, col.feature]) * col.scale
                     ours = v if np.isfinite(v) else None
                 diff = ours - pub if (ours is not None and pub is not None) else None
                 cells.append({"paper": pub, "ours": ours, "diff": diff})
@@ -114,11 +134,11 @@ def _fmt(v, digits: int = 3) -> str:
     return "—" if v is None else f"{v:.{digits}g}"
 
 
-def render_report(features: pd.DataFrame, *, source: str = "") -> str:
-    """The report as one self-contained HTML page (no external files)."""
+def render_report(features: pd.DataFrame, open_loop: pd.DataFrame | None = None, *, source: str = "") -> str:
+    """The report as one self-contained HTML page (no external files); see :func:`compare`."""
     import jinja2
 
-    tables = compare(features)
+    tables = compare(features, open_loop)
     env = jinja2.Environment(autoescape=True)
     env.filters["num"] = _fmt
     tpl = env.from_string(_TEMPLATE)

@@ -41,8 +41,10 @@ def test_table_layout_and_labels(table, paper_runs):
     assert table.loc["1-blade", "label_location"] == "motor0"
     assert table.loc["8-blade", "label_blades1"] == 4
     assert table.loc["1-blade", "label_gamma0"] == pytest.approx(runs[1].labels.gamma[0])
-    # a simulated run carries every signal: no NaN feature
-    assert not table[feature_names()].isna().any().any(), table.columns[table.isna().any()].tolist()
+    # a simulated run carries every signal: no NaN feature but the open-loop ones (these runs are closed loop)
+    closed = [c for c in feature_names() if not c.startswith("pitch_free_")]
+    assert not table[closed].isna().any().any(), table.columns[table.isna().any()].tolist()
+    assert table[["pitch_free_omega_n", "pitch_free_zeta"]].isna().all().all()
 
 
 def test_faults_move_the_features_they_should(table):
@@ -144,3 +146,21 @@ def test_real_open_loop_log():
     assert np.isnan(f["yaw_peak_freq"])  # yaw locked
     assert np.isnan(f["pitch_rise_time"])  # no reference: open loop
     assert any("wrong sign" in w for w in warn)  # this lab's pitch goes down with positive voltage0
+
+
+def test_free_decay_gives_the_open_loop_natural_frequency():
+    """Table 6's quantity: controller off, released from 0.35 rad; the hardware plant's small-angle
+    frequency is sqrt(Ksp / Jp) (0.566 rad/s with Table 1), a little lower at 0.35 rad (sin spring)."""
+    from dataclasses import replace
+
+    from aero2sim.params import HardwareParams
+
+    sc = [replace(s, reference="freedecay") for s in paper_scenarios(duration=40.0, seed=1)[:2]]
+    runs = runs_from_simulation(simulate(sc))
+    p = HardwareParams()
+    w0 = np.sqrt(p.Ksp / p.Jp)
+    for r in runs:
+        f = run_features(r, estimator=False)
+        assert f["pitch_free_omega_n"] == pytest.approx(w0, rel=0.02)
+        assert 0.0 < f["pitch_free_zeta"] < 0.5
+        assert np.isnan(f["pitch_rise_time"])  # no reference steps in open loop

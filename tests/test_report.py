@@ -47,7 +47,7 @@ def test_html_shows_every_published_number_and_the_gap(table):
         assert str(escape(tab.title)) in page
     for pub in ("5.29", "32.7", "3.1", "1.41", "0.85"):
         assert pub in page
-    assert "Not reproduced yet" in page
+    assert "Not reproduced: no open-loop feature table" in page
     assert page.count("<table>") == 6  # five paper tables and the vibration table
 
 
@@ -71,3 +71,14 @@ def test_cli_writes_html_and_metrics(table, tmp_path, capsys):
     assert "<html" in out.read_text()
     assert main(["report", str(p), "--out", str(tmp_path / "r.txt")]) == 2
     assert main(["report", str(tmp_path / "nope.parquet"), "--out", str(out)]) == 2
+
+
+def test_table6_from_the_open_loop_table(table):
+    ol = table.copy()
+    ol["pitch_free_omega_n"] = [0.56, 0.57, 0.58, 0.59, 0.60]
+    t = compare(table, ol)["table6"]
+    assert [r["cells"][0]["ours"] for r in t["rows"]] == [0.56, 0.57, 0.58, 0.59, 0.60]
+    assert t["rows"][0]["cells"][0]["diff"] == pytest.approx(0.56 - 0.70)
+    assert t["rows"][4]["cells"][0]["paper"] is None and t["rows"][4]["cells"][0]["diff"] is None  # not measured
+    with pytest.raises(Exception, match="open-loop feature table has no row"):
+        compare(table, ol.drop(index="healthy"))

@@ -24,6 +24,9 @@ def register(sub) -> None:
     )
     p.add_argument("features", type=Path, metavar="FEATURES", help="feature table (.parquet or .csv)")
     p.add_argument("--out", type=Path, required=True, help="HTML file to write")
+    p.add_argument("--open-loop", type=Path, metavar="FEATURES",
+                   help="feature table of the open-loop free decays of the five conditions (Table 6; from "
+                        "'aero2 simulate --scenario paper --reference freedecay', then 'aero2 features')")
     p.add_argument("--metrics", type=Path, help="also write the compared numbers as JSON (e.g. for dvc metrics)")
     p.add_argument("--json", action="store_true", help="print the compared numbers as JSON")
     p.set_defaults(func=run)
@@ -48,8 +51,9 @@ def run(args) -> int:
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--out must end in .html; got {args.out.name!r}")
     table = read_table(args.features)
-    numbers = compare(table)
-    page = render_report(table, source=str(args.features))
+    open_loop = read_table(args.open_loop) if args.open_loop is not None else None
+    numbers = compare(table, open_loop)
+    page = render_report(table, open_loop, source=str(args.features))
     with atomic_write(args.out, "w") as f:
         f.write(page)
     if args.metrics is not None:
