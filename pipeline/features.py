@@ -37,7 +37,8 @@ from .metrics import step_metrics, summarise_steps
 from .run import COMMAND_SIGNALS, STATE_SIGNALS, Run
 from .vibration import order_amplitude
 
-__all__ = ["FEATURE_VERSION", "LABEL_COLUMNS", "feature_names", "run_features", "feature_table", "label_columns"]
+__all__ = ["FEATURE_VERSION", "LABEL_COLUMNS", "feature_names", "run_features", "feature_table",
+           "feature_table_of_files", "label_columns"]
 
 log = logging.getLogger("pipeline")
 
@@ -209,6 +210,38 @@ def label_columns(run: Run) -> dict:
             "label_gamma0": float(lab.gamma[0]), "label_gamma1": float(lab.gamma[1])}
 
 
+def _row(run: Run, kw: dict) -> tuple[dict, list, list]:
+    """Features and labels of one run, the signal groups it lacks, the estimator's warnings."""
+    notes: list = []
+    row = run_features(run, warnings=notes, **kw)
+    row.update(label_columns(run))
+    gone = [g for g, sig in (("reference", ("pitch_ref", "yaw_ref")), ("motor", ("angle0", "angle1")),
+                             ("imu", _ACCEL + _GYRO)) if not run.has(*sig)]
+    return row, gone, notes
+
+
+def _assemble(names: list, results: Iterable) -> pd.DataFrame:
+    rows, missing, warned = [], {}, {}
+    for name, (row, gone, notes) in zip(names, results, strict=True):
+        rows.append(row)
+        if gone:
+            missing[name] = gone
+        if notes:
+            warned[name] = notes
+    cols = feature_names() + list(LABEL_COLUMNS)
+    df = pd.DataFrame(rows, index=pd.Index(names, name="run"), columns=cols)
+    df.attrs = {"feature_version": FEATURE_VERSION, "missing": missing, "warnings": warned}
+    return df
+
+
+def _progress(it, total: int, on: bool):
+    if not on:
+        return it
+    from tqdm import tqdm
+
+    return tqdm(it, desc="features", unit="run", leave=False, total=total, disable=None)
+
+
 def feature_table(runs: Iterable[Run], names: Iterable[str] | None = None, *, progress: bool = False,
                   **kw) -> pd.DataFrame:
     """Feature table: one row per run (index ``run``), feature columns then ``label_*`` columns.
@@ -222,24 +255,32 @@ def feature_table(runs: Iterable[Run], names: Iterable[str] | None = None, *, pr
     names = [f"run{i}" for i in range(len(runs))] if names is None else list(names)
     if len(set(names)) != len(names):
         raise InputError("run names must be unique")
-    it = iter(runs)
-    if progress:
-        from tqdm import tqdm
+    it = _progress(iter(runs), len(names), progress)
+    return _assemble(names, (_row(run, kw) for run in it))
 
-        it = tqdm(it, desc="features", unit="run", leave=False, total=len(names), disable=None)
-    rows, missing, warned = [], {}, {}
-    for name, run in zip(names, it, strict=True):
-        notes = []
-        row = run_features(run, warnings=notes, **kw)
-        if notes:
-            warned[name] = notes
-        row.update(label_columns(run))
-        rows.append(row)
-        gone = [g for g, sig in (("reference", ("pitch_ref", "yaw_ref")), ("motor", ("angle0", "angle1")),
-                                 ("imu", _ACCEL + _GYRO)) if not run.has(*sig)]
-        if gone:
-            missing[name] = gone
-    cols = feature_names() + list(LABEL_COLUMNS)
-    df = pd.DataFrame(rows, index=pd.Index(names, name="run"), columns=cols)
-    df.attrs = {"feature_version": FEATURE_VERSION, "missing": missing, "warnings": warned}
-    return df
+
+def _file_row(job):
+    path, mapping, kw = job
+    from .logs import read_run
+
+    return _row(read_run(path, mapping), kw)
+
+
+def feature_table_of_files(paths, names, *, mapping=None, workers: int = 1, progress: bool = False,
+                           **kw) -> pd.DataFrame:
+    """:func:`feature_table` of log files, each read and processed by one of ``workers`` processes.
+
+    Rows keep the order of ``paths``; an unreadable log raises its error as in one process.
+    """
+    paths, names = list(paths), list(names)
+    if len(paths) != len(names):
+        raise InputError(f"{len(names)} names for {len(paths)} logs")
+    if len(set(names)) != len(names):
+        raise InputError("run names must be unique")
+    jobs = [(p, mapping, kw) for p in paths]
+    if workers <= 1 or len(paths) < 2:
+        return _assemble(names, _progress(map(_file_row, jobs), len(jobs), progress))
+    import multiprocessing as mp
+
+    with mp.get_context("fork").Pool(min(workers, len(paths))) as pool:
+        return _assemble(names, _progress(pool.imap(_file_row, jobs), len(jobs), progress))

@@ -109,6 +109,9 @@ def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
     assert sorted(df.index) == sorted(names[:2])
     assert np.isnan(df["gamma0_median"]).all()  # --no-estimator
     assert df.loc["1-blade", "rotor0_1p_accel"] > 4 * df.loc["healthy", "rotor0_1p_accel"]
+    two = tmp_path / "f2.parquet"
+    assert main(["features", str(d), "--out", str(two), "--no-estimator", "--workers", "2"]) == 0
+    pd.testing.assert_frame_equal(pd.read_parquet(two), df)  # same table whatever the number of processes
     csv = tmp_path / "f.csv"
     assert main(["features", str(d / "healthy.mcap"), "--out", str(csv), "--no-estimator", "--json"]) == 0
     assert '"rows": 1' in capsys.readouterr().out
@@ -120,14 +123,20 @@ def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
     (["features", "EMPTY", "--out", "OUT.parquet"], "no logs"),
     (["features", "BAD", "--out", "OUT.parquet"], "bad.mcap"),
     (["features", "EMPTY", "--out", "OUT.txt"], "--out must end in"),
+    (["features", "MIXED", "--out", "OUT.parquet", "--workers", "2"], "bad.mcap"),
+    (["features", "MIXED", "--out", "OUT.parquet", "--workers", "-1"], "--workers must be >= 0"),
 ])
-def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, argv, msg):
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(paper_runs, tmp_path, capsys, argv, msg):
     (tmp_path / "empty").mkdir()
     bad = tmp_path / "bad"
     bad.mkdir()
     (bad / "bad.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
-    sub = {"EMPTY": str(tmp_path / "empty"), "BAD": str(bad), "OUT.parquet": str(tmp_path / "out.parquet"),
-           "OUT.txt": str(tmp_path / "out.txt")}
+    mixed = tmp_path / "mixed"  # an unreadable log among good ones, read in a worker process
+    mixed.mkdir()
+    (mixed / "bad.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
+    write_run(paper_runs[0][0], mixed / "good.mcap")
+    sub = {"EMPTY": str(tmp_path / "empty"), "BAD": str(bad), "MIXED": str(mixed),
+           "OUT.parquet": str(tmp_path / "out.parquet"), "OUT.txt": str(tmp_path / "out.txt")}
     assert main([sub.get(a, a) for a in argv]) == 2
     err = capsys.readouterr().err.strip()
     assert msg in err and len(err.splitlines()) == 1, err

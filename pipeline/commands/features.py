@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 from pathlib import Path
 
 from aero2sim.estimator import MODELS
 
 from .._io import atomic_write
 from ..errors import InputError
-from ..features import feature_table
-from ..logs import read_run
+from ..features import feature_table_of_files
 from ._common import add_map_argument
 
 __all__ = ["register", "collect_logs", "write_table"]
@@ -38,6 +38,8 @@ def register(sub) -> None:
                    help="plant model of the fault estimator (default hardware)")
     p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
     p.add_argument("--no-estimator", action="store_true", help="leave out the estimator features (faster)")
+    p.add_argument("--workers", type=int, default=0,
+                   help="processes reading and extracting logs in parallel (default 0: one per CPU core)")
     p.add_argument("--json", action="store_true", help='print {"out", "rows", "columns", "missing", "warnings"} as JSON')
     add_map_argument(p)
     p.set_defaults(func=run)
@@ -85,12 +87,16 @@ def run(args) -> int:
         from ..calibrate import read_calibration
 
         params, _ = read_calibration(args.params)
-    runs = (read_run(p, args.mapping) for p in paths)  # one log in memory at a time
+    if args.workers < 0:
+        raise InputError(f"--workers must be >= 0; got {args.workers}")
+    workers = args.workers or (os.cpu_count() or 1)
     names = [p.stem for p in paths]
     if len(set(names)) != len(names):
         names = [str(p) for p in paths]
-    df = feature_table(runs, names, estimator=not args.no_estimator, model=args.model, params=params,
-                       progress=len(paths) > 20 and not args.json)
+    # each worker holds one log at a time
+    df = feature_table_of_files(paths, names, mapping=args.mapping, workers=workers,
+                                estimator=not args.no_estimator, model=args.model, params=params,
+                                progress=len(paths) > 20 and not args.json)
     write_table(df, args.out)
     for name, gone in df.attrs["missing"].items():
         log.info("%s: no %s signals (their features are NaN)", name, ", ".join(gone))
