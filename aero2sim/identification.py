@@ -1116,9 +1116,12 @@ def calibrate(
 
     def solve(segs, wts, names_s, logs_s, onset_s, H_s, step_s, p_start, off_start, on_start, use_speed_s,
               blk, eq_start=None, rates_s=fit_rates):
-        dt_s = segs[0].dt
         """Simulation-error fit over windows of ``H_s`` samples; parameters the data do not determine keep
-        the prior (see ``max_rel_se``), offsets that are not determined are fixed at 0, and the rest refit."""
+        the prior (see ``max_rel_se``), offsets that are not determined are fixed at 0, and the rest refit.
+
+        Returns ``(problem, x, J, cov, nfev)``: the last problem solved, its solution, robust Jacobian and
+        covariance (empty/zero when nothing was fitted)."""
+        dt_s = segs[0].dt
         kw = dict(fit_kw, horizon=H_s, window_step=max(step_s, 1), weights=wts, use_speed=use_speed_s, block=blk,
                   burn_in=int(round(burn_in / dt_s)), fit_rates=rates_s)
         prob = _Problem(segs, sim_prior, names_s, logs_s, onset_s, **kw)
@@ -1126,7 +1129,8 @@ def calibrate(
             raise ParameterError(f"the calibration data are shorter than one {H_s * dt_s:g} s window")
         lo, hi = prob.bounds()
         if prob.n == 0 or not any(w[0] > 0 or w[1] > 0 for w in wts):
-            return prob, np.clip(prob.encode(p_start, off_start, on_start), lo, hi), np.zeros((0, 0)), 0
+            return prob, np.clip(prob.encode(p_start, off_start, on_start), lo, hi), np.zeros((0, 0)), \
+                np.zeros((prob.n, prob.n)), 0
         if eq_start is not None:  # the equation-error estimates, where they predict better than the start
             x_a = np.clip(prob.encode(p_start, off_start, on_start), lo, hi)
             x_b = np.clip(prob.encode(eq_start, off_start, on_start), lo, hi)
@@ -1138,8 +1142,7 @@ def calibrate(
             x0 = np.clip(prob.encode(p_start, off_start, on_start), lo, hi)
         nfev_s = 0
         x0 = _dahl_start(prob, x0, loss, f_scale, notes)
-        J = np.zeros((0, 0))
-        for attempt in range(4):
+        for attempt in range(5):
             sol = least_squares(prob.fun, x0, jac=prob.jac, bounds=(lo, hi), method="trf", x_scale=1.0,
                                 max_nfev=max_nfev, xtol=1e-6, ftol=1e-6, tr_solver=tr_solver, loss=loss,
                                 f_scale=f_scale)
@@ -1147,6 +1150,8 @@ def calibrate(
             res_x = sol.x
             J, r = _robust(prob.jac_at(res_x), prob.fun(res_x), loss, f_scale)
             cov = _cov(prob, J, r)
+            if attempt == 4:  # four rounds of reverting done: the last pruned problem is solved, not pruned again
+                break
             se = np.sqrt(np.maximum(np.diag(cov), 0))
             # 1. pitch offsets first: an offset the data cannot pin down trades off against the
             #    thrust gain and stiffness (only the equilibrium and the local stiffness are seen)
@@ -1167,7 +1172,7 @@ def calibrate(
                             continue  # weak, but the data reject the prior: the estimate is kept
                         bad.append((n, rel))
             if not bad and not bad_off:
-                return prob, res_x, J, nfev_s
+                break
             for g in bad_off:
                 j = prob.logs.index(g)
                 notes.append(f"pitch offset of {g} not determined by the data (standard error "
@@ -1190,40 +1195,41 @@ def calibrate(
             lo, hi = prob.bounds()
             x0 = np.clip(prob.encode(p_cur, off_cur, on_cur, rates_cur), lo, hi)
             if prob.n == 0:
-                return prob, x0, np.zeros((0, 0)), nfev_s
+                return prob, x0, np.zeros((0, 0)), np.zeros((0, 0)), nfev_s
             x0 = _dahl_start(prob, x0, loss, f_scale, notes)
-        return prob, res_x, J, nfev_s
+        return prob, res_x, J, cov, nfev_s
 
     # ---- stage 2: simulation error over short windows (all parameters) ----
-    prob, res_x, J, nfev = solve(segments, weights, names, logs, onset_logs, H, step, sim_prior, {},
-                                 {g: _guess_onset(segments, g) for g in onset_logs}, use_speed, block, eq_start=p1)
+    prob, res_x, J, cov, nfev = solve(segments, weights, names, logs, onset_logs, H, step, sim_prior, {},
+                                      {g: _guess_onset(segments, g) for g in onset_logs}, use_speed, block,
+                                      eq_start=p1)
     params, offsets, onsets = prob.decode(res_x)
     stages = [{"horizon_s": horizon, "dt_s": dt, "windows": prob.n_windows, "nfev": nfev,
                "fitted": list(prob.names)}]
-    final = {n: prob for n in prob.names}  # the problem whose covariance gives each parameter's error
-    final_x = {id(prob): res_x}
+    # per fitted parameter: the stage whose (problem, solution, covariance) gives its value and error
+    owner = {n: (prob, res_x, cov) for n in prob.names}
     # ---- stage 3: the body's slow dynamics over long windows ----
     body = [n for n in names if n in _BODY]
-    if long_horizon == "auto" and body and prob.n and J.size:
+    changes = max(float(np.mean(np.any(np.abs(np.diff(s.V, axis=0)) > 1e-3, axis=1))) if s.n > 1 else 0.0
+                  for s in segments)
+    if long_horizon == "auto" and body and prob.n and J.size and changes <= LONG_MAX_CHANGES:
         long_horizon = round(_oscillation_period(segments, exc), 2)
         notes.append(f"long windows of {long_horizon:g} s: one period of the oscillation in the training data")
-    if long_horizon and body and prob.n and J.size:
+    if long_horizon and body and prob.n and J.size and changes > LONG_MAX_CHANGES:
+        notes.append(f"long-window stage skipped: the voltages change in {100 * changes:.0f} % of the samples "
+                     "(feedback control): the short windows see the slow dynamics through the loop, and "
+                     f"averaging the voltages to {long_dt:g} s ahead of the motors' current limit would bias "
+                     "the gains")
+    elif long_horizon and body and prob.n and J.size:
         f = max(1, int(round(long_dt / dt)))
         segL = [s.decimated(f, onset=onsets.get(s.log), offset=offsets.get(s.log, 0.0), rate_window=LONG_RATE_WINDOW)
                 for s in segments]
         HL = int(round(long_horizon / (dt * f)))
+        stepL = max(HL // 2, 1)
         ok = [s for s in segL if s.n > HL + 1]
-        changes = max(float(np.mean(np.any(np.abs(np.diff(s.V, axis=0)) > 1e-3, axis=1))) if s.n > 1 else 0.0
-                      for s in segments)
-        fitL = _window_fit(params, ok, HL, max(HL // 2, 1), stride, burn_in) if ok and changes <= LONG_MAX_CHANGES \
-            else {}
+        fitL = _window_fit(params, ok, HL, stepL, stride, burn_in) if ok else {}
         moved = [ax for ax in ("pitch", "yaw") if exc[ax]]
-        if changes > LONG_MAX_CHANGES:
-            notes.append(f"long-window stage skipped: the voltages change in {100 * changes:.0f} % of the samples "
-                         "(feedback control): the short windows see the slow dynamics through the loop, and "
-                         f"averaging the voltages to {long_dt:g} s ahead of the motors' current limit would bias "
-                         "the gains")
-        elif not ok:
+        if not ok:
             notes.append(f"long-window stage skipped: no segment is longer than {long_horizon:g} s")
         elif any(fitL.get(ax) is None or fitL[ax] < LONG_GATE for ax in moved):
             notes.append(f"long-window stage skipped: with the logged voltages replayed, the short-window fit "
@@ -1237,17 +1243,15 @@ def calibrate(
                 kept.pop(n, None)
             # a stiffness reverted by the short windows starts again from the prior 0 (searched by the grid)
             wL = _signal_weights(ok, exc, speed=False)
-            probL, xL, JL, nfevL = solve(ok, wL, body, [], [], HL, max(HL // 2, 1), params, {}, {}, False,
-                                         max(block, long_horizon), rates_s=False)
+            probL, xL, _, covL, nfevL = solve(ok, wL, body, [], [], HL, stepL, params, {}, {}, False,
+                                              max(block, long_horizon), rates_s=False)
             pL, _, _ = probL.decode(xL)
             params = params.replace(**{n: getattr(pL, n) for n in body})
             for n in body:
-                final.pop(n, None)
-            for n in probL.names:
-                final[n] = probL
-            final_x[id(probL)] = xL
+                owner.pop(n, None)
+            owner.update({n: (probL, xL, covL) for n in probL.names})
             nfev += nfevL
-            after = _window_fit(params, ok, HL, max(HL // 2, 1), stride, burn_in)
+            after = _window_fit(params, ok, HL, stepL, stride, burn_in)
             stages.append({"horizon_s": long_horizon, "dt_s": dt * f, "windows": probL.n_windows, "nfev": nfevL,
                            "fitted": list(probL.names),
                            "fit_before": {k: round(v, 2) for k, v in fitL.items() if v is not None},
@@ -1259,11 +1263,6 @@ def calibrate(
     params = params.replace(residual_imbalance=prior.residual_imbalance)
     fitted, off_out = {}, {}
     boot = None
-    covs = {}
-    for pr in {id(p): p for p in final.values()}.values():
-        x = final_x[id(pr)]
-        Jp, rp = _robust(pr.jac_at(x), pr.fun(x), loss, f_scale)
-        covs[id(pr)] = _cov(pr, Jp, rp)
     r0 = prob.fun(res_x) if prob.n and J.size else None
     cost = float(0.5 * r0 @ r0) if r0 is not None else float("nan")
     if n_boot and prob.n and J.size:
@@ -1271,10 +1270,10 @@ def calibrate(
         _, boot_se = prob.values_se(res_x, np.atleast_2d(np.cov(boot.T)))
         boot_se = dict(zip(prob.names, boot_se))
     for n in names:
-        pr = final.get(n)
-        if pr is None or n not in pr.names:
+        if n not in owner:
             continue
-        vals, ses = pr.values_se(final_x[id(pr)], covs[id(pr)])
+        pr, x, c = owner[n]
+        vals, ses = pr.values_se(x, c)
         i = pr.names.index(n)
         spec = PARAM_SPECS[n]
         val, sev = vals[i], ses[i]
@@ -1285,7 +1284,6 @@ def calibrate(
                                    f"{1 / pr.segments[0].dt:.0f} Hz")
         if boot is not None and n in boot_se and pr is prob:
             fitted[n]["bootstrap_stderr"] = boot_se[n]
-    cov = covs.get(id(prob), np.zeros((prob.n, prob.n)))
     se = np.sqrt(np.maximum(np.diag(cov), 0)) if cov.size else np.zeros(prob.n)
     k = len(prob.names)
     for j, g in enumerate(prob.logs):
