@@ -1327,9 +1327,8 @@ def _oscillation_period(segments: list[Segment], exc: dict, lo: float = 3.0, hi:
     for j, ax in enumerate(("pitch", "yaw")):
         if not exc[ax] or s.n * s.dt < 2 * lo:
             continue
-        a = _breakaway(s, j)
-        f = max(1, int(round(0.01 / s.dt)))
-        w = measured_natural_frequency(s.q[a::f, j], s.dt * f, fmin=0.05, fmax=2.0)["omega_d"]
+        y = s.q[_breakaway(s, j):, j]
+        w = measured_natural_frequency(y, s.dt, fmin=0.05, fmax=2.0, max_rate=100.0)["omega_d"]
         if np.isfinite(w) and w > 0:
             periods.append(2 * np.pi / w)
     return float(np.clip(max(periods), lo, hi)) if periods else default
@@ -1755,17 +1754,22 @@ def natural_frequency(params: HardwareParams, V: np.ndarray) -> float:
     return float(np.sqrt(max(params.Ksp * np.cos(th), 0.0) / params.Jp))
 
 
-def measured_natural_frequency(y: np.ndarray, dt: float, fmin: float = 0.1, fmax: float = 2.0) -> dict:
+def measured_natural_frequency(y: np.ndarray, dt: float, fmin: float = 0.1, fmax: float = 2.0,
+                               max_rate: float | None = None) -> dict:
     """Dominant frequency and damping of an oscillation ``y`` (T,) by a damped-sinusoid fit.
 
     Searches ``fmin..fmax`` Hz (default 0.1-2 Hz = 0.63-12.6 rad/s: above slow
     drifts, below rotor and structural lines). Starts from the periodogram peak; fits
     ``c + a e^{-s t} cos(w t + phi) + d t``. Returns ``{"omega_d", "omega_n", "zeta", "amplitude"}``
-    ([rad/s]; NaN if no oscillation stands out).
+    ([rad/s]; NaN if no oscillation stands out). ``max_rate`` [Hz]: fit every k-th sample only,
+    ``k = round(1 / (dt max_rate))`` (a 2 Hz oscillation needs no more than 100 Hz; the fit is faster).
     """
     from scipy.optimize import curve_fit
 
     y = np.asarray(y, float)
+    if max_rate is not None:
+        k = max(1, int(round(1.0 / (dt * max_rate))))
+        y, dt = y[::k], dt * k
     n = y.size
     t = np.arange(n) * dt
     x = y - y.mean()

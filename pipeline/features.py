@@ -107,8 +107,7 @@ def _free_oscillation(y: np.ndarray, fs: float) -> tuple[float, float]:
     """
     from aero2sim.identification import measured_natural_frequency
 
-    f = max(1, int(round(fs / 100.0)))
-    m = measured_natural_frequency(y[::f], f / fs)
+    m = measured_natural_frequency(y, 1.0 / fs, max_rate=100.0)
     return float(m["omega_n"]), float(m["zeta"])
 
 
