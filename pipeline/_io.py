@@ -1,13 +1,17 @@
-"""Atomic file output: write to a temporary file beside the target, then rename."""
+"""File output helpers: atomic writes (a temporary file beside the target, then rename) and
+JSON/YAML-safe values."""
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write"]
+import numpy as np
+
+__all__ = ["atomic_write", "json_safe"]
 
 
 @contextlib.contextmanager
@@ -32,3 +36,21 @@ def atomic_write(path, mode: str = "wb"):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def json_safe(o):
+    """JSON/YAML-safe copy: numpy scalars to Python, NaN/inf to None, tuples to lists."""
+    if isinstance(o, dict):
+        return {str(k): json_safe(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [json_safe(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return [json_safe(v) for v in o.tolist()]
+    if isinstance(o, (np.bool_, bool)):
+        return bool(o)
+    if isinstance(o, (np.integer, int)):
+        return int(o)
+    if isinstance(o, (np.floating, float)):
+        v = float(o)
+        return v if math.isfinite(v) else None
+    return o

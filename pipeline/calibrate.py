@@ -36,7 +36,7 @@ import numpy as np
 from aero2sim import identification as ident
 from aero2sim.params import HardwareParams
 
-from ._io import atomic_write
+from ._io import atomic_write, json_safe
 from .errors import InputError, PipelineError
 from .run import Run
 
@@ -595,7 +595,7 @@ def validate_params(run: Run, params: HardwareParams, meta: dict | None = None, 
     out["models"] = {k: _fit_keys(s) for k, s in scores.items() if k != "calibrated"}
     ol = None if lg.stop is not None else open_loop_check(params, pitch_offset, seg, cal, scores["paper"])
     if ol:
-        out["open_loop"] = _clean(ol)
+        out["open_loop"] = json_safe(ol)
     out["notes"] = notes
     return out
 
@@ -607,24 +607,6 @@ def _fit_keys(score: ident.Score) -> dict:
 # --------------------------------------------------------------------------------------
 # the parameter file
 # --------------------------------------------------------------------------------------
-def _clean(o):
-    """JSON/YAML-safe copy: numpy scalars to Python, NaN/inf to None, tuples to lists."""
-    if isinstance(o, dict):
-        return {str(k): _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return [_clean(v) for v in o.tolist()]
-    if isinstance(o, (np.bool_, bool)):
-        return bool(o)
-    if isinstance(o, (np.integer, int)):
-        return int(o)
-    if isinstance(o, (np.floating, float)):
-        v = float(o)
-        return v if math.isfinite(v) else None
-    return o
-
-
 def calibration_document(cal: Calibration) -> dict:
     """The YAML document: ``params`` (every HardwareParams field, flat) and ``calibration`` (metadata)."""
     res = cal.result
@@ -665,7 +647,7 @@ def calibration_document(cal: Calibration) -> dict:
                             "elapsed_s": round(res.elapsed, 3), "stages": res.stages, "notes": res.notes},
         },
     }
-    return _clean(doc)
+    return json_safe(doc)
 
 
 def write_calibration(cal: Calibration, path) -> Path:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from aero2sim.identification import FITTABLE
 
-from .._io import atomic_write
+from .._io import atomic_write, json_safe
 from ..errors import InputError
 from ._common import add_map_argument
 
@@ -112,7 +112,7 @@ def run(args) -> int:
             with atomic_write(args.report, "w") as f:
                 f.write(html)
         if args.json:
-            print(json.dumps(cal_mod._clean(out)))
+            print(json.dumps(json_safe(out)))
         else:
             f1, fr = out["fit_1s"], out["fit_free_run"]
             print(f"{out['log']}: fit 1 s ahead pitch {_pc(f1['pitch'])}, yaw {_pc(f1['yaw'])}; "
@@ -178,7 +178,7 @@ def run(args) -> int:
     if cal.scores:
         summary.update({f"fit_{h}": v for h, v in cal.scores["calibrated"].fits.items()})
     if args.json:
-        print(json.dumps(cal_mod._clean(summary)))
+        print(json.dumps(json_safe(summary)))
     else:
         print(f"{args.out}: {len(cal.result.fitted)} parameter(s) fitted, {len(cal.result.kept_prior)} kept "
               f"the prior ({cal.result.elapsed:.1f} s)")

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from .._io import json_safe
 from ..logs import SIGNAL_UNITS, detect_format, read_run
 from ..run import (
     COMMAND_SIGNALS,
@@ -121,19 +122,6 @@ def _describe(run: Run, name: str, fmt: str) -> dict:
 
 
 
-def _clean(o):
-    """Recursively replace non-finite floats by None, numpy scalars by Python ones."""
-    if isinstance(o, dict):
-        return {str(k): _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, np.generic):
-        o = o.item()
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    return o
-
-
 def _g(x, unit: str = "") -> str:
     return "-" if x is None else f"{x:.6g}{(' ' + unit) if unit else ''}"
 
@@ -180,7 +168,7 @@ def format_summary(s: dict) -> str:
 def _main(args: argparse.Namespace) -> int:
     s = summarize(args.log, args.mapping)
     if args.json:
-        print(json.dumps(_clean(s), allow_nan=False, default=str))
+        print(json.dumps(json_safe(s), allow_nan=False, default=str))
     else:
         print(format_summary(s))
     return 0
