@@ -9,12 +9,12 @@ from pathlib import Path
 
 from aero2sim.estimator import MODELS
 
-from .._io import atomic_write
 from ..errors import InputError
 from ..features import feature_table_of_files
+from ..tables import table_format, write_table
 from ._common import add_map_argument
 
-__all__ = ["register", "collect_logs", "write_table"]
+__all__ = ["register", "collect_logs"]
 
 log = logging.getLogger("pipeline")
 
@@ -62,23 +62,8 @@ def collect_logs(items) -> list[Path]:
     return out
 
 
-def write_table(df, path: Path) -> Path:
-    """Write a feature table atomically; the suffix picks the format."""
-    suffix = path.suffix.lower()
-    if suffix in (".parquet", ".pq"):
-        with atomic_write(path) as f:
-            df.to_parquet(f)
-    elif suffix == ".csv":
-        with atomic_write(path, "w") as f:
-            df.to_csv(f)
-    else:
-        raise InputError(f"--out must end in .parquet, .pq or .csv; got {path.name!r}")
-    return path
-
-
 def run(args) -> int:
-    if args.out.suffix.lower() not in (".parquet", ".pq", ".csv"):
-        raise InputError(f"--out must end in .parquet, .pq or .csv; got {args.out.name!r}")
+    table_format(args.out, "--out")  # before the work, not after it
     if args.out.is_dir():
         raise InputError(f"--out {args.out} is a directory")
     paths = collect_logs(args.logs)
@@ -97,7 +82,7 @@ def run(args) -> int:
     df = feature_table_of_files(paths, names, mapping=args.mapping, workers=workers,
                                 estimator=not args.no_estimator, model=args.model, params=params,
                                 progress=len(paths) > 20 and not args.json)
-    write_table(df, args.out)
+    write_table(df, args.out, "--out")
     for name, gone in df.attrs["missing"].items():
         log.info("%s: no %s signals (their features are NaN)", name, ", ".join(gone))
     for name, notes in df.attrs["warnings"].items():

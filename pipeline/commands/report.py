@@ -5,13 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pandas as pd
-
 from .._io import atomic_write
 from ..errors import InputError
 from ..report import compare, render_report
+from ..tables import read_table
 
-__all__ = ["register", "read_table"]
+__all__ = ["register"]
 
 
 def register(sub) -> None:
@@ -32,26 +31,11 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def read_table(path: Path) -> pd.DataFrame:
-    """A feature table from Parquet or CSV (index = run name)."""
-    if not path.exists():
-        raise InputError(f"no such file: {path}")
-    suffix = path.suffix.lower()
-    try:
-        if suffix in (".parquet", ".pq"):
-            return pd.read_parquet(path)
-        if suffix == ".csv":
-            return pd.read_csv(path, index_col=0)
-    except (ValueError, OSError) as e:
-        raise InputError(f"{path}: not a readable feature table ({type(e).__name__}: {str(e)[:120]})") from None
-    raise InputError(f"{path}: a feature table ends in .parquet, .pq or .csv")
-
-
 def run(args) -> int:
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--out must end in .html; got {args.out.name!r}")
-    table = read_table(args.features)
-    open_loop = read_table(args.open_loop) if args.open_loop is not None else None
+    table = read_table(args.features, "FEATURES")
+    open_loop = read_table(args.open_loop, "--open-loop") if args.open_loop is not None else None
     numbers = compare(table, open_loop)
     page = render_report(table, open_loop, source=str(args.features))
     with atomic_write(args.out, "w") as f:
