@@ -134,11 +134,16 @@ def _fmt(v, digits: int = 3) -> str:
     return "—" if v is None else f"{v:.{digits}g}"
 
 
-def render_report(features: pd.DataFrame, open_loop: pd.DataFrame | None = None, *, source: str = "") -> str:
-    """The report as one self-contained HTML page (no external files); see :func:`compare`."""
+def render_report(features: pd.DataFrame, open_loop: pd.DataFrame | None = None, *, source: str = "",
+                  tables: dict | None = None) -> str:
+    """The report as one self-contained HTML page (no external files); see :func:`compare`.
+
+    ``tables``: the result of ``compare(features, open_loop)`` if the caller already has it.
+    """
     import jinja2
 
-    tables = compare(features, open_loop)
+    if tables is None:
+        tables = compare(features, open_loop)
     env = jinja2.Environment(autoescape=True)
     env.filters["num"] = _fmt
     tpl = env.from_string(_TEMPLATE)

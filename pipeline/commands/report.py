@@ -37,7 +37,7 @@ def run(args) -> int:
     table = read_table(args.features, "FEATURES")
     open_loop = read_table(args.open_loop, "--open-loop") if args.open_loop is not None else None
     numbers = compare(table, open_loop)
-    page = render_report(table, open_loop, source=str(args.features))
+    page = render_report(table, open_loop, source=str(args.features), tables=numbers)
     with atomic_write(args.out, "w") as f:
         f.write(page)
     if args.metrics is not None:
