@@ -7,7 +7,8 @@ rotor = yaw). See ``docs/model.md``.
 """
 
 from .errors import Aero2SimError, ParameterError
-from .params import CONTROL_RATE, TABLE1, HardwareParams, paper_matrices, table1_matrices
+from .linear import table1_matrices
+from .params import CONTROL_RATE, TABLE1, HardwareParams, paper_matrices
 
 __version__ = "0.1.0"
 __all__ = [

@@ -47,18 +47,17 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_are
+from scipy.linalg import solve_discrete_are
 from scipy.signal import lfilter
 
 from ._validation import check_option, check_range
 from .errors import ParameterError
-from .params import (
-    CONTROL_RATE,
-    PUBLISHED_A,
-    PUBLISHED_B,
-    HardwareParams,
-    table1_matrices,
-)
+from .friction import coulomb as coulomb_friction
+from .linear import ACCEL_INPUT, LINEAR_MODELS, model_matrices, zoh
+from .motor import DCMotor, thrust
+from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams
+
+_DEFAULT = HardwareParams()
 
 __all__ = [
     "METHODS",
@@ -71,52 +70,26 @@ __all__ = [
     "AugmentedKalmanFilter",
     "measurement_noise",
     "discretise",
-    "model_matrices",
     "MODELS",
 ]
 
 METHODS = ("two-stage", "augmented")
 #: plant models :meth:`AugmentedKalmanFilter.for_model` knows (as :data:`aero2sim.simulate.MODELS`)
-MODELS = ("paper", "table1", "hardware")
+MODELS = LINEAR_MODELS
 #: rate measurement SD standing for "not measured" (use_rates=False) [rad/s]
 _IGNORED_RATE_SD = 1.0e3
 
-_E_ACC = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])  # accelerations -> rate rows
+
+
+def discretise(A, B, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(Ad, Bd, Dd)``: :func:`aero2sim.linear.zoh` of the voltages and of pitch/yaw accelerations
+    (``ACCEL_INPUT``) held over a sample, discretised together."""
+    Ad, BD = zoh(A, np.hstack([np.asarray(B, float), ACCEL_INPUT]), dt)
+    return Ad, BD[:, :2], BD[:, 2:]
 
 
 # ----------------------------------------------------------------------------- helpers
-def discretise(A, B, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact zero-order-hold discretisation of ``x' = A x + B u + E a``.
-
-    Parameters
-    ----------
-    A : array_like, shape (4, 4)
-        Continuous state matrix [1/s].
-    B : array_like, shape (4, 2)
-        Continuous input matrix [rad/s^2 per V in the rate rows].
-    dt : float
-        Sample period [s].
-
-    Returns
-    -------
-    Ad : ndarray (4, 4)
-    Bd : ndarray (4, 2)
-        Discrete input matrix for the voltages.
-    Dd : ndarray (4, 2)
-        Discrete input matrix for accelerations ``a`` [rad/s^2] acting on the
-        pitch and yaw rates (``E = [0; I]``), held over the period.
-    """
-    A = np.asarray(A, float)
-    B = np.asarray(B, float)
-    M = np.zeros((8, 8))
-    M[:4, :4] = A
-    M[:4, 4:6] = B
-    M[:4, 6:8] = _E_ACC
-    Ed = expm(M * dt)
-    return Ed[:4, :4], Ed[:4, 4:6], Ed[:4, 6:8]
-
-
-def measurement_noise(counts=(2880, 4096), tach_cutoff: float = 50.0,
+def measurement_noise(counts=(_DEFAULT.pitch_counts, _DEFAULT.yaw_counts), tach_cutoff: float = 50.0,
                       dt: float = 1.0 / CONTROL_RATE) -> tuple[np.ndarray, np.ndarray]:
     """Standard deviations of encoder angles and software-tachometer rates.
 
@@ -148,113 +121,7 @@ def measurement_noise(counts=(2880, 4096), tach_cutoff: float = 50.0,
     return np.sqrt(var), np.sqrt(var * 2 * (1 - a) ** 2 / ((1 + a) * dt**2))
 
 
-def model_matrices(model: str = "paper", params: HardwareParams | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Continuous ``(A, B)`` of the linear part of a plant model.
-
-    Parameters
-    ----------
-    model : {"paper", "table1", "hardware"}
-        ``paper``: the published matrices of eq. 3; ``table1``: derived from
-        Table 1 through eq. 1-2; ``hardware``: the same structure from the
-        body constants of ``params`` (``Dt K / J``, ``-Ksp/Jp``, ``-Dp/Jp``,
-        ``-Dy/Jy``), i.e. the hardware plant's small-angle linearisation with
-        ``B`` per *thrust-equivalent* volt.
-    params : HardwareParams, optional
-        ``hardware`` only (default: :class:`HardwareParams()`).
-
-    Returns
-    -------
-    A : ndarray (4, 4) [1/s, 1/s^2]
-    B : ndarray (4, 2) [rad/s^2 per V]
-    """
-    check_option("model", model, MODELS)
-    if model == "paper":
-        return PUBLISHED_A.copy(), PUBLISHED_B.copy()
-    if model == "table1":
-        return table1_matrices()[:2]
-    p = params or HardwareParams()
-    A = np.zeros((4, 4))
-    A[0, 2] = A[1, 3] = 1.0
-    A[2, 0], A[2, 2], A[3, 3] = -p.Ksp / p.Jp, -p.Dp / p.Jp, -p.Dy / p.Jy
-    B = np.zeros((4, 2))
-    B[2] = [p.Kpp * p.Dt / p.Jp, p.Kpy * p.Dt / p.Jp]
-    B[3] = [p.Kyp * p.Dt / p.Jy, p.Kyy * p.Dt / p.Jy]
-    return A, B
-
-
 # ----------------------------------------------------------------------------- actuator
-@dataclass(frozen=True)
-class DCMotor:
-    """Rotor-speed dynamics of a DC motor driving a propeller (``docs/model.md`` §2.1).
-
-    Armature inductance neglected, current limited by the amplifier::
-
-        i        = clip((V - km Omega)/Rm, -i_max, i_max)
-        Jr Omega' = km i - drag Omega|Omega|
-
-    Integrated exactly as :class:`aero2sim.plant.HardwarePlant` does (explicit
-    midpoint rule, one step per sample), so the filter's rotor speed is the
-    plant's for the same parameters.
-
-    Parameters
-    ----------
-    km : float
-        Torque / back-EMF constant [N m/A = V s/rad].
-    Rm : float
-        Armature resistance [ohm].
-    Jr : float
-        Rotor + propeller inertia [kg m^2].
-    drag : float
-        Propeller drag coefficient [N m s^2].
-    i_max : float
-        Amplifier current limit [A] (``inf`` = none).
-    """
-
-    km: float = 0.042
-    Rm: float = 8.4
-    Jr: float = 1.1e-5
-    drag: float = 2.7e-7
-    i_max: float = 2.0
-
-    def __post_init__(self):
-        for name in ("km", "Rm", "Jr"):
-            check_range(name, getattr(self, name), 0.0, np.inf, inclusive=False)
-        check_range("drag", self.drag, 0.0, np.inf)
-        if not self.i_max > 0:
-            raise ParameterError(f"i_max must be positive; got {self.i_max!r}")
-
-    @classmethod
-    def from_params(cls, p: HardwareParams) -> DCMotor:
-        """The motor of a :class:`~aero2sim.params.HardwareParams` set."""
-        return cls(km=p.km, Rm=p.Rm, Jr=p.Jr, drag=p.motor_drag, i_max=p.i_max)
-
-    def steady_speed(self, v) -> np.ndarray:
-        """Settled speed [rad/s] at a constant voltage ``v`` [V] (``km (v - km W)/Rm = drag W|W|``)."""
-        v = np.asarray(v, float)
-        a = self.km * self.km / self.Rm
-        b = self.km * np.abs(v) / self.Rm
-        return np.sign(v) * 2 * b / (a + np.sqrt(a * a + 4 * self.drag * b))
-
-    def rate(self, om, v, derivative: bool = False, parameters: bool = False):
-        """``Omega'`` [rad/s^2] at speed ``om`` [rad/s] and voltage ``v`` [V].
-
-        With ``derivative`` also ``dOmega'/dOmega`` [1/s]; with ``parameters`` also
-        the derivatives with respect to ``log km`` and ``log Jr``, stacked on a
-        last axis of length 2 [rad/s^2].
-        """
-        i = (v - self.km * om) / self.Rm
-        free = np.abs(i) < self.i_max
-        i = np.minimum(np.maximum(i, -self.i_max), self.i_max)
-        f = (self.km * i - self.drag * om * np.abs(om)) / self.Jr
-        out = [f]
-        if derivative:
-            out.append((np.where(free, -self.km * self.km / self.Rm, 0.0) - 2.0 * self.drag * np.abs(om)) / self.Jr)
-        if parameters:
-            f_km = (self.km * i - np.where(free, self.km * self.km / self.Rm, 0.0) * om) / self.Jr
-            out.append(np.stack([f_km, -f], -1))
-        return out[0] if len(out) == 1 else tuple(out)
-
-
 @dataclass(frozen=True)
 class ActuatorModel:
     """What the filter assumes happens between the command and the torque.
@@ -795,7 +662,8 @@ class AugmentedKalmanFilter:
     """
 
     def __init__(self, A=None, B=None, dt: float = 1.0 / CONTROL_RATE, *, method: str = "two-stage",
-                 accel_noise: float = 0.03, angle_noise=1.5e-3, rate_noise=None, counts=(2880, 4096),
+                 accel_noise: float = 0.03, angle_noise=1.5e-3, rate_noise=None,
+                 counts=(_DEFAULT.pitch_counts, _DEFAULT.yaw_counts),
                  tach_cutoff: float | None = None, use_rates: bool = True, spring: str = "linear",
                  coulomb=(0.0, 0.0), coulomb_speed: float = 0.02, 
                  gamma_memory: float = 1.5, gamma_noise: float = 0.02,

@@ -214,25 +214,43 @@ class SensorFault:
     def __post_init__(self):
         check_option("sensor fault kind", self.kind, SENSOR_FAULT_KINDS)
 
+    def _shift(self, t):
+        """Additive error of ``bias`` / ``drift`` at times ``t >= onset`` [signal unit]."""
+        return self.value if self.kind == "bias" else self.value * (t - self.onset)
+
     def apply(self, x: np.ndarray, t: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
-        """Return faulty copy of ``x`` (shape (T,)) sampled at ``t`` (shape (T,))."""
+        """Return faulty copy of ``x`` (shape (T,)) sampled at ``t`` (shape (T,)), after the loop."""
         x = np.array(x, dtype=float, copy=True)
         on = t >= self.onset
         if not np.any(on):
             return x
-        if self.kind == "bias":
-            x[on] += self.value
-        elif self.kind == "drift":
-            x[on] += self.value * (t[on] - self.onset)
+        if self.kind in ("bias", "drift"):
+            x[on] += self._shift(t[on])
         elif self.kind == "stuck":
-            k0 = int(np.argmax(on))
-            x[on] = x[k0]
+            x[on] = x[int(np.argmax(on))]
         else:
             rng = rng or np.random.default_rng(0)
             dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
             hit = on & (rng.random(t.size) < self.rate * dt)
             x[hit] += self.value * rng.choice([-1.0, 1.0], size=int(hit.sum()))
         return x
+
+    def sample(self, value: float, tk: float, dt: float, rng: np.random.Generator, history: np.ndarray) -> float:
+        """Faulty value of one measurement at time ``tk`` inside the closed loop (what the controller sees).
+
+        ``history`` holds the (faulty) values of the samples before ``tk``; outliers draw one random
+        number per sample (where :meth:`apply` draws a whole record at once).
+        """
+        if tk < self.onset:
+            return value
+        if self.kind in ("bias", "drift"):
+            return value + self._shift(tk)
+        if self.kind == "stuck":
+            k0 = int(np.ceil(self.onset / dt - 1e-9))
+            return history[k0] if k0 < len(history) else value
+        if rng.random() < self.rate * dt:
+            return value + self.value * rng.choice([-1.0, 1.0])
+        return value
 
     def to_dict(self) -> dict:
         return asdict(self)

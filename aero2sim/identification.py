@@ -43,7 +43,10 @@ from scipy.optimize import least_squares, lsq_linear
 from scipy.signal import savgol_filter
 
 from .errors import ParameterError
-from .params import PUBLISHED_A, PUBLISHED_B, HardwareParams, table1_matrices
+from .friction import coulomb, dahl_states
+from .linear import table1_matrices
+from .motor import thrust
+from .params import PUBLISHED_A, PUBLISHED_B, HardwareParams
 from .plant import HardwarePlant, PaperPlant
 
 __all__ = [
@@ -54,7 +57,6 @@ __all__ = [
     "CalibrationResult",
     "fit_percent",
     "derivatives_sg",
-    "dahl_states",
     "window_dahl_states",
     "equation_error",
     "calibrate",
@@ -74,6 +76,9 @@ __all__ = [
 ]
 
 log = logging.getLogger("aero2sim")
+
+#: one pitch encoder count [rad]
+_PITCH_COUNT = float(HardwareParams().encoder_resolution[0])
 
 
 # --------------------------------------------------------------------------------------
@@ -397,15 +402,8 @@ def _motor_step(plant: HardwarePlant, om: np.ndarray, V: np.ndarray) -> np.ndarr
     The motors do not depend on the body state, so their speed can be run ahead
     of a window (``tests/test_identification.py`` checks this against the plant).
     """
-    h = plant.h
-    lo, hi = -plant.i_max, plant.i_max
-
-    def dom(o):
-        i = np.minimum(np.maximum((V - plant.km * o) * plant.inv_Rm, lo), hi)
-        return plant.kt_J * i - plant.kd * o * np.abs(o)
-
     for _ in range(plant.n_sub):
-        om = om + h * dom(om + 0.5 * h * dom(om))
+        om = plant.motor.step(om, V, plant.h)[1]
     return om
 
 
@@ -429,56 +427,6 @@ def estimate_speed(params: HardwareParams, V: np.ndarray, dt: float, n_sub: int 
 # --------------------------------------------------------------------------------------
 # Dahl friction state along a measured path
 # --------------------------------------------------------------------------------------
-def dahl_states(q: np.ndarray, sigma, coulomb, at) -> np.ndarray:
-    """Dahl friction state ``z`` [rad] at samples ``at`` of a measured angle path ``q`` (T,).
-
-    Dahl friction is rate-independent: ``dz/dq = 1 - (sigma/C) sign(dq) z`` depends
-    on the path of the angle only, so the friction state at a start time follows
-    from the measured angles up to it (causally, like the rates), starting at
-    ``z = 0`` on the first sample. Along a monotone stretch of displacement ``d``
-    the exact solution is ``z -> s z_ss + (z - s z_ss) exp(-|d| sigma/C)``
-    (``s = sign(d)``, ``z_ss = C/sigma``, as :meth:`HardwarePlant._dahl`), so only
-    the reversals of the path and the requested samples are visited.
-
-    Parameters
-    ----------
-    q : ndarray (T,)
-    sigma, coulomb : array_like (P,)
-        Pre-sliding stiffness and Coulomb torque of ``P`` parameter sets (entries
-        with ``sigma <= 0`` give ``z = 0``: no Dahl state).
-    at : array_like of int (W,)
-        Sample indices (state after the path ``q[0..at]``).
-
-    Returns
-    -------
-    ndarray (P, W)
-    """
-    q = np.asarray(q, float)
-    at = np.asarray(at, int)
-    sig = np.atleast_1d(np.asarray(sigma, float))
-    C = np.atleast_1d(np.asarray(coulomb, float))
-    on = sig > 0
-    a = np.where(on, sig / np.maximum(C, 1e-12), 0.0)
-    zss = np.where(on, 1.0 / np.maximum(a, 1e-300), 0.0)
-    if at.size == 0 or not on.any():
-        return np.zeros((sig.size, at.size))
-    dq = np.diff(q)
-    nz = np.flatnonzero(dq)
-    sg = np.sign(dq[nz])
-    ext = nz[np.flatnonzero(sg[1:] != sg[:-1])] + 1  # last sample before each reversal
-    K = np.unique(np.concatenate([[0], ext, at, [q.size - 1]]))
-    K = K[(K >= 0) & (K < q.size)]
-    d = np.diff(q[K])
-    zK = np.zeros((K.size, sig.size))
-    z = np.zeros(sig.size)
-    for i in range(d.size):
-        if d[i] != 0.0:
-            s = 1.0 if d[i] > 0 else -1.0
-            z = s * zss + (z - s * zss) * np.exp(-a * abs(d[i]))
-        zK[i + 1] = z
-    return zK[np.searchsorted(K, at)].T
-
-
 # --------------------------------------------------------------------------------------
 # batched window simulation
 # --------------------------------------------------------------------------------------
@@ -539,8 +487,7 @@ def _window_sim(cands: list[HardwareParams], offsets: np.ndarray, seg: Segment, 
             j = (k + 1) // stride - 1
             Qp[j] = plant.q
             Op[j] = plant.om
-            Ip[j] = np.clip((Vdrive[ci, st + k + 1] - plant.km * plant.om) * plant.inv_Rm, -plant.i_max,
-                            plant.i_max)
+            Ip[j] = plant.motor.current(plant.om, Vdrive[ci, st + k + 1])
     Qp[..., 0] -= off
     Qp = Qp.transpose(1, 0, 2).reshape(C, W, K, 2)
     Op = Op.transpose(1, 0, 2).reshape(C, W, K, 2)
@@ -584,12 +531,7 @@ def window_dahl_states(cands: list[HardwareParams], seg: Segment, starts: np.nda
 
 def _steady_batch(plant: HardwarePlant, V: np.ndarray) -> np.ndarray:
     """Steady rotor speeds for voltages (runs, 2), from the plant's per-run constants."""
-    km, Rm = plant.km, plant.Rm
-    c = plant.kd * plant.Jr  # drag coefficient per run and motor
-    a = km * km / Rm
-    b = km * np.abs(V) / Rm
-    w = 2 * b / (a + np.sqrt(a * a + 4 * c * b))
-    return np.sign(V) * w
+    return plant.motor.steady_speed(V)
 
 
 def _onset_voltage(V: np.ndarray, onset: np.ndarray, seg: Segment) -> np.ndarray:
@@ -666,8 +608,8 @@ def equation_error(segments: list[Segment], prior: HardwareParams, free: set[str
             keep = np.ones(s.n, bool)
             if j == 0:  # not at the stop
                 keep &= np.abs(q) < 0.98 * p.pitch_limit
-            g = p.v_op * om * np.abs(om) / p.omega_op**2
-            cols = [g[:, 0], g[:, 1], -w, -np.clip(w / 0.01, -1, 1)]
+            g = thrust(om, p.thrust_coefficient)
+            cols = [g[:, 0], g[:, 1], -w, -coulomb(w, 1.0)]
             if j == 0:
                 cols.append(-np.sin(q))
             X.append(np.c_[tuple(cols)][keep])
@@ -961,7 +903,7 @@ def _breakaway(seg: Segment, j: int, settle: float = 1.0) -> int:
     are added.
     """
     q = seg.q[:, j]
-    band = 2 * 2 * np.pi / 2880
+    band = 2 * _PITCH_COUNT
     n0 = min(seg.n, max(2, int(round(0.1 / seg.dt))))
     if np.ptp(q[:n0]) > band:
         return 0
@@ -1561,7 +1503,7 @@ def _guess_onset(segments: list[Segment], name: str) -> float:
     if s.has_speed(0) and np.ptp(s.speed[:, 0]) > 5:
         k = int(np.argmax(np.abs(s.speed[:, 0]) > 0.05 * np.abs(s.speed[:, 0]).max()))
         return float(s.t[k] - 0.02)
-    moved = np.abs(s.q[:, 0] - s.q[0, 0]) > 3 * 2 * np.pi / 2880
+    moved = np.abs(s.q[:, 0] - s.q[0, 0]) > 3 * _PITCH_COUNT
     k = int(np.argmax(moved)) if moved.any() else 0
     return float(max(s.t[0], s.t[k] - 0.3))
 
@@ -1742,7 +1684,7 @@ def steady_pitch(params: HardwareParams, V: np.ndarray, offset: float = 0.0) -> 
     """Equilibrium pitch [rad, log frame] of the plant for constant voltages ``V`` (2,) (no friction)."""
     p = params
     om = p.steady_speed(np.asarray(V, float))
-    g = p.v_op * om * np.abs(om) / p.omega_op**2
+    g = thrust(om, p.thrust_coefficient)
     tau = p.Dt * (p.Kpp * g[0] + p.Kpy * g[1])
     s = np.clip(tau / p.Ksp, -1.0, 1.0)
     return float(np.clip(np.arcsin(s), -p.pitch_limit, p.pitch_limit) - offset)

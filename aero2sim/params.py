@@ -20,6 +20,8 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
+from .motor import DCMotor, steady_speed, thrust_coefficient
+
 __all__ = [
     "Table1",
     "TABLE1",
@@ -30,7 +32,8 @@ __all__ = [
     "LQR_R",
     "CONTROL_RATE",
     "paper_matrices",
-    "table1_matrices",
+    "G",
+    "MOTOR_ARMATURE_INERTIA",
     "HardwareParams",
     "STATE_NAMES",
     "INPUT_NAMES",
@@ -82,11 +85,14 @@ PUBLISHED_B = np.array(
 #: Eq. 4 of the paper: all four states are measured.
 PUBLISHED_C = np.eye(4)
 
-#: LQR weights of the paper (section II-C).
+#: Standard gravity [m/s^2].
+G = 9.80665
+
 #: Inertia of the motor's own rotor (armature) [kg m^2] (Quanser Aero 2 manual, FACTS.md): the part of
 #: ``HardwareParams.Jr`` no blade break removes.
 MOTOR_ARMATURE_INERTIA = 4.0e-6
 
+#: LQR weights of the paper (section II-C).
 LQR_Q = np.diag([150.0, 75.0, 0.0, 0.0])
 LQR_R = np.diag([0.01, 0.01])
 
@@ -94,22 +100,6 @@ LQR_R = np.diag([0.01, 0.01])
 def paper_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return copies of the published ``(A, B, C)`` of eq. 3-4."""
     return PUBLISHED_A.copy(), PUBLISHED_B.copy(), PUBLISHED_C.copy()
-
-
-def table1_matrices(t: Table1 = TABLE1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """State-space ``(A, B, C)`` derived from Table 1 through eq. 1-2.
-
-    Eq. 2 prints ``Jp`` for the yaw inertia; ``Jy`` is meant and used here.
-    """
-    A = np.zeros((4, 4))
-    A[0, 2] = A[1, 3] = 1.0
-    A[2, 0] = -t.Ksp / t.Jp
-    A[2, 2] = -t.Dp / t.Jp
-    A[3, 3] = -t.Dy / t.Jy
-    B = np.zeros((4, 2))
-    B[2] = [t.Kpp * t.Dt / t.Jp, t.Kpy * t.Dt / t.Jp]
-    B[3] = [t.Kyp * t.Dt / t.Jy, t.Kyy * t.Dt / t.Jy]
-    return A, B, np.eye(4)
 
 
 @dataclass(frozen=True)
@@ -161,7 +151,7 @@ class HardwareParams:
     motor_counts: int = 2048
     tach_cutoff: float = 5.0  # software tachometer low-pass [Hz] (matches Table 4 voltage SD)
     imu_offset: tuple[float, float, float] = (0.0, 0.0, 0.05)  # IMU from pivot [m]
-    accel_range: float = 8 * 9.80665  # [m/s^2]
+    accel_range: float = 8 * G  # [m/s^2]
     gyro_range: float = np.deg2rad(500.0)  # [rad/s]
     accel_noise: float = 0.02  # white noise SD per sample [m/s^2]
     gyro_noise: float = np.deg2rad(0.05)  # [rad/s]
@@ -189,16 +179,8 @@ class HardwareParams:
 
     # ----- derived quantities -----
     def steady_speed(self, voltage: np.ndarray | float, drag_scale=1.0) -> np.ndarray:
-        """Steady rotor speed [rad/s] for a constant voltage [V].
-
-        Solves ``km (V - km W)/Rm = c W|W|`` (motor torque = propeller drag).
-        """
-        v = np.asarray(voltage, dtype=float)
-        c = self.motor_drag * np.asarray(drag_scale, dtype=float)
-        a = self.km**2 / self.Rm
-        b = self.km * np.abs(v) / self.Rm
-        w = 2 * b / (a + np.sqrt(a * a + 4 * c * b))  # root of c W^2 + a W - b, stable as c -> 0
-        return np.sign(v) * w
+        """Steady rotor speed [rad/s] for a constant voltage [V] (:func:`aero2sim.motor.steady_speed`)."""
+        return steady_speed(voltage, self.km, self.Rm, self.motor_drag * np.asarray(drag_scale, dtype=float))
 
     @property
     def omega_op(self) -> float:
@@ -206,7 +188,16 @@ class HardwareParams:
         return float(self.steady_speed(self.v_op))
 
     @property
+    def thrust_coefficient(self) -> float:
+        """``v_op / omega_op^2``: thrust-equivalent volts per ``Omega|Omega|`` (:func:`aero2sim.motor.thrust`)."""
+        return thrust_coefficient(self.v_op, self.omega_op)
+
+    @property
+    def encoder_resolution(self) -> np.ndarray:
+        """Pitch and yaw encoder steps [rad]: ``2 pi / counts``."""
+        return np.array([2 * np.pi / self.pitch_counts, 2 * np.pi / self.yaw_counts])
+
+    @property
     def motor_time_constant(self) -> float:
         """Small-signal speed time constant at ``v_op`` [s]."""
-        w = self.omega_op
-        return self.Jr / (self.km**2 / self.Rm + 2 * self.motor_drag * w)
+        return float(DCMotor.from_params(self).time_constant(self.omega_op))

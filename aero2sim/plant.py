@@ -19,23 +19,14 @@ held (zero-order hold). Formulas: ``docs/model.md``.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
 
 from .faults import BladeBreakEffects
-from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams
+from .friction import coulomb, dahl_advance, dahl_rate_constant
+from .linear import zoh
+from .motor import DCMotor, thrust_coefficient
+from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, G, HardwareParams
 
-__all__ = ["PaperPlant", "HardwarePlant", "G", "zoh"]
-
-G = 9.80665  # [m/s^2]
-
-
-def zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact ZOH discretisation ``(Ad, Bd)`` via the block matrix exponential."""
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A, B
-    E = expm(M * dt)
-    return E[:n, :n], E[:n, n:]
+__all__ = ["PaperPlant", "HardwarePlant"]
 
 
 class PaperPlant:
@@ -115,19 +106,15 @@ class HardwarePlant:
         bb = lambda k: np.array([[getattr(b, k) for b in pair] for pair in breaks])  # noqa: E731
         self.n_runs, self.dt, self.n_sub = n, float(dt), int(n_sub)
         self.h = self.dt / self.n_sub
-        km, Rm = S("km"), S("Rm")
         eta_t, eta_q = bb("thrust_retention"), bb("drag_retention")
-        self.Jr = S("Jr") - bb("inertia_removed")  # (runs, 2)
-        # motor: i = clip((V - km Omega)/Rm, +-i_max); dOmega = (km i - c Omega|Omega|)/Jr
-        self.km, self.Rm = km, Rm
-        self.inv_Rm = 1.0 / Rm
-        self.i_max = S("i_max")
-        self.kt_J = km / self.Jr
-        self.kd = S("motor_drag") * eta_q / self.Jr
+        # motor (aero2sim.motor): the broken blades' drag share and removed inertia per run and motor
+        self.motor = DCMotor(km=S("km"), Rm=S("Rm"), Jr=S("Jr") - bb("inertia_removed"),
+                             drag=S("motor_drag") * eta_q, i_max=S("i_max"))
+        self.Jr = self.motor.Jr  # (runs, 2)
         self.v_max = S("v_max")
         w_op = np.array([p.omega_op for p in params])[:, None]
-        # thrust-equivalent voltage g = v_op (Omega/Omega_op)|Omega/Omega_op| * eta_T * (1 - gamma)
-        self.g_coef = S("v_op") / w_op**2 * eta_t  # (runs, 2)
+        # thrust-equivalent voltage g = k_T Omega|Omega| * eta_T * (1 - gamma)
+        self.g_coef = thrust_coefficient(S("v_op"), w_op) * eta_t  # (runs, 2)
         Dt = S("Dt")
         # torque [pitch, yaw] = g * Kt_direct + g[::-1] * Kt_cross
         #   pitch = Dt (Kpp g0 + Kpy g1), yaw = Dt (Kyy g1 + Kyp g0)
@@ -141,13 +128,10 @@ class HardwarePlant:
         self.J = np.concatenate([S("Jp"), S("Jy")], 1) - dm * Dt**2
         self.D = np.concatenate([S("Dp"), S("Dy")], 1)
         self.coulomb = np.concatenate([S("coulomb_pitch"), S("coulomb_yaw")], 1)
-        self.eps_c = 0.01  # Coulomb smoothing speed [rad/s]: friction saturates beyond it
-        # Dahl friction where a pre-sliding stiffness is given: F = sigma z,
-        # z' = w - (sigma/Fc)|w| z (a spring of stiffness sigma for small motion, Fc sign(w) when sliding)
+        # Dahl friction where a pre-sliding stiffness is given (aero2sim.friction)
         self.sigma = np.concatenate([S("presliding_pitch"), S("presliding_yaw")], 1)
         self.dahl = bool(np.any(self.sigma > 0))
-        self.a_dahl = np.where(self.sigma > 0, self.sigma / np.maximum(self.coulomb, 1e-12), 0.0)
-        self.z_ss = np.where(self.sigma > 0, 1.0 / np.maximum(self.a_dahl, 1e-300), 0.0)  # |z| when sliding
+        self.a_dahl, self.z_ss = dahl_rate_constant(self.sigma, self.coulomb)
         self.Ksp = S("Ksp")[:, 0]
         # front mass loss -> nose up: + dm0 g Dt cos(pitch); rear loss -> nose down
         dmm = bb("mass_removed")
@@ -193,12 +177,10 @@ class HardwarePlant:
         imbalance force of each rotor as a complex number [N] (for the sensors).
         ``z`` is the Dahl friction state (used where a pre-sliding stiffness is set).
         """
-        om2 = om * np.abs(om)
-        i = np.minimum(np.maximum((V - self.km * om) * self.inv_Rm, -self.i_max), self.i_max)
-        dom = self.kt_J * i - self.kd * om2
-        g = geff * om2
+        dom = self.motor.rate(om, V)
+        g = geff * (om * np.abs(om))
         tau = g * self.Kt_direct + (g[..., ::-1] * self.Kt_cross + self.react * dom[..., ::-1])
-        fric = self.coulomb * np.minimum(np.maximum(w * (1.0 / self.eps_c), -1.0), 1.0)
+        fric = coulomb(w, self.coulomb)
         if self.dahl and z is not None:
             fric = np.where(self.sigma > 0, self.sigma * z, fric)
         tau -= self.D * w + fric
@@ -216,7 +198,7 @@ class HardwarePlant:
         if tau_d is not None:
             tau += tau_d
         if forces:
-            return tau / self.J, dom, i, Fr + 1j * Fi
+            return tau / self.J, dom, self.motor.current(om, V), Fr + 1j * Fi
         return tau / self.J, dom
 
     def record_signals(self, q, w, om, phi, V, gamma, tau_d=None, z=None):
@@ -229,8 +211,7 @@ class HardwarePlant:
 
     def _dahl(self, z, w, dt):
         """Dahl state after ``dt`` at constant rate ``w``: exact, so stiff friction stays stable."""
-        zss = np.sign(w) * self.z_ss
-        return zss + (z - zss) * np.exp(-self.a_dahl * np.abs(w) * dt)
+        return dahl_advance(z, w, dt, self.a_dahl, self.z_ss)
 
     def step(self, V: np.ndarray, gamma: np.ndarray, tau_d: np.ndarray | None = None) -> None:
         """Advance one control period with ``V`` (runs, 2) held."""

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .labels import FaultLabels
+
 __all__ = ["SimulationResult"]
 
 
@@ -29,8 +31,8 @@ class SimulationResult:
     meta : list of dict, length runs
         Per-run provenance: ``seed``, ``scenario``, ``controller``, ``model`` and
         anything else (parameter variation, noise level...).
-    labels : list of dict, length runs
-        Per-run fault labels (fields of :class:`pipeline.run.FaultLabels`).
+    labels : list of FaultLabels, length runs
+        Per-run fault labels (:class:`aero2sim.labels.FaultLabels`).
     truth : dict of str -> ndarray (runs, T, ...)
         Noise-free internal quantities (true states, true gamma(t), rotor speed),
         for tests and estimator scoring; never written to logs as measurements.
@@ -41,7 +43,7 @@ class SimulationResult:
     names: tuple[str, ...]
     sample_rate: float
     meta: list[dict]
-    labels: list[dict]
+    labels: list[FaultLabels]
     truth: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property

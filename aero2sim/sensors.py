@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .params import CONTROL_RATE
+from .params import CONTROL_RATE, G, HardwareParams
+
+_ENCODER_RESOLUTION = tuple(HardwareParams().encoder_resolution)
 
 __all__ = ["quantise", "EncoderTach", "MotorTach", "imu_channels"]
 
@@ -46,7 +48,7 @@ class EncoderTach:
         If True, report the true states (the paper model's ``y = C x``).
     """
 
-    def __init__(self, n_runs: int, resolution=(2 * np.pi / 2880, 2 * np.pi / 4096), offsets=None,
+    def __init__(self, n_runs: int, resolution=_ENCODER_RESOLUTION, offsets=None,
                  fc: float = 50.0, dt: float = 1.0 / CONTROL_RATE, exact: bool = False):
         self.res = np.asarray(resolution, float)
         self.off = np.zeros((n_runs, 2)) if offsets is None else np.asarray(offsets, float)
@@ -128,9 +130,9 @@ def imu_channels(q, w, dw, f_rotor, p, accel_noise=None, gyro_noise=None):
     wr = wx * rx + wy * ry + wz * rz
     ww = wx * wx + wy * wy + wz * wz
     acc = np.stack([
-        ay * rz - az * ry + wx * wr - rx * ww + 9.80665 * s,
+        ay * rz - az * ry + wx * wr - rx * ww + G * s,
         az * rx - ax * rz + wy * wr - ry * ww,
-        ax * ry - ay * rx + wz * wr - rz * ww + 9.80665 * c,
+        ax * ry - ay * rx + wz * wr - rz * ww + G * c,
     ], -1)
     k = p.structural_gain / p.body_mass
     f0, f1 = f_rotor[..., 0], f_rotor[..., 1]

@@ -30,13 +30,9 @@ from .accommodation import accommodate as _accommodate
 from .control import LQRController
 from .errors import ParameterError
 from .faults import blade_break_effects, broken_blade_indices, loe_profile
-from .params import (
-    CONTROL_RATE,
-    PUBLISHED_A,
-    PUBLISHED_B,
-    HardwareParams,
-    table1_matrices,
-)
+from .labels import FaultLabels
+from .linear import scale_body, table1_matrices
+from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams
 from .plant import HardwarePlant, PaperPlant
 from .result import SimulationResult
 from .scenarios import Scenario, reference_signal, vary_params
@@ -68,18 +64,18 @@ def _ou(rng: np.random.Generator, n: int, dt: float, sd: float, tau: float = 0.5
     return lfilter([1.0], [1.0, -a], w, axis=0)
 
 
-def _labels(sc: Scenario, blade_gamma: tuple[float, float]) -> dict:
+def _labels(sc: Scenario, blade_gamma: tuple[float, float]) -> FaultLabels:
     g = tuple(float(1.0 - (1.0 - sc.gamma[i]) * (1.0 - blade_gamma[i])) for i in range(2))
     sf = [s.to_dict() for s in sc.sensor_faults]
-    return {
-        "blades": list(sc.blades),
-        "break_fraction": [sc.break_fraction if b > 0 else 0.0 for b in sc.blades],
-        "gamma": list(g),
-        "onset": float(sc.onset) if any(x > 0 for x in sc.gamma) else None,
-        "pattern": sc.pattern if any(sc.blades) else None,
-        "profile": sc.profile,
-        "sensor_fault": None if not sf else (sf[0] if len(sf) == 1 else {"faults": sf}),
-    }
+    return FaultLabels(
+        blades=sc.blades,
+        break_fraction=tuple(sc.break_fraction if b > 0 else 0.0 for b in sc.blades),
+        gamma=g,
+        onset=float(sc.onset) if any(x > 0 for x in sc.gamma) else None,
+        pattern=sc.pattern if any(sc.blades) else None,
+        profile=sc.profile,
+        sensor_fault=None if not sf else (sf[0] if len(sf) == 1 else {"faults": sf}),
+    )
 
 
 def simulate(
@@ -185,7 +181,7 @@ def simulate(
     # ---- per-run setup (all random draws in a fixed order per run) ----
     run_params, factors, breaks, ref = [], [], [], np.empty((n, T, 2))
     phase, enc_off, rotor0 = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
-    res = np.array([2 * np.pi / base.pitch_counts, 2 * np.pi / base.yaw_counts])
+    res = base.encoder_resolution
     x0 = np.zeros((n, 4))
     for i, (sc, rng) in enumerate(zip(scenarios, rngs)):
         p, f = vary_params(base, sc.variation, rng)
@@ -223,18 +219,8 @@ def simulate(
             A0, B0 = PUBLISHED_A, PUBLISHED_B
         else:
             A0, B0 = table1_matrices()[:2]
-        As, Bs = [], []
-        for f in factors:  # paper-type models: scale the A, B rows the factors touch
-            A, B = A0.copy(), B0.copy()
-            if f:
-                A[2, 0] = A0[2, 0] * f["Ksp"] / f["Jp"]
-                A[2, 2] = A0[2, 2] * f["Dp"] / f["Jp"]
-                A[3, 3] = A0[3, 3] * f["Dy"] / f["Jy"]
-                B[2] = B0[2] * np.array([f["Kpp"], f["Kpy"]]) / f["Jp"]
-                B[3] = B0[3] * np.array([f["Kyp"], f["Kyy"]]) / f["Jy"]
-            As.append(A)
-            Bs.append(B)
-        plant = PaperPlant(n, np.stack(As), np.stack(Bs), dt=dt)
+        AB = [scale_body(A0, B0, f) for f in factors]  # paper-type models: the rows the factors touch
+        plant = PaperPlant(n, np.stack([a for a, _ in AB]), np.stack([b for _, b in AB]), dt=dt)
         sensors = EncoderTach(n, exact=True)
     plant.set_state(x0)
     open_loop = np.array([sc.reference == "freedecay" for sc in scenarios])
@@ -276,7 +262,7 @@ def simulate(
             XR[k] = plant.x
             y = sensors.measure(plant.x[:, :2], plant.x[:, 2:])
         for i, j, sf in loop_faults:
-            y[i, j] = _fault_value(sf, y[i, j], t[k], dt, rngs[i], Y[:k, i, j])
+            y[i, j] = sf.sample(y[i, j], t[k], dt, rngs[i], Y[:k, i, j])
         Y[k] = y
         u = ctrl.step(ref_tm[k], y)
         if estimator is not None:
@@ -353,22 +339,6 @@ def simulate(
             log.warning("model %r has no blade-break physics; run %d's blades are labels only", model, i)
     return SimulationResult(t=t, signals=signals, names=tuple(names), sample_rate=float(rate),
                             meta=meta, labels=labels, truth=truth)
-
-
-def _fault_value(sf, value, tk, dt, rng, history):
-    """Faulty value of one in-loop measurement at time ``tk``."""
-    if tk < sf.onset:
-        return value
-    if sf.kind == "bias":
-        return value + sf.value
-    if sf.kind == "drift":
-        return value + sf.value * (tk - sf.onset)
-    if sf.kind == "stuck":
-        k0 = int(np.ceil(sf.onset / dt - 1e-9))
-        return history[k0] if k0 < len(history) else value
-    if rng.random() < sf.rate * dt:
-        return value + sf.value * rng.choice([-1.0, 1.0])
-    return value
 
 
 def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:

@@ -38,6 +38,7 @@ from aero2sim.params import HardwareParams
 
 from ._io import atomic_write, json_safe
 from .errors import InputError, PipelineError
+from .rigfile import read_rig_file, write_rig_file
 from .run import Run
 
 __all__ = [
@@ -651,32 +652,12 @@ def calibration_document(cal: Calibration) -> dict:
 
 
 def write_calibration(cal: Calibration, path) -> Path:
-    """Write the YAML parameter file atomically."""
-    import yaml
-
+    """Write the YAML parameter file atomically (:func:`pipeline.rigfile.write_rig_file`)."""
     doc = calibration_document(cal)
-    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=100)
-    p = Path(path)
-    with atomic_write(p, "w") as f:
-        f.write("# aero2 calibrate: hardware-plant parameters (params) and how they were obtained (calibration)\n")
-        f.write(text)
-    return p
+    return write_rig_file(cal.result.params, path, calibration=doc["calibration"], fmt=doc["format"])
 
 
-def read_calibration(path) -> tuple[HardwareParams, dict]:
-    """Parameters and the ``calibration`` metadata (empty for a plain parameter file)."""
-    import yaml
-
-    from .commands.simulate import load_params
-
-    params = load_params(Path(path))
-    try:
-        with open(path) as f:
-            doc = yaml.safe_load(f)
-    except yaml.YAMLError as e:  # pragma: no cover - load_params raised first
-        raise InputError(f"{path}: not valid YAML ({e.__class__.__name__})") from None
-    meta = doc.get("calibration", {}) if isinstance(doc, dict) else {}
-    return params, meta if isinstance(meta, dict) else {}
+read_calibration = read_rig_file
 
 
 # --------------------------------------------------------------------------------------

@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from aero2sim.labels import FaultLabels
+
 from .errors import InputError, MissingSignalError
 
 __all__ = [
@@ -45,81 +47,6 @@ CANONICAL_SIGNALS = (
 )
 #: Signals every Run must carry (state and command).
 REQUIRED_SIGNALS = STATE_SIGNALS + COMMAND_SIGNALS
-
-_LOCATIONS = ("none", "motor0", "motor1", "both")
-
-
-def _pair(name: str, value, typ=float) -> tuple:
-    v = tuple(typ(x) for x in value)
-    if len(v) != 2:
-        raise InputError(f"{name} needs one value per motor (2); got {value!r}")
-    return v
-
-
-@dataclass
-class FaultLabels:
-    """Ground-truth (or user-declared) fault labels of a run.
-
-    Attributes
-    ----------
-    blades : (int, int)
-        Broken-blade count per motor, 0-8.
-    break_fraction : (float, float)
-        Share of each broken blade's span lost, 0-1.
-    gamma : (float, float)
-        Effective loss of effectiveness per motor (0 healthy ... 1 dead).
-    onset : float or None
-        Fault start time [s]; None for a healthy run or a fault present from t=0.
-    pattern : str or None
-        Blade-break pattern (``"spread"``, ``"adjacent"`` or an explicit list).
-    profile : str
-        Time profile of the LOE fault: ``"abrupt"``, ``"incipient"``, ``"intermittent"``.
-    sensor_fault : dict or None
-        Optional sensor fault, e.g. ``{"signal": "pitch", "kind": "bias", "value": 0.02}``.
-    """
-
-    blades: tuple[int, int] = (0, 0)
-    break_fraction: tuple[float, float] = (0.0, 0.0)
-    gamma: tuple[float, float] = (0.0, 0.0)
-    onset: float | None = None
-    pattern: str | None = None
-    profile: str = "abrupt"
-    sensor_fault: dict | None = None
-
-    def __post_init__(self):
-        self.blades = _pair("blades", self.blades, int)
-        self.break_fraction = _pair("break_fraction", self.break_fraction)
-        self.gamma = _pair("gamma", self.gamma)
-        if any(not 0 <= b <= 8 for b in self.blades):
-            raise InputError(f"blades must be 0-8 per motor; got {self.blades}")
-        if any(not 0.0 <= g <= 1.0 for g in self.gamma):
-            raise InputError(f"gamma must lie in [0, 1] per motor; got {self.gamma}")
-        if self.onset is not None:
-            self.onset = float(self.onset)
-
-    @property
-    def faulty(self) -> tuple[bool, bool]:
-        """Per motor: is anything wrong (broken blades or gamma > 0)?"""
-        return tuple(bool(self.blades[i] > 0 or self.gamma[i] > 0) for i in range(2))
-
-    @property
-    def location(self) -> str:
-        """``"none"``, ``"motor0"``, ``"motor1"`` or ``"both"``."""
-        f0, f1 = self.faulty
-        return _LOCATIONS[int(f0) + 2 * int(f1)]
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["blades"], d["break_fraction"], d["gamma"] = map(list, (self.blades, self.break_fraction, self.gamma))
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict | None) -> "FaultLabels":
-        if not d:
-            return cls()
-        known = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in d.items() if k in known})
-
 
 @dataclass
 class RunMeta:
@@ -276,5 +203,5 @@ def runs_from_simulation(result) -> list[Run]:
             model=meta.pop("model", None),
             extra=meta,
         )
-        runs.append(Run(df, rm, FaultLabels.from_dict(result.labels[i])))
+        runs.append(Run(df, rm, result.labels[i]))
     return runs

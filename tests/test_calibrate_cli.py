@@ -11,7 +11,7 @@ import yaml
 
 from aero2sim.params import HardwareParams
 from pipeline.cli import main
-from pipeline.commands.simulate import load_params
+from pipeline.rigfile import read_params
 from pipeline.logs import write_run
 from pipeline.run import Run, RunMeta
 from test_identification import TRUE, pd_log
@@ -44,7 +44,7 @@ def test_calibrate_writes_loadable_yaml_json_and_report(calibrated, capsys):
     for k in ("fit_1s", "fit_free_run", "fit_one_step", "fit_0.1s", "fit_0.5s"):
         assert set(summary[k]) == {"pitch", "yaw"}
     assert summary["fit_1s"]["pitch"] > summary["held_out"]["paper"]["fit_1s"]["pitch"]
-    p = load_params(out)  # what `aero2 simulate --params` does
+    p = read_params(out)  # what `aero2 simulate --params` does
     assert isinstance(p, HardwareParams)
     doc = yaml.safe_load(out.read_text())
     meta = doc["calibration"]

@@ -6,23 +6,16 @@ second half (see docs/calibration.md for the numbers and their limits).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "real"
-NO_WEIGHTS = REAL / "NO_WEIGHTS_4V.mat"
-
-pytestmark = pytest.mark.skipif(not NO_WEIGHTS.exists(), reason=f"real logs not found in {REAL}")
-
 
 @pytest.fixture(scope="module")
-def cal():
+def cal(real_log):
     from pipeline.calibrate import calibrate_runs
     from pipeline.logs import read_run
 
-    run = read_run(NO_WEIGHTS, mapping="quanser-open-loop-11")
+    run = read_run(real_log("NO_WEIGHTS_4V.mat"), mapping="quanser-open-loop-11")
     return calibrate_runs([run], ["NO_WEIGHTS_4V"], holdout=0.5)
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +14,6 @@ from pipeline.cli import main
 from pipeline.logs import read_run, write_run
 from pipeline.run import Run, runs_from_simulation
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "real"
 
 
 def _json(capsys) -> dict:
@@ -97,15 +95,9 @@ def test_healthy_saturating_pd_log_with_state_and_voltages_only_is_not_flagged(t
 
 
 @pytest.mark.parametrize("name", ["NO_WEIGHTS_4V.mat", "WEIGHT_11_74_4V.mat", "SATURATION_ANGLE.mat"])
-def test_real_open_loop_logs_are_not_flagged(name, capsys):
+def test_real_open_loop_logs_are_not_flagged(name, capsys, real_log):
     """Another lab's rig, open loop, only motor 0 driven (the voltage1 row is a constant 16 V)."""
-    path = REAL / name
-    if not path.exists():
-        pytest.skip(f"{path} not present")
-    try:
-        read_run(path)
-    except Exception as e:  # noqa: BLE001  (the MAT reader is in progress elsewhere: skip, do not fail)
-        pytest.skip(f"MAT reader cannot read {name}: {e}")
+    path = real_log(name)
     assert main(["diagnose", str(path), "--json"]) == 0
     out = _json(capsys)
     assert out["faulty"] is False

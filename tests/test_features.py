@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -16,7 +15,6 @@ from pipeline.logs import write_run
 from pipeline.metrics import step_metrics, summarise_steps
 from pipeline.run import Run, runs_from_simulation
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "real"
 
 
 @pytest.fixture(scope="module")
@@ -143,11 +141,10 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(paper_runs, tmp_path
     assert not list(tmp_path.glob("out*")) and not list(tmp_path.glob(".out*"))
 
 
-@pytest.mark.skipif(not (REAL / "NO_WEIGHTS_4V.mat").exists(), reason=f"real logs not found in {REAL}")
-def test_real_open_loop_log():
+def test_real_open_loop_log(real_log):
     from pipeline.logs import read_run
 
-    run = read_run(REAL / "NO_WEIGHTS_4V.mat")  # preset detected from the layout
+    run = read_run(real_log("NO_WEIGHTS_4V.mat"))  # preset detected from the layout
     warn = []
     f = run_features(run, warnings=warn)
     assert f["pitch_peak_freq"] == pytest.approx(1.05, rel=0.05)  # the free oscillation (docs/calibration.md)

@@ -6,8 +6,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from aero2sim.faults import BladeBreakEffects, blade_break_effects
-from aero2sim.params import PUBLISHED_A, PUBLISHED_B, TABLE1, HardwareParams, table1_matrices
-from aero2sim.plant import HardwarePlant, PaperPlant, zoh
+from aero2sim.linear import table1_matrices, zoh
+from aero2sim.params import PUBLISHED_A, PUBLISHED_B, TABLE1, HardwareParams
+from aero2sim.plant import HardwarePlant, PaperPlant
 
 
 def test_zoh_matches_python_control():

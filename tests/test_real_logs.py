@@ -5,8 +5,6 @@ Skipped when the files are absent (they are not part of the repository).
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,21 +13,10 @@ from pipeline.cli import main
 from pipeline.logs import read_run
 
 
-def _real_dir() -> Path | None:
-    env = os.environ.get("AERO2_REAL_LOGS")
-    candidates = [Path(env)] if env else []
-    here = Path(__file__).resolve()
-    candidates += [p / "shared" / "real" for p in here.parents[1:4]]
-    return next((c for c in candidates if (c / "NO_WEIGHTS_4V.mat").is_file()), None)
-
-
-REAL = _real_dir()
-pytestmark = pytest.mark.skipif(REAL is None, reason="real Aero 2 logs (../shared/real) not available")
-
-
 @pytest.fixture(scope="module")
-def runs():
-    return {name: read_run(REAL / f"{name}.mat") for name in ("NO_WEIGHTS_4V", "WEIGHT_11_74_4V", "SATURATION_ANGLE")}
+def runs(real_logs):
+    return {name: read_run(real_logs / f"{name}.mat")
+            for name in ("NO_WEIGHTS_4V", "WEIGHT_11_74_4V", "SATURATION_ANGLE")}
 
 
 def test_preset_autodetected_and_signals(runs):
@@ -72,12 +59,12 @@ def test_weight_and_saturation_logs(runs):
     assert s.data["pitch"].to_numpy()[-1] == pytest.approx(-1.72, abs=0.03)  # the mechanical stop
 
 
-def test_ingest_cli_on_real_log(tmp_path, capsys):
+def test_ingest_cli_on_real_log(tmp_path, capsys, real_log):
     out = tmp_path / "nw.mcap"
-    assert main(["ingest", str(REAL / "NO_WEIGHTS_4V.mat"), "--out", str(out), "--labels", "blades=0,0"]) == 0
+    assert main(["ingest", str(real_log("NO_WEIGHTS_4V.mat")), "--out", str(out), "--labels", "blades=0,0"]) == 0
     assert "m1_voltage" in capsys.readouterr().err
     back = read_run(out)
-    src = read_run(REAL / "NO_WEIGHTS_4V.mat")
+    src = read_run(real_log("NO_WEIGHTS_4V.mat"))
     np.testing.assert_array_equal(back.data["pitch"].to_numpy(), src.data["pitch"].to_numpy())
     np.testing.assert_array_equal(back.t, src.t)
     assert back.meta.source == "mat"

@@ -97,20 +97,20 @@ def test_sensor_faults_in_and_out_of_the_loop():
     assert r.signal("pitch")[0, 2000] - ok.signal("pitch")[0, 2000] != 0
     az = r.signal("accel_z")[0]
     assert np.all(az[1000:] == az[1000])
-    assert r.labels[0]["sensor_fault"]["faults"][0]["signal"] == "pitch"
+    assert r.labels[0].sensor_fault["faults"][0]["signal"] == "pitch"
 
 
 def test_incipient_fault_truth_and_labels():
     r = simulate(Scenario(duration=10, gamma=(0.5, 0.0), onset=2.0, profile="incipient", ramp=4.0))
     g = r.truth["gamma"][0, :, 0]
     assert g[r.t < 2].max() == 0 and g[-1] == pytest.approx(0.5) and g[2000] == pytest.approx(0.25, abs=0.01)
-    assert r.labels[0]["gamma"][0] == pytest.approx(0.5) and r.labels[0]["onset"] == 2.0
+    assert r.labels[0].gamma[0] == pytest.approx(0.5) and r.labels[0].onset == 2.0
 
 
 def test_blade_labels_include_effective_gamma():
     r = simulate(Scenario(duration=1, blades=(4, 0)))
     lab = r.labels[0]
-    assert lab["blades"] == [4, 0] and 0 < lab["gamma"][0] < 0.5 and lab["gamma"][1] == 0
+    assert lab.blades == (4, 0) and 0 < lab.gamma[0] < 0.5 and lab.gamma[1] == 0
 
 
 def test_free_decay_runs_open_loop():

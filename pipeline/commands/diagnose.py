@@ -27,6 +27,7 @@ from aero2sim.estimator import MODELS
 
 from ..diagnosis import DEFAULT_BASELINE, diagnose_run
 from ..errors import InputError
+from ..rigfile import read_params
 from ..run import Run
 from ._common import add_map_argument
 
@@ -83,11 +84,10 @@ def _model_of(run: Run, requested: str | None) -> str:
 
 def run(args) -> int:
     from ..logs import read_run, write_run
-    from .simulate import load_params
 
     if args.write is not None and args.write.suffix.lower() not in (".mcap", ".csv", ".parquet", ".pq"):
         raise InputError(f"--write must end in .mcap, .csv or .parquet; got {args.write.name!r}")
-    params = load_params(args.params)
+    params = read_params(args.params)
     r = read_run(args.log, args.mapping) if args.mapping else read_run(args.log)
     model = _model_of(r, args.model)
     if params is not None and model != "hardware":

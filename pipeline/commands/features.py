@@ -69,9 +69,9 @@ def run(args) -> int:
     paths = collect_logs(args.logs)
     params = None
     if args.params is not None:
-        from ..calibrate import read_calibration
+        from ..rigfile import read_rig_file
 
-        params, _ = read_calibration(args.params)
+        params, _ = read_rig_file(args.params)
     if args.workers < 0:
         raise InputError(f"--workers must be >= 0; got {args.workers}")
     workers = args.workers or (os.cpu_count() or 1)

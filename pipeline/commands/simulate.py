@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from aero2sim.faults import LOE_PROFILES, PATTERNS, SENSOR_FAULT_KINDS, SensorFault
-from aero2sim.params import HardwareParams
 from aero2sim.scenarios import REFERENCES, Scenario, paper_scenarios, random_scenarios
 from aero2sim.simulate import MODELS, simulate
 
 from ..errors import InputError
+from ..rigfile import read_params
 from ..run import runs_from_simulation
 
-__all__ = ["register", "run", "load_params", "SCENARIO_SETS"]
+__all__ = ["register", "run", "SCENARIO_SETS"]
 
 log = logging.getLogger("pipeline")
 
@@ -121,27 +121,6 @@ def _window(text: str) -> tuple[float, float]:
     return vals
 
 
-def load_params(path: Path | None) -> HardwareParams | None:
-    """Hardware parameters from a YAML file (``{params: {...}}`` or a flat mapping)."""
-    if path is None:
-        return None
-    import yaml
-
-    try:
-        with open(path) as f:
-            doc = yaml.safe_load(f)
-    except yaml.YAMLError as e:
-        raise InputError(f"{path}: not valid YAML ({e.__class__.__name__})") from None
-    if isinstance(doc, dict) and isinstance(doc.get("params"), dict):
-        doc = doc["params"]
-    if not isinstance(doc, dict):
-        raise InputError(f"{path}: expected a mapping of hardware parameters")
-    try:
-        return HardwareParams.from_dict(doc)
-    except (TypeError, ValueError) as e:
-        raise InputError(f"{path}: {e}") from None
-
-
 def _scenarios(args) -> list[Scenario]:
     common = dict(duration=args.duration, reference=args.reference, variation=args.variation,
                   noise=args.noise, gust=args.gust)
@@ -169,7 +148,7 @@ def run(args) -> int:
         raise InputError(f"--out must end in {', '.join(_SUFFIXES)}; got {out.name!r}")
     if args.scenario is not None and out.suffix.lower() in _SUFFIXES:
         raise InputError(f"--scenario writes one log per run: --out must be a directory, got {out.name!r}")
-    params = load_params(args.params)
+    params = read_params(args.params)
     fig7 = args.scenario == "fig7"
     model = args.model or ("paper" if fig7 else "hardware")
     controller = args.controller or ("lqr_ff" if fig7 else "lqi")
