@@ -14,6 +14,12 @@ Controller kinds (``docs/model.md``, *Control*):
     ``U = U_ss(r) + K (x_ss(r) - x)`` where ``(x_ss, U_ss)`` is the model's
     equilibrium at the reference: zero steady-state error on the design model
     only.
+``"pd"``
+    Quanser's 2-DOF PD lab controller: ``V = Kp (r - angle) - Kd d/dt(angle)`` per axis
+    (pitch -> motor 0, yaw -> motor 1), the derivative of the measured encoder angle by
+    a first-order filtered differentiator ``wc s/(s + wc)`` (bilinear), saturated at
+    24 V; no integral action, so a friction-held axis keeps a steady error. Gains
+    identified from Quanser's own healthy log (:class:`PDController`).
 ``"lqi"`` (default)
     ``lqr_ff`` plus integral action on the angle errors, the integral gains
     from an LQR on the plant augmented with the error integrals (``Q`` extended
@@ -32,9 +38,10 @@ from ._validation import check_option
 from .errors import ParameterError
 from .params import CONTROL_RATE, LQR_Q, LQR_R, PUBLISHED_A, PUBLISHED_B
 
-__all__ = ["CONTROLLER_KINDS", "LQI_WEIGHTS", "lqr_gain", "equilibrium", "LQRController"]
+__all__ = ["CONTROLLER_KINDS", "LQI_WEIGHTS", "QUANSER_PD", "lqr_gain", "equilibrium", "LQRController",
+           "PDController", "make_controller"]
 
-CONTROLLER_KINDS = ("lqr", "lqr_ff", "lqi", "off")
+CONTROLLER_KINDS = ("lqr", "lqr_ff", "lqi", "pd", "off")
 #: weights on the integrals of the pitch and yaw angle errors in the LQI design
 LQI_WEIGHTS = (100.0, 300.0)
 
@@ -158,3 +165,66 @@ class LQRController:
                 pushing = (us != u) & ((du * u) < 0)
                 self._xi += np.where(pushing[:, :1] | pushing[:, 1:], 0.0, dxi)
         return us
+
+
+#: Quanser's 2-DOF PD lab controller (``5_research/aero2/simulink/2dof_heli_PD``), identified from its
+#: healthy log ``DataPDControlRef.mat`` by least squares on the unsaturated samples (``docs/model.md``
+#: section 4): ``Kp`` [V/rad], ``Kd`` [V s/rad] and the derivative filter ``wc`` [rad/s] per axis
+#: (pitch, yaw); residual RMS 2.0 V (pitch, the encoder-count spikes) and 0.72 V (yaw).
+QUANSER_PD = {"kp": (112.1, 35.8), "kd": (96.5, 38.1), "wc": (36.6, 41.5)}
+
+
+class PDController:
+    """Batched decoupled PD on the measured angles, saturated (Quanser's 2-DOF PD lab controller).
+
+    ``V_i = kp_i (r_i - angle_i) - kd_i D_i(angle_i)``, pitch -> motor 0, yaw -> motor 1, with
+    ``D`` the bilinear discretisation of ``wc s/(s + wc)`` acting on the encoder angle (the
+    logged rates are not used: the lab controller differentiates the encoder itself).
+
+    Parameters
+    ----------
+    kp, kd, wc : (float, float)
+        Proportional [V/rad] and derivative [V s/rad] gains and derivative-filter corner
+        [rad/s] of (pitch, yaw); default :data:`QUANSER_PD`.
+    dt : float
+        Control period [s].
+    v_max : float or None
+        Output saturation [V]; None = none.
+    """
+
+    kind = "pd"
+
+    def __init__(self, kp=QUANSER_PD["kp"], kd=QUANSER_PD["kd"], wc=QUANSER_PD["wc"],
+                 dt: float = 1.0 / CONTROL_RATE, v_max: float | None = 24.0):
+        self.kp, self.kd, self.wc = (np.asarray(v, float).reshape(2) for v in (kp, kd, wc))
+        if np.any(self.wc <= 0) or np.any(self.kp < 0) or np.any(self.kd < 0):
+            raise ParameterError("PD gains must be >= 0 and the filter corners > 0")
+        self.dt = float(dt)
+        self.v_max = None if v_max is None else float(v_max)
+        # bilinear: d_k = b (x_k - x_{k-1}) - a d_{k-1}, b = 2 wc/(2 + wc dt), a = (wc dt - 2)/(wc dt + 2)
+        self._b = 2.0 * self.wc / (2.0 + self.wc * self.dt)
+        self._a = (self.wc * self.dt - 2.0) / (self.wc * self.dt + 2.0)
+        self._prev = None
+        self._d = np.zeros((1, 2))
+
+    def reset(self, n_runs: int) -> None:
+        """Clear the derivative filters for ``n_runs`` runs."""
+        self._prev = None
+        self._d = np.zeros((n_runs, 2))
+
+    def step(self, r: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Commanded voltages (runs, 2) [V] from references ``r`` (runs, 2) and measurements ``y`` (runs, 4)."""
+        x = y[:, :2]
+        prev = x if self._prev is None else self._prev
+        self._d = self._b * (x - prev) - self._a * self._d
+        self._prev = x.copy()
+        u = self.kp * (r - x) - self.kd * self._d
+        return u if self.v_max is None else np.minimum(np.maximum(u, -self.v_max), self.v_max)
+
+
+def make_controller(kind: str = "lqi", dt: float = 1.0 / CONTROL_RATE, v_max: float | None = 24.0):
+    """The controller named ``kind`` (:data:`CONTROLLER_KINDS`) at period ``dt`` with saturation ``v_max``."""
+    check_option("controller", kind, CONTROLLER_KINDS)
+    if kind == "pd":
+        return PDController(dt=dt, v_max=v_max)
+    return LQRController(kind, dt=dt, v_max=v_max)

@@ -1,4 +1,4 @@
-"""Friction of the pitch and yaw bearings: smoothed Coulomb and Dahl pre-sliding, written once.
+"""Friction of the pitch and yaw bearings: smoothed Coulomb, stick-slip and Dahl pre-sliding, written once.
 
 ``docs/model.md`` section 1.3 has the physics and why each form was chosen.
 
@@ -7,6 +7,11 @@ smoothed over :data:`COULOMB_SPEED` so the dynamics stay Lipschitz for an explic
 integrator::
 
     F = C sat(w / COULOMB_SPEED)
+
+Stick-slip (Karnopp's model) adds static friction: an axis at rest stays at rest
+while the torque on it is below a breakaway torque ``F_s`` (a real Aero 2's yaw holds a
+reference error of 0.1-0.2 rad under PD control, a torque of 5-8 V of tail thrust), and
+slides with ``C sign(w)`` once it moves (:func:`stick_slip`).
 
 Dahl's model adds the pre-sliding regime: for small motion the bearing acts as a
 spring of stiffness ``sigma``, and the force saturates at ``C`` once it slides::
@@ -24,7 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["COULOMB_SPEED", "coulomb", "dahl_rate_constant", "dahl_advance", "dahl_states"]
+__all__ = ["COULOMB_SPEED", "STICK_SPEED", "coulomb", "stick_slip", "dahl_rate_constant", "dahl_advance",
+           "dahl_states"]
 
 #: Rate over which the plant's Coulomb friction reaches its full value [rad/s] (two pitch-encoder
 #: counts per 0.1 s): below the rates a tracking rig moves at, above the integrator's resolution.
@@ -34,6 +40,26 @@ COULOMB_SPEED = 0.01
 def coulomb(rate, torque, speed: float = COULOMB_SPEED) -> np.ndarray:
     """Smoothed Coulomb friction ``torque sat(rate / speed)`` [N m, or rad/s^2 if ``torque`` is C/J]."""
     return torque * np.minimum(np.maximum(rate * (1.0 / speed), -1.0), 1.0)
+
+
+#: Rate below which an axis counts as at rest for stick-slip friction [rad/s]: far below an encoder count
+#: per second (2.2e-3 rad/s on pitch), above the change of rate Coulomb friction makes in one 2 ms step.
+STICK_SPEED = 1e-3
+
+
+def stick_slip(rate, applied, static, sliding, speed: float = STICK_SPEED) -> tuple[np.ndarray, np.ndarray]:
+    """Karnopp stick-slip friction: ``(friction, stuck)`` [N m, bool] of axes at ``rate`` [rad/s].
+
+    An axis at rest (``|rate| < speed``) stays stuck while the ``applied`` torque (every other torque
+    on it, viscous damping included) is within the breakaway torque ``static``: friction then cancels
+    it exactly. Otherwise it slides with Coulomb friction ``sliding`` against the motion (or against
+    the applied torque at breakaway). ``static`` below ``sliding`` acts as ``sliding``.
+    The integrator sets the rate of a stuck axis to zero.
+    """
+    rest = np.abs(rate) < speed
+    stuck = rest & (np.abs(applied) <= np.maximum(static, sliding))
+    direction = np.where(rest, np.sign(applied), np.sign(rate))
+    return np.where(stuck, applied, sliding * direction), stuck
 
 
 def dahl_rate_constant(sigma, torque) -> tuple[np.ndarray, np.ndarray]:

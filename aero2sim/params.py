@@ -124,6 +124,9 @@ class HardwareParams:
     Kpy: float = TABLE1.Kpy
     coulomb_pitch: float = 5.0e-5  # Coulomb friction torque [N m]
     coulomb_yaw: float = 5.0e-5  # [N m]
+    #: breakaway (static friction) torque [N m]: stick-slip friction where > 0, else smoothed Coulomb
+    static_pitch: float = 0.0
+    static_yaw: float = 0.0
     #: Dahl pre-sliding stiffness [N m/rad]; 0 = plain (smoothed) Coulomb friction
     presliding_pitch: float = 0.0
     presliding_yaw: float = 0.0

@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from .faults import BladeBreakEffects
-from .friction import coulomb, dahl_advance, dahl_rate_constant
+from .errors import ParameterError
+from .friction import coulomb, dahl_advance, dahl_rate_constant, stick_slip
 from .linear import zoh
 from .motor import DCMotor, thrust_coefficient
 from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, G, HardwareParams
@@ -132,6 +133,13 @@ class HardwarePlant:
         self.sigma = np.concatenate([S("presliding_pitch"), S("presliding_yaw")], 1)
         self.dahl = bool(np.any(self.sigma > 0))
         self.a_dahl, self.z_ss = dahl_rate_constant(self.sigma, self.coulomb)
+        # stick-slip (Karnopp) where a breakaway torque is given; exclusive with Dahl per axis
+        self.static = np.concatenate([S("static_pitch"), S("static_yaw")], 1)
+        self.stick = bool(np.any(self.static > 0))
+        if np.any((self.static > 0) & (self.sigma > 0)):
+            raise ParameterError("an axis has both a breakaway torque (static_*) and a pre-sliding stiffness "
+                                 "(presliding_*); give one friction model per axis")
+        self._stuck = np.zeros((n, 2), bool)
         self.Ksp = S("Ksp")[:, 0]
         # front mass loss -> nose up: + dm0 g Dt cos(pitch); rear loss -> nose down
         dmm = bb("mass_removed")
@@ -180,10 +188,13 @@ class HardwarePlant:
         dom = self.motor.rate(om, V)
         g = geff * (om * np.abs(om))
         tau = g * self.Kt_direct + (g[..., ::-1] * self.Kt_cross + self.react * dom[..., ::-1])
-        fric = coulomb(w, self.coulomb)
-        if self.dahl and z is not None:
-            fric = np.where(self.sigma > 0, self.sigma * z, fric)
-        tau -= self.D * w + fric
+        if self.stick:  # stick-slip: friction from the whole applied torque, below
+            tau -= self.D * w
+        else:
+            fric = coulomb(w, self.coulomb)
+            if self.dahl and z is not None:
+                fric = np.where(self.sigma > 0, self.sigma * z, fric)
+            tau -= self.D * w + fric
         pitch = q[..., 0]
         # 1P: rotor0 spins about body z (plane x-y), rotor1 about body y (plane z-x)
         c, s = np.cos(phi), np.sin(phi)
@@ -197,6 +208,11 @@ class HardwarePlant:
         tau[..., 1] += self.Dt * Fi[..., 0] + Mr[..., 1]
         if tau_d is not None:
             tau += tau_d
+        if self.stick:
+            fric, self._stuck = stick_slip(w, tau, self.static, self.coulomb)
+            if self.dahl and z is not None:
+                fric = np.where(self.sigma > 0, self.sigma * z, fric)
+            tau -= fric
         if forces:
             return tau / self.J, dom, self.motor.current(om, V), Fr + 1j * Fi
         return tau / self.J, dom
@@ -231,6 +247,8 @@ class HardwarePlant:
             if self.dahl:
                 z = self._dahl(z, wm, h)
             w = w + h * dw
+            if self.stick:  # stuck at the midpoint: the axis stays at rest
+                w = np.where(self._stuck, 0.0, w)
             om = om + h * dom
         # mechanical pitch stop: inelastic
         lim = self.pitch_limit

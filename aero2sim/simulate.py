@@ -27,7 +27,7 @@ import numpy as np
 from ._validation import check_option
 from .accommodation import ACCOMMODATION_SPACES
 from .accommodation import accommodate as _accommodate
-from .control import LQRController
+from .control import LQRController, PDController, make_controller
 from .errors import ParameterError
 from .faults import blade_break_effects, broken_blade_indices, loe_profile
 from .labels import FaultLabels
@@ -82,7 +82,7 @@ def simulate(
     scenarios: Scenario | Sequence[Scenario],
     *,
     model: str = "hardware",
-    controller: str | LQRController = "lqi",
+    controller: str | LQRController | PDController = "lqi",
     params: HardwareParams | None = None,
     saturate: bool = True,
     estimator=None,
@@ -105,8 +105,10 @@ def simulate(
     model : {"hardware", "paper", "table1"}
         ``paper``: the published linear A, B; ``table1``: the linear model derived
         from Table 1; ``hardware``: :class:`aero2sim.plant.HardwarePlant`.
-    controller : {"lqi", "lqr_ff", "lqr", "off"} or LQRController
-        See :mod:`aero2sim.control`; by name, designed on the published A, B.
+    controller : {"lqi", "lqr_ff", "lqr", "pd", "off"} or a controller object
+        See :mod:`aero2sim.control`; by name, the LQR kinds designed on the published A, B,
+        ``pd`` Quanser's PD lab controller. An object needs ``kind``, ``reset(n_runs)`` and
+        ``step(r, y) -> u``.
         ``freedecay`` scenarios run open loop whatever this says.
     params : HardwareParams, optional
         Base hardware parameters (e.g. a calibrated rig); varied per run by
@@ -224,7 +226,7 @@ def simulate(
         sensors = EncoderTach(n, exact=True)
     plant.set_state(x0)
     open_loop = np.array([sc.reference == "freedecay" for sc in scenarios])
-    ctrl = controller if isinstance(controller, LQRController) else LQRController(controller, dt=dt, v_max=v_max)
+    ctrl = make_controller(controller, dt=dt, v_max=v_max) if isinstance(controller, str) else controller
     controller = ctrl.kind
     ctrl.reset(n)
     if estimator is not None:

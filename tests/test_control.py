@@ -83,3 +83,42 @@ def test_integrator_removes_constant_input_bias():
 def test_bad_controller_name():
     with pytest.raises(ParameterError, match="controller must be one of"):
         LQRController("pid")
+
+
+def test_pd_controller_is_the_identified_lab_law():
+    """PD on the encoder angle with a bilinear filtered derivative, as fitted to Quanser's log."""
+    from scipy.signal import cont2discrete, lfilter
+
+    from aero2sim.control import QUANSER_PD, PDController
+
+    dt = 0.002
+    t = np.arange(500) * dt
+    ang = np.stack([0.2 * np.sin(3 * t), -0.4 * np.sin(2 * t) ** 2], 1)
+    pd = PDController(v_max=None)
+    pd.reset(1)
+    ref = np.array([[0.1, -0.2]])
+    u = np.array([pd.step(ref, np.c_[ang[k:k + 1], np.zeros((1, 2))])[0] for k in range(t.size)])
+    for j in range(2):
+        num, den, _ = cont2discrete(([QUANSER_PD["wc"][j], 0], [1, QUANSER_PD["wc"][j]]), dt, method="bilinear")
+        deriv = lfilter(num.ravel(), den, ang[:, j] - ang[0, j])
+        expect = QUANSER_PD["kp"][j] * (ref[0, j] - ang[:, j]) - QUANSER_PD["kd"][j] * deriv
+        np.testing.assert_allclose(u[:, j], expect, rtol=1e-10, atol=1e-10)
+    sat = PDController()
+    sat.reset(1)
+    assert np.all(np.abs(sat.step(np.array([[1.0, 1.0]]), np.zeros((1, 4)))) == 24.0)
+
+
+def test_simulated_pd_loop_sticks_on_yaw_during_a_hold():
+    """Under PD (no integral) the yaw holds a reference error; with a breakaway torque it comes to a dead
+    stop short of the friction-free equilibrium, as Quanser's real PD log shows."""
+    from aero2sim.params import HardwareParams
+    from aero2sim.scenarios import Scenario
+    from aero2sim.simulate import simulate
+
+    stuck = HardwareParams(static_yaw=0.008, coulomb_yaw=0.005)
+    res = [simulate(Scenario(duration=10.0, reference="square", seed=1), controller="pd", params=p)
+           for p in (HardwareParams(), stuck)]
+    hold = slice(3000, 5000)  # 6-10 s: both axes hold their first reference
+    err = [float(np.mean(r.signal("yaw_ref")[0, hold] - r.signal("yaw")[0, hold])) for r in res]
+    at_rest = [float(np.mean(r.truth["states"][0, hold, 3] == 0.0)) for r in res]
+    assert 0.05 < err[0] < err[1] and at_rest[0] == 0.0 and at_rest[1] > 0.5
