@@ -25,8 +25,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from ._validation import check_option
-from .accommodation import ACCOMMODATION_SPACES
-from .accommodation import accommodate as _accommodate
+from .estimation.accommodation import ACCOMMODATION_SPACES
+from .estimation.accommodation import accommodate as _accommodate
 from .control import LQRController
 from .errors import ParameterError
 from .faults import blade_break_effects, broken_blade_indices, loe_profile
@@ -115,11 +115,11 @@ def simulate(
         Saturate commands at ``+-v_max`` (24 V). The paper-model reproduction of
         the published step figures uses ``False``.
     estimator : object with ``reset(n_runs)`` and ``step(u_prev, y) -> gamma_hat``, optional
-        Online fault estimator (e.g. :class:`aero2sim.estimator.AugmentedKalmanFilter`);
+        Online fault estimator (e.g. :class:`aero2sim.estimation.AugmentedKalmanFilter`);
         its estimates are logged as ``gamma0``, ``gamma1``. It is fed the
         command actually applied (post-accommodation, post-saturation).
     detector : object with ``reset(n_runs)`` and ``step(gamma_hat, weight) -> active``, optional
-        Online fault decision (e.g. :class:`aero2sim.detection.FaultDetector`) on the
+        Online fault decision (e.g. :class:`aero2sim.estimation.FaultDetector`) on the
         estimates (weighted by the estimator's ``weight_``); needs ``estimator``.
         Logged as ``detected`` (1 while either motor's alarm is active).
     accommodate : bool
@@ -128,7 +128,7 @@ def simulate(
         Largest ``gamma_hat`` accommodation will act on (keeps the command bounded).
     accommodation : {"thrust", "voltage"}
         ``thrust``: divide the settled thrust of the estimator's actuator model
-        (:func:`aero2sim.accommodation.accommodate`; eq. 19 exactly for a linear
+        (:func:`aero2sim.estimation.accommodate`; eq. 19 exactly for a linear
         actuator); ``voltage``: divide the voltage, eq. 19 as printed.
     n_sub : int
         Plant integration substeps per control period (hardware model).

@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from aero2sim.estimator import AugmentedKalmanFilter
+from aero2sim.estimation import AugmentedKalmanFilter
 from aero2sim.scenarios import Scenario
 from aero2sim.simulate import STATE, simulate
 

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aero2sim.detection import Diagnosis, FaultDetector, diagnose
-from aero2sim.estimator import AugmentedKalmanFilter
+from aero2sim.estimation import AugmentedKalmanFilter, Diagnosis, FaultDetector, diagnose
 
 from .errors import InputError
 from .run import COMMAND_SIGNALS, STATE_SIGNALS, Run

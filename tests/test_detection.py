@@ -1,4 +1,4 @@
-"""Tests of aero2sim.detection: the CUSUM / threshold decision on gamma_hat.
+"""Tests of aero2sim.estimation.detection: the CUSUM / threshold decision on gamma_hat.
 
 The closed-loop requirements are tested on :func:`aero2sim.simulate.simulate` with the
 estimator and the detector running online in the loop; the runs are the cached ones of
@@ -22,9 +22,8 @@ from test_estimator import (
     mismatch_runs,
 )
 
-from aero2sim.detection import Detection, Diagnosis, FaultDetector, diagnose
 from aero2sim.errors import ParameterError
-from aero2sim.estimator import AugmentedKalmanFilter
+from aero2sim.estimation import AugmentedKalmanFilter, Detection, Diagnosis, FaultDetector, diagnose
 from aero2sim.scenarios import Scenario
 from aero2sim.simulate import simulate
 

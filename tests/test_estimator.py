@@ -1,4 +1,4 @@
-"""Tests of aero2sim.estimator (paper eq. 12-18) and aero2sim.accommodation (eq. 19).
+"""Tests of aero2sim.estimation: the fault filter (paper eq. 12-18) and accommodation (eq. 19).
 
 The requirements of issue 3 are tested in closed loop on :func:`aero2sim.simulate.simulate`
 (the paper model for Fig. 7, the hardware plant with +-10 % parameter variation for the
@@ -15,18 +15,18 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from aero2sim.accommodation import Accommodator, accommodate
-from aero2sim.detection import FaultDetector
 from aero2sim.errors import ParameterError
-from aero2sim.estimator import (
+from aero2sim.estimation import (
     ActuatorModel,
     AugmentedKalmanFilter,
-    DCMotor,
     EstimatorResult,
+    FaultDetector,
+    accommodate,
     discretise,
     measurement_noise,
-    model_matrices,
 )
+from aero2sim.linear import model_matrices
+from aero2sim.motor import DCMotor
 from aero2sim.params import PUBLISHED_A, PUBLISHED_B, HardwareParams
 from aero2sim.plant import HardwarePlant
 from aero2sim.scenarios import Scenario
@@ -160,7 +160,7 @@ def test_dc_motor_model_integrates_exactly_what_the_plant_does():
         om[k] = plant.om[0]
         plant.step(V[k][None], np.zeros((1, 2)))
     act = ActuatorModel.hardware(p)
-    om_est, mid = act._motor_records(V[None], DT, None)
+    om_est, mid = act.rotor_speeds(V[None], DT)
     assert_allclose(om_est[0, :T], om, rtol=0, atol=1e-7)
     g, _ = act.apply(V[None], DT)
     assert_allclose(g[0], plant.g_coef[0] * mid[0] * np.abs(mid[0]), rtol=1e-9, atol=1e-9)
@@ -174,7 +174,7 @@ def test_actuator_online_equals_offline_and_sensitivities_match_finite_differenc
     V = np.stack([6 * np.sign(np.sin(np.arange(T) * DT * 2)) + rng.normal(0, 3, T),
                   np.where(np.arange(T) < 1000, 24.0, -10.0)], -1)[None]
     act = ActuatorModel.hardware(p)
-    g, a, dg, da = act._apply_with_sensitivities(V, DT)
+    g, a, dg, da = act.apply_with_sensitivities(V, DT)
     om, s = np.zeros((1, 2)), np.zeros((1, 2, 2))
     for k in range(T):
         s, dg_k, da_k = act.step_sensitivities(om, s, V[:, k], DT)
@@ -214,9 +214,8 @@ def _short_hardware_run():
     lambda: AugmentedKalmanFilter(pitch_stop=0.2, excitation_knee=3.0),
     lambda: AugmentedKalmanFilter.for_model("hardware"),
     lambda: AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, 1.5)),
-    lambda: AugmentedKalmanFilter.for_model("hardware", actuator=ActuatorModel.hardware(wiener=True),
-                                            gate_saturation=True),
-], ids=["paper", "baseline", "disturbance", "knee+stop", "hardware", "hardware+baseline", "wiener+gate"])
+    lambda: AugmentedKalmanFilter.for_model("hardware", gate_saturation=True),
+], ids=["paper", "baseline", "disturbance", "knee+stop", "hardware", "hardware+baseline", "hardware+gate"])
 def test_step_by_step_equals_offline_run(make):
     u, y = logs(_short_hardware_run())
     T = u.shape[1]
@@ -375,9 +374,6 @@ def test_accommodate_formula_cap_and_saturation():
     assert_allclose(accommodate(u, g), [[12.0, -3.0], [24.0, 10.0]])  # 40 V saturated; 0.99 capped at 0.9
     assert_allclose(accommodate(u, np.array([[-0.2, 1.5], [0.0, 0.0]])), [[6.0, -24.0], [20.0, 1.0]])
     assert_allclose(accommodate(u, g, v_max=None)[1, 0], 40.0)
-    assert_allclose(Accommodator(enabled=False)(np.array([[30.0, -2.0]]), np.array([[0.5, 0.5]])), [[24.0, -2.0]])
-    acc = Accommodator(only_detected=True)
-    assert_allclose(acc(u, g, active=np.array([[False, True], [True, False]])), [[6.0, -3.0], [24.0, 1.0]])
 
 
 def test_accommodation_in_thrust_space_restores_the_thrust():
@@ -396,8 +392,6 @@ def test_accommodation_in_thrust_space_restores_the_thrust():
     (lambda: accommodate(np.zeros((1, 3)), np.zeros((1, 2))), "u must have shape"),
     (lambda: accommodate(np.zeros((2, 2)), np.zeros((3, 2))), "gamma_hat"),
     (lambda: accommodate(np.zeros((1, 2)), np.zeros((1, 2)), v_max=0), "v_max"),
-    (lambda: Accommodator(only_detected=True)(np.zeros((1, 2)), np.zeros((1, 2))), "active"),
-    (lambda: Accommodator(actuator="hardware"), "actuator"),
 ])
 def test_accommodation_errors_name_the_argument(call, match):
     with pytest.raises(ParameterError, match=match):
@@ -477,8 +471,8 @@ def test_factory_and_actuator_errors_name_the_argument():
         AugmentedKalmanFilter.for_model("quadrotor")
     with pytest.raises(ParameterError, match="params"):
         AugmentedKalmanFilter.for_model("hardware", params={"km": 0.04})
-    with pytest.raises(ParameterError, match="either motor"):
-        ActuatorModel(lag=0.04, motor=DCMotor())
+    with pytest.raises(ParameterError, match="need a motor"):
+        ActuatorModel(reaction=(0.1, 0.1))
     with pytest.raises(ParameterError, match="Jr"):
         DCMotor(Jr=0.0)
     with pytest.raises(ParameterError, match="DCMotor"):

@@ -1,9 +1,9 @@
 """``aero2 diagnose LOG``: estimate each rotor's loss of effectiveness in a log and decide fault / no fault.
 
 Reads any log :func:`pipeline.logs.read_run` reads (state and command topics
-suffice), runs the fault estimator (:class:`aero2sim.estimator.AugmentedKalmanFilter`,
-configured for the plant model by :meth:`~aero2sim.estimator.AugmentedKalmanFilter.for_model`)
-and the detector (:class:`aero2sim.detection.FaultDetector`) over the whole log,
+suffice), runs the fault estimator (:class:`aero2sim.estimation.AugmentedKalmanFilter`,
+configured for the plant model by :meth:`~aero2sim.estimation.AugmentedKalmanFilter.for_model`)
+and the detector (:class:`aero2sim.estimation.FaultDetector`) over the whole log,
 and prints per motor the final estimate, its mean and max after the warm-up,
 whether a fault was detected and when. ``--write OUT`` writes a copy of the log
 with the estimates on ``/aero2/diagnosis`` (``gamma0``, ``gamma1``, ``detected``).
@@ -23,7 +23,7 @@ import logging
 from pathlib import Path
 
 
-from aero2sim.estimator import MODELS
+from aero2sim.estimation import MODELS
 
 from ..diagnosis import DEFAULT_BASELINE, diagnose_run
 from ..errors import InputError

@@ -7,7 +7,7 @@ import logging
 import os
 from pathlib import Path
 
-from aero2sim.estimator import MODELS
+from aero2sim.estimation import MODELS
 
 from ..errors import InputError
 from ..features import feature_table_of_files

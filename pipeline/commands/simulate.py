@@ -203,8 +203,7 @@ def run(args) -> int:
 
 def _diagnosis(args, model: str, params) -> dict:
     """Estimator (for the plant model) and online detector for :func:`aero2sim.simulate.simulate`."""
-    from aero2sim.detection import FaultDetector
-    from aero2sim.estimator import AugmentedKalmanFilter
+    from aero2sim.estimation import AugmentedKalmanFilter, FaultDetector
 
     kw = {} if args.baseline is None else {"baseline": args.baseline}
     estimator = AugmentedKalmanFilter.for_model(model, params, **kw)

@@ -1,0 +1,56 @@
+"""Fault estimation, detection and accommodation for the Aero 2 (paper eq. 9-19, Fig. 7).
+
+``docs/estimator.md`` has the models, the options and the measured numbers.
+
+=====================  ===============================================================
+module                 holds
+=====================  ===============================================================
+``kalman``             :class:`AugmentedKalmanFilter`: settings, ``for_model``, ``step``, ``run``
+``actuator``           :class:`ActuatorModel`: what the filter assumes between command and torque
+``design``             :class:`FilterDesign` (discrete model, gains, modes, terms, gates),
+                       :func:`discretise`, :func:`measurement_noise`
+``result``             :class:`EstimatorResult`
+``augmented``          the paper-literal 6-state filter (eq. 12-18), one sample
+``_online``            the two-stage filter, one sample (batched over runs)
+``_offline``           the two-stage filter over whole logs (vectorised over time)
+``_terms``             the parameter vector and its regressors (:data:`EXTRA_TERMS`, :data:`MOTOR_TERMS`)
+``_modal``             the first stage on the modes of ``F``
+``_recursions``        vectorised scans and small stacked-matrix products
+``detection``          :class:`FaultDetector`, :class:`Detection` (CUSUM / threshold)
+``diagnosis``          :func:`diagnose`, :class:`Diagnosis` (estimator + detector over logs)
+``accommodation``      :func:`accommodate` (eq. 19)
+=====================  ===============================================================
+
+Array convention: runs x time x signals, SI units, radians (``aero2sim``).
+"""
+
+from ._terms import EXTRA_TERMS, MOTOR_TERMS
+from .accommodation import ACCOMMODATION_SPACES, accommodate
+from .actuator import ActuatorModel
+from .design import FilterDesign, discretise, measurement_noise
+from .detection import RULES, Detection, FaultDetector
+from .diagnosis import Diagnosis, diagnose
+from .kalman import CALIBRATIONS, METHODS, MODELS, SPRINGS, AugmentedKalmanFilter
+from .result import EstimatorResult
+
+__all__ = [
+    "AugmentedKalmanFilter",
+    "ActuatorModel",
+    "EstimatorResult",
+    "FilterDesign",
+    "discretise",
+    "measurement_noise",
+    "METHODS",
+    "MODELS",
+    "SPRINGS",
+    "CALIBRATIONS",
+    "EXTRA_TERMS",
+    "MOTOR_TERMS",
+    "FaultDetector",
+    "Detection",
+    "RULES",
+    "Diagnosis",
+    "diagnose",
+    "accommodate",
+    "ACCOMMODATION_SPACES",
+]

@@ -1,0 +1,105 @@
+"""The two-stage filter over whole logs at once: every recursion vectorised along time.
+
+The same recursion as the per-sample step (:mod:`._online`): the first stage and the
+sensitivities are linear time-invariant filters of the inputs (solved on the modes of
+``F``, :class:`~._modal.ModalForm`), the slow stage a cumulative or exponentially
+forgotten sum, the fast stage's information three scalar time-varying filters and its
+estimate an affine recursion (a parallel prefix scan). Only a 2x2 solve per sample
+remains, so a 60 s log takes milliseconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._recursions import affine_scan2, forget, holdoff, inv2, lmul, mv, quad, tv_filter, tvec
+
+__all__ = ["run_two_stage"]
+
+
+def run_two_stage(f, u: np.ndarray, y: np.ndarray) -> dict:
+    """The two-stage filter ``f`` (an AugmentedKalmanFilter) over records ``u`` (runs, T, 2) [V] and
+    ``y`` (runs, T, 4); returns the fields of :class:`~.result.EstimatorResult` (runs first)."""
+    d, tm = f.design_, f.design_.terms
+    n, T = u.shape[:2]
+    dt, p = d.dt, tm.p
+    Ad, Bd, Dd, Kx = d.Ad, d.Bd, d.Dd, d.Kx
+    t = np.arange(T) * dt
+    sens = None
+    if tm.needs_sensitivities:
+        g, a, dg, da = f.actuator.apply_with_sensitivities(u, dt)
+        sens = (dg, da)
+    else:
+        g, a = f.actuator.apply(u, dt)
+    ak = d.known_accel(a, y)
+    # stage 1: xp_{k+1} = F xp_k + Ad Kx y_k + Bd g_k + Dd a_k,  xp_0 = y_0
+    h = np.empty((n, T, 4, 1))
+    h[:, 0, :, 0] = y[:, 0]
+    h[:, 1:, :, 0] = (y @ (Ad @ Kx).T + g @ Bd.T + ak @ Dd.T)[:, :-1]
+    xp = d.modal.solve(h)[..., 0]
+    r = y - xp  # first-stage innovations (r_0 = 0)
+    xf = xp + r @ Kx.T
+    # sensitivities: U_{k+1} = F U_k + D diag(s_k),  U_0 = 0
+    h = np.zeros((n, T, 4, tm.n_cols))
+    h[:, 1:] = tm.regressors(g, xf, a, sens)[:, :-1]
+    U = d.modal.solve(h)
+    V = lmul(d.IK, U)
+    # weights: gates (sample 0 never updates) and the information knee
+    raw = d.gated(np.concatenate([np.zeros((n, 1, 2)), u[:, :-1]], 1), y)
+    w = holdoff(raw, d.hold_n)
+    w[:, 0] = 0.0
+    Ur, rr = U[..., :p], r  # the parameters' columns (no shadows), the innovations
+    SU = lmul(d.Sinv, Ur)
+    SUt = np.swapaxes(SU, -1, -2)  # slow stage only
+    wv = w[..., None]
+    if d.slow:
+        if d.baseline is not None:
+            # the slow stage learns only inside the window and is frozen after it
+            win = d.in_window(t)
+            last = min(max(int(np.nonzero(win)[0][-1]) + 1 if win.any() else 1, 1), T)
+            Mw = np.matmul(SUt[:, :last], Ur[:, :last]) * (wv[:, :last, :, None] * win[None, :last, None, None])
+            bw = np.matmul(SUt[:, :last], rr[:, :last, :, None])[..., 0] * (wv[:, :last] * win[None, :last, None])
+            Ls = tm.prior + np.cumsum(Mw, axis=1)
+            th_s = np.empty((n, T, p))
+            th_s[:, :last] = np.linalg.solve(Ls, np.cumsum(bw, axis=1)[..., None])[..., 0]
+            th_s[:, last:] = th_s[:, last - 1:last]
+        else:
+            M = np.matmul(SUt, Ur) * wv[..., None]
+            b = np.matmul(SUt, rr[..., None])[..., 0] * wv
+            Ls = forget(M, d.lam_d, tm.prior)
+            th_s = np.linalg.solve(Ls, forget(b, d.lam_d, None)[..., None])[..., 0]
+        # fast stage: gamma alone, on the innovations less the slow stage's model
+        Ug = tm.gamma_columns(U, th_s)
+        SUg = lmul(d.Sinv, Ug)
+        Mf = quad(SUg, Ug) * wv[..., None]
+        bf = tvec(SUg, rr - mv(Ur, tm.slow_effective(th_s))) * wv
+    else:
+        th_s = np.zeros((n, T, p))
+        Mf = quad(SU, Ur) * wv[..., None]
+        bf = tvec(SU, rr) * wv
+    lam = d.forgetting(Mf)  # (n, T, 2); sample 0 has M = 0 -> 1
+    pf = tm.prior[:2, :2]
+    # the information matrix: three scalar recursions in one pass
+    a3 = np.stack([lam[..., 0], lam[..., 1], np.sqrt(lam[..., 0] * lam[..., 1])], -1)
+    x3 = np.stack([Mf[..., 0, 0], Mf[..., 1, 1], Mf[..., 0, 1]], -1)
+    z3 = tv_filter(a3, x3, np.array([pf[0, 0], pf[1, 1], pf[0, 1]]))
+    Lf = np.empty_like(Mf)
+    Lf[..., 0, 0], Lf[..., 1, 1], Lf[..., 0, 1] = z3[..., 0], z3[..., 1], z3[..., 2]
+    Lf[..., 1, 0] = z3[..., 2]
+    cov = inv2(Lf)
+    # the estimate: gamma_k = gamma_{k-1} + cov_k (b_k - M_k gamma_{k-1}), gamma_{-1} = 0, an affine
+    # recursion with data-only coefficients, solved by a parallel prefix scan
+    Amat = -np.matmul(cov, Mf)
+    Amat[..., 0, 0] += 1.0
+    Amat[..., 1, 1] += 1.0
+    gam = affine_scan2(Amat, mv(cov, bf))
+    theta = tm.total_theta(gam, th_s)
+    theta_prev = np.concatenate([np.zeros((n, 1, tm.n_cols)), theta[:, :-1]], 1)
+    innov = r - mv(U, theta_prev)
+    xhat = xf + mv(V, theta)
+    c = 1.0 - th_s[..., :2] if d.baseline is not None else None
+    return {"gamma_hat": np.clip(gam, 0.0, 1.0),
+            "gamma_raw": theta[..., :2],
+            "gamma_std": np.sqrt(np.clip(np.diagonal(cov, axis1=-2, axis2=-1), 0.0, f.gamma_prior_std**2)),
+            "state_hat": xhat, "innovation": innov, "weight": w, "extras": th_s[..., 2:],
+            "baseline": None if c is None else c[:, -1]}

@@ -1,0 +1,318 @@
+"""What the fault estimator assumes happens between the voltage command and the torque.
+
+The paper's linear model takes volts straight to torque (``g = clip(V)``). On the
+hardware plant and a real Aero 2 the rotor speed follows a DC motor with a current
+limit, thrust grows as ``Omega|Omega|`` and speed changes make reaction torques;
+:class:`ActuatorModel` carries either model, for one sample (the online filter) and for
+whole records (the offline filter), with the sensitivities to each motor's ``km`` and
+``Jr`` the model calibration needs. The motor itself is :class:`aero2sim.motor.DCMotor`.
+Array convention: runs x time x motors, SI units (``aero2sim``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.signal import lfilter
+
+from .._validation import check_range
+from ..errors import ParameterError
+from ..motor import DCMotor
+from ..params import HardwareParams
+from ._recursions import tv_filter
+
+__all__ = ["ActuatorModel"]
+
+
+@dataclass(frozen=True)
+class ActuatorModel:
+    """What the filter assumes happens between the command and the torque.
+
+    The linear model of the paper takes volts straight to torque. This model
+    turns the voltage ``V`` applied over one sample into the *thrust-equivalent
+    voltage* ``g`` (the voltage that would make the same thrust on the linear
+    model) and into a known *reaction acceleration* from rotor-speed changes::
+
+        V_sat    = clip(V, -v_max, v_max)
+        Omega    : DC-motor ODE driven by V_sat           (``motor`` given)
+        g        = thrust_map(Omega over the sample)
+        a_react  = reaction * dOmega/dt  (rotor 0 -> yaw, rotor 1 -> pitch)
+
+    The fault scales ``g`` (``(1 - gamma) g``), not the reaction term.
+    Without a motor (the default) ``g = V_sat`` and there is no reaction: the
+    paper's model.
+
+    Parameters
+    ----------
+    v_max : float
+        Amplifier saturation [V].
+    thrust_map : callable or None
+        Vectorised map rotor speed [rad/s] -> thrust-equivalent voltage [V];
+        None = identity. Needs ``motor``.
+    reaction : (float, float)
+        Reaction acceleration gains [rad/s^2 per rad/s^2 of rotor acceleration]:
+        ``(yaw per rotor 0, pitch per rotor 1)``. Need ``motor``.
+    motor : DCMotor, optional
+        Integrate the rotor speed with the DC-motor ODE (current limit and
+        drag included): what :meth:`hardware` uses, because the reaction
+        torque ``Jr Omega'`` of a current-limited step is the largest single
+        torque on the yaw axis.
+    """
+
+    v_max: float = 24.0
+    thrust_map: Callable | None = None
+    reaction: tuple[float, float] = (0.0, 0.0)
+    motor: DCMotor | None = None
+
+    #: parameters of :meth:`motor_sensitivities` (relative changes of each motor's constants)
+    SENSITIVITY_PARAMETERS = ("km", "Jr")
+
+    def __post_init__(self):
+        check_range("v_max", self.v_max, 0.0, np.inf, inclusive=False)
+        if len(tuple(self.reaction)) != 2:
+            raise ParameterError(f"reaction must be two gains; got {self.reaction!r}")
+        if self.thrust_map is not None and not callable(self.thrust_map):
+            raise ParameterError(f"thrust_map must be callable or None; got {type(self.thrust_map).__name__}")
+        if self.motor is None:
+            if self.thrust_map is not None or any(self.reaction):
+                raise ParameterError("thrust_map and reaction act on the rotor speed: they need a motor "
+                                     "(ActuatorModel(motor=DCMotor(...)))")
+        elif not isinstance(self.motor, DCMotor):
+            raise ParameterError(f"motor must be a DCMotor or None; got {type(self.motor).__name__}")
+
+    @classmethod
+    def hardware(cls, params: HardwareParams | None = None) -> ActuatorModel:
+        """The hardware plant's actuator (``docs/model.md`` §2): thrust ``~ Omega|Omega|``.
+
+        The rotor speed follows the plant's DC-motor ODE (:class:`DCMotor`,
+        current limit included), ``thrust_map`` is
+        ``v_op (Omega/Omega_op)|Omega/Omega_op|`` (equal to the linear model at
+        ``v_op``), and the reaction gains are ``sign(K) Jr / J`` of the rotor's
+        drag reaction.
+        """
+        p = params or HardwareParams()
+        w_op = p.omega_op
+        v_op = p.v_op
+
+        def thrust_map(om, _w=w_op, _v=v_op):
+            s = om / _w
+            return _v * s * np.abs(s)
+
+        react = (float(np.sign(p.Kyp) * p.Jr / p.Jy), float(np.sign(p.Kpy) * p.Jr / p.Jp))
+        return cls(v_max=p.v_max, thrust_map=thrust_map, reaction=react, motor=DCMotor.from_params(p))
+
+    @property
+    def is_linear(self) -> bool:
+        """True if ``g = clip(V)`` and there is no reaction term (no motor)."""
+        return self.motor is None
+
+    @property
+    def has_reaction(self) -> bool:
+        """True if rotor accelerations make known reaction accelerations."""
+        return bool(any(self.reaction))
+
+    # -- one sample (online) and whole records (offline) are the same algebra
+    def _thrust(self, om):
+        return om if self.thrust_map is None else np.asarray(self.thrust_map(om), float)
+
+    def _react(self, dom):
+        """(runs, [T,] 2) rotor accelerations -> (pitch, yaw) reaction accelerations."""
+        ry, rp = self.reaction
+        return np.stack([rp * dom[..., 1], ry * dom[..., 0]], -1)
+
+    def step(self, om: np.ndarray, v: np.ndarray, dt: float):
+        """Advance one sample of ``dt`` [s] with ``v`` (runs, 2) [V] held.
+
+        Returns
+        -------
+        om_next : ndarray (runs, 2)
+            Rotor speeds at the end of the sample [rad/s] (the clipped voltage without a motor).
+        g : ndarray (runs, 2)
+            Thrust-equivalent voltage over the sample [V].
+        a_react : ndarray (runs, 2)
+            Known (pitch, yaw) reaction accelerations [rad/s^2].
+        """
+        vs = np.clip(v, -self.v_max, self.v_max)
+        if self.motor is None:
+            return vs, vs, np.zeros_like(vs)
+        om_mid, om_next = self.motor.step(om, vs, dt)
+        return om_next, self._thrust(om_mid), self._react((om_next - om) / dt)
+
+    def apply(self, v: np.ndarray, dt: float, om0: np.ndarray | None = None):
+        """Whole records ``v`` (runs, T, 2) [V] -> ``(g, a_react)``, both (runs, T, 2) (see :meth:`step`).
+
+        ``om0`` (runs, 2) are the rotor speeds at the first sample [rad/s] (default 0).
+        """
+        vs = np.clip(v, -self.v_max, self.v_max)
+        if self.motor is None:
+            return vs, np.zeros_like(vs)
+        om, om_mid = self._integrate(vs, dt, om0)
+        return self._thrust(om_mid), self._react(np.diff(om, axis=1) / dt)
+
+    # -- steady state (for accommodation in thrust space)
+    def steady_thrust(self, v) -> np.ndarray:
+        """Thrust-equivalent voltage [V] a constant voltage ``v`` [V] makes once the rotor has settled."""
+        v = np.clip(np.asarray(v, float), -self.v_max, self.v_max)
+        if self.motor is None:
+            return v
+        return self._thrust(self.motor.steady_speed(v))
+
+    @cached_property
+    def _steady_table(self) -> tuple[np.ndarray, np.ndarray]:
+        v = np.linspace(-self.v_max, self.v_max, 9601)
+        return v, self.steady_thrust(v)
+
+    def steady_voltage(self, g) -> np.ndarray:
+        """Inverse of :meth:`steady_thrust`: the constant voltage [V] (within ``+-v_max``) whose
+        settled thrust-equivalent voltage is ``g`` [V] (``+-v_max`` where ``g`` is out of reach)."""
+        g = np.asarray(g, float)
+        if self.is_linear:
+            return np.clip(g, -self.v_max, self.v_max)
+        v, gt = self._steady_table
+        if not np.all(np.diff(gt) > 0):
+            raise ParameterError("the actuator's steady thrust is not increasing in the voltage; "
+                                 "it cannot be inverted")
+        return np.interp(g, gt, v)
+
+    # -- the motor's rotor speeds and their sensitivities to km and Jr
+    def _thrust_slope(self, om):
+        """``d thrust_map / d Omega`` (central difference; thrust maps are smooth)."""
+        if self.thrust_map is None:
+            return np.ones_like(om)
+        d = 1e-3 * (1.0 + np.abs(om))
+        return (self._thrust(om + d) - self._thrust(om - d)) / (2 * d)
+
+    def _need_motor(self) -> DCMotor:
+        if self.motor is None:
+            raise ParameterError("motor sensitivities need a DCMotor actuator (ActuatorModel(motor=...))")
+        return self.motor
+
+    def motor_sensitivities(self, v: np.ndarray, dt: float, om0=None):
+        """Sensitivities of ``g`` and of each rotor's reaction to ``log km`` and ``log Jr`` of its motor.
+
+        Parameters
+        ----------
+        v : ndarray (runs, T, 2)
+            Applied voltages [V].
+        dt : float
+            Sample period [s].
+        om0 : ndarray (runs, 2), optional
+            Rotor speeds at the first sample [rad/s] (default 0).
+
+        Returns
+        -------
+        dg : ndarray (runs, T, 2, 2)
+            ``d g_i / d log theta`` [V] for motor ``i`` (axis 2) and parameter ``theta``
+            in :attr:`SENSITIVITY_PARAMETERS` (axis 3).
+        da : ndarray (runs, T, 2, 2)
+            ``d a_i / d log theta`` [rad/s^2]: rotor ``i``'s reaction acceleration (on yaw
+            for rotor 0, on pitch for rotor 1) with the gains of :attr:`reaction`.
+        """
+        return self.apply_with_sensitivities(v, dt, om0)[2:]
+
+    def apply_with_sensitivities(self, v: np.ndarray, dt: float, om0=None):
+        """:meth:`apply` and :meth:`motor_sensitivities` from one integration of the motor ODE.
+
+        Returns
+        -------
+        (g, a_react, dg, da)
+            (runs, T, 2) twice, then (runs, T, 2, 2) twice (as :meth:`motor_sensitivities`).
+        """
+        m = self._need_motor()
+        vs = np.clip(v, -self.v_max, self.v_max)
+        om, om_mid = self._integrate(vs, dt, om0)
+        g, a = self._thrust(om_mid), self._react(np.diff(om, axis=1) / dt)
+        o = om[:, :-1]
+        h, hh = dt, 0.5 * dt
+        _, d1, p1 = m.rate(o, vs, derivative=True, parameters=True)
+        _, d2, p2 = m.rate(om_mid, vs, derivative=True, parameters=True)
+        dphi = (1.0 + h * d2 * (1.0 + hh * d1))[..., None]  # (runs, T, 2, 1)
+        drive = h * (p2 + d2[..., None] * hh * p1)
+        n, T = v.shape[:2]
+        sens = tv_filter(np.broadcast_to(dphi, drive.shape).reshape(n, T, 4), drive.reshape(n, T, 4),
+                         np.zeros((n, 4))).reshape(n, T, 2, 2)  # s_{k+1}
+        s_k = np.concatenate([np.zeros((n, 1, 2, 2)), sens[:, :-1]], 1)
+        s_mid = s_k + hh * (d1[..., None] * s_k + p1)
+        dg = self._thrust_slope(om_mid)[..., None] * s_mid
+        gains = np.array([self.reaction[0], self.reaction[1]])[:, None]  # rotor 0 -> yaw, rotor 1 -> pitch
+        da = gains * (sens - s_k) / dt
+        return g, a, dg, da
+
+    def step_sensitivities(self, om: np.ndarray, s: np.ndarray, v: np.ndarray, dt: float):
+        """One sample of :meth:`motor_sensitivities`: ``(s_next, dg, da)`` from speed ``om`` (runs, 2)
+        [rad/s] and sensitivities ``s`` (runs, 2, 2) at the start of the sample."""
+        m = self._need_motor()
+        vs = np.clip(v, -self.v_max, self.v_max)
+        hh = 0.5 * dt
+        f1, d1, p1 = m.rate(om, vs, derivative=True, parameters=True)
+        om_mid = om + hh * f1
+        _, d2, p2 = m.rate(om_mid, vs, derivative=True, parameters=True)
+        s_mid = s + hh * (d1[..., None] * s + p1)
+        s_next = s + dt * (d2[..., None] * s_mid + p2)
+        dg = self._thrust_slope(om_mid)[..., None] * s_mid
+        gains = np.array([self.reaction[0], self.reaction[1]])[:, None]
+        return s_next, dg, gains * (s_next - s) / dt
+
+    def rotor_speeds(self, v: np.ndarray, dt: float, om0=None) -> tuple[np.ndarray, np.ndarray]:
+        """Rotor speeds of the motor ODE over whole records of voltages ``v`` (runs, T, 2) [V].
+
+        Returns
+        -------
+        om : ndarray (runs, T + 1, 2)
+            Speeds at the sample times [rad/s], ``om[:, 0] = om0`` (default 0).
+        om_mid : ndarray (runs, T, 2)
+            Speeds at the sample midpoints [rad/s] (what the thrust is taken at).
+        """
+        self._need_motor()
+        return self._integrate(np.clip(v, -self.v_max, self.v_max), dt, om0)
+
+    def _integrate(self, v: np.ndarray, dt: float, om0, tol: float = 1e-6, max_iter: int = 30):
+        """:meth:`rotor_speeds` of saturated voltages ``v``.
+
+        The sequential midpoint recursion ``om_{k+1} = Phi(om_k, v_k)`` solved for
+        the whole record at once by Newton's method on the trajectory (waveform
+        Newton): each iteration linearises ``Phi`` along the current guess and
+        solves the linear time-varying recursion ``d_{k+1} = Phi'_k d_k + e_k``
+        in closed form (:func:`~._recursions.tv_filter`). The motor is strongly
+        contracting (``Phi' ~ 0.9``) and Newton's error squares each iteration:
+        3-5 iterations reach a last correction below ``tol`` [rad/s], leaving an
+        error below 1e-10 rad/s; a record that does not converge is integrated
+        sample by sample.
+        """
+        m = self.motor
+        n, T, _ = v.shape
+        z0 = np.zeros((n, 2)) if om0 is None else np.asarray(om0, float)
+        # first guess: each sample's steady speed (back-EMF and drag, no current limit) through the
+        # small-signal lag at the record's mean speed (a Wiener model of the motor)
+        a_ = m.km * m.km / m.Rm
+        b_ = m.km * np.abs(v) / m.Rm
+        steady = np.sign(v) * 2 * b_ / (a_ + np.sqrt(a_ * a_ + 4 * m.drag * b_))
+        tau = m.Jr / (a_ + 2.0 * m.drag * float(np.mean(np.abs(steady))))
+        alpha = float(np.exp(-dt / tau))
+        guess = lfilter([1.0 - alpha], [1.0, -alpha], steady, axis=1, zi=(alpha * z0)[:, None, :])[0]
+        om = np.concatenate([z0[:, None], guess], 1)
+        h, hh = dt, 0.5 * dt
+        for _ in range(max_iter):
+            o = om[:, :-1]
+            f1, d1 = m.rate(o, v, derivative=True)
+            om_mid = o + hh * f1
+            f2, d2 = m.rate(om_mid, v, derivative=True)
+            dphi = 1.0 + h * d2 * (1.0 + hh * d1)
+            if np.any(dphi <= 0.0):
+                break  # not contracting (an unusual motor): fall back to the plain recursion
+            delta = tv_filter(dphi, o + h * f2 - om[:, 1:], np.zeros((n, 2)))
+            om[:, 1:] += delta
+            if np.abs(delta).max() <= tol:  # quadratic convergence: the error left is ~ tol^2 / scale
+                o = om[:, :-1]
+                return om, o + hh * m.rate(o, v)
+        om = np.empty((n, T + 1, 2))
+        om[:, 0] = z0
+        mid = np.empty((n, T, 2))
+        for k in range(T):
+            o = om[:, k]
+            mid[:, k] = o + hh * m.rate(o, v[:, k])
+            om[:, k + 1] = o + h * m.rate(mid[:, k], v[:, k])
+        return om, mid
