@@ -184,7 +184,7 @@ def test_actuator_online_equals_offline_and_sensitivities_match_finite_differenc
     eps = 1e-6
     for j, name in enumerate(ActuatorModel.SENSITIVITY_PARAMETERS):
         motor = DCMotor.from_params(p.replace(**{name: getattr(p, name) * (1 + eps)}))
-        g2, a2 = ActuatorModel(v_max=act.v_max, thrust_map=act.thrust_map, reaction=act.reaction,
+        g2, a2 = ActuatorModel(v_max=act.v_max, thrust_coefficient=act.thrust_coefficient, reaction=act.reaction,
                                motor=motor).apply(V, DT)
         assert_allclose((g2 - g) / eps, dg[..., j], atol=1e-3 * np.abs(dg[..., j]).max())
         assert_allclose((a2[..., 1] - a[..., 1]) / eps, da[..., 0, j], atol=1e-3 * np.abs(da).max())

@@ -11,7 +11,6 @@ Array convention: runs x time x motors, SI units (``aero2sim``).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -20,7 +19,7 @@ from scipy.signal import lfilter
 
 from .._validation import check_range
 from ..errors import ParameterError
-from ..motor import DCMotor
+from ..motor import DCMotor, thrust
 from ..params import HardwareParams
 from ._recursions import tv_filter
 
@@ -38,7 +37,7 @@ class ActuatorModel:
 
         V_sat    = clip(V, -v_max, v_max)
         Omega    : DC-motor ODE driven by V_sat           (``motor`` given)
-        g        = thrust_map(Omega over the sample)
+        g        = k_T Omega|Omega|  at the sample's midpoint speed
         a_react  = reaction * dOmega/dt  (rotor 0 -> yaw, rotor 1 -> pitch)
 
     The fault scales ``g`` (``(1 - gamma) g``), not the reaction term.
@@ -49,9 +48,9 @@ class ActuatorModel:
     ----------
     v_max : float
         Amplifier saturation [V].
-    thrust_map : callable or None
-        Vectorised map rotor speed [rad/s] -> thrust-equivalent voltage [V];
-        None = identity. Needs ``motor``.
+    thrust_coefficient : float, optional
+        ``k_T`` [V s^2/rad^2] of the thrust map ``g = k_T Omega|Omega|``
+        (:func:`aero2sim.motor.thrust`). Needed with ``motor``, meaningless without.
     reaction : (float, float)
         Reaction acceleration gains [rad/s^2 per rad/s^2 of rotor acceleration]:
         ``(yaw per rotor 0, pitch per rotor 1)``. Need ``motor``.
@@ -63,7 +62,7 @@ class ActuatorModel:
     """
 
     v_max: float = 24.0
-    thrust_map: Callable | None = None
+    thrust_coefficient: float | None = None
     reaction: tuple[float, float] = (0.0, 0.0)
     motor: DCMotor | None = None
 
@@ -74,35 +73,32 @@ class ActuatorModel:
         check_range("v_max", self.v_max, 0.0, np.inf, inclusive=False)
         if len(tuple(self.reaction)) != 2:
             raise ParameterError(f"reaction must be two gains; got {self.reaction!r}")
-        if self.thrust_map is not None and not callable(self.thrust_map):
-            raise ParameterError(f"thrust_map must be callable or None; got {type(self.thrust_map).__name__}")
         if self.motor is None:
-            if self.thrust_map is not None or any(self.reaction):
-                raise ParameterError("thrust_map and reaction act on the rotor speed: they need a motor "
+            if self.thrust_coefficient is not None or any(self.reaction):
+                raise ParameterError("thrust_coefficient and reaction act on the rotor speed: they need a motor "
                                      "(ActuatorModel(motor=DCMotor(...)))")
-        elif not isinstance(self.motor, DCMotor):
+            return
+        if not isinstance(self.motor, DCMotor):
             raise ParameterError(f"motor must be a DCMotor or None; got {type(self.motor).__name__}")
+        if self.thrust_coefficient is None:
+            raise ParameterError("a motor needs thrust_coefficient (the k_T of g = k_T Omega|Omega|)")
+        check_range("thrust_coefficient", self.thrust_coefficient, 0.0, np.inf, inclusive=False)
 
     @classmethod
     def hardware(cls, params: HardwareParams | None = None) -> ActuatorModel:
         """The hardware plant's actuator (``docs/model.md`` §2): thrust ``~ Omega|Omega|``.
 
         The rotor speed follows the plant's DC-motor ODE (:class:`DCMotor`,
-        current limit included), ``thrust_map`` is
-        ``v_op (Omega/Omega_op)|Omega/Omega_op|`` (equal to the linear model at
+        current limit included), the thrust is the plant's
+        ``k_T Omega|Omega|`` with ``k_T = v_op / Omega_op^2``
+        (:attr:`HardwareParams.thrust_coefficient`: equal to the linear model at
         ``v_op``), and the reaction gains are ``sign(K) Jr / J`` of the rotor's
         drag reaction.
         """
         p = params or HardwareParams()
-        w_op = p.omega_op
-        v_op = p.v_op
-
-        def thrust_map(om, _w=w_op, _v=v_op):
-            s = om / _w
-            return _v * s * np.abs(s)
-
         react = (float(np.sign(p.Kyp) * p.Jr / p.Jy), float(np.sign(p.Kpy) * p.Jr / p.Jp))
-        return cls(v_max=p.v_max, thrust_map=thrust_map, reaction=react, motor=DCMotor.from_params(p))
+        return cls(v_max=p.v_max, thrust_coefficient=p.thrust_coefficient, reaction=react,
+                   motor=DCMotor.from_params(p))
 
     @property
     def is_linear(self) -> bool:
@@ -116,7 +112,7 @@ class ActuatorModel:
 
     # -- one sample (online) and whole records (offline) are the same algebra
     def _thrust(self, om):
-        return om if self.thrust_map is None else np.asarray(self.thrust_map(om), float)
+        return thrust(om, self.thrust_coefficient)
 
     def _react(self, dom):
         """(runs, [T,] 2) rotor accelerations -> (pitch, yaw) reaction accelerations."""
@@ -179,9 +175,7 @@ class ActuatorModel:
 
     # -- the motor's rotor speeds and their sensitivities to km and Jr
     def _thrust_slope(self, om):
-        """``d thrust_map / d Omega`` (central difference; thrust maps are smooth)."""
-        if self.thrust_map is None:
-            return np.ones_like(om)
+        """``d g / d Omega`` (central difference of the thrust map)."""
         d = 1e-3 * (1.0 + np.abs(om))
         return (self._thrust(om + d) - self._thrust(om - d)) / (2 * d)
 
@@ -287,11 +281,8 @@ class ActuatorModel:
         z0 = np.zeros((n, 2)) if om0 is None else np.asarray(om0, float)
         # first guess: each sample's steady speed (back-EMF and drag, no current limit) through the
         # small-signal lag at the record's mean speed (a Wiener model of the motor)
-        a_ = m.km * m.km / m.Rm
-        b_ = m.km * np.abs(v) / m.Rm
-        steady = np.sign(v) * 2 * b_ / (a_ + np.sqrt(a_ * a_ + 4 * m.drag * b_))
-        tau = m.Jr / (a_ + 2.0 * m.drag * float(np.mean(np.abs(steady))))
-        alpha = float(np.exp(-dt / tau))
+        steady = m.steady_speed(v)
+        alpha = float(np.exp(-dt / m.time_constant(float(np.mean(np.abs(steady))))))
         guess = lfilter([1.0 - alpha], [1.0, -alpha], steady, axis=1, zi=(alpha * z0)[:, None, :])[0]
         om = np.concatenate([z0[:, None], guess], 1)
         h, hh = dt, 0.5 * dt
