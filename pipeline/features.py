@@ -188,12 +188,13 @@ def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", p
     if estimator:
         from .diagnosis import diagnose_run
 
-        diag, notes = diagnose_run(run, model=model, params=params, baseline="none")
+        rd = diagnose_run(run, model=model, params=params, baseline="none")
+        diag = rd.diagnosis
         if warnings is not None:
-            warnings.extend(notes["warnings"])
+            warnings.extend(rd.warnings)
         keep = diag.t - diag.t[0] >= diag.warmup
         for m in range(2):
-            if m in notes["undriven"]:
+            if m in rd.undriven:
                 continue
             g = diag.gamma_hat[0, keep, m] if keep.any() else diag.gamma_hat[0, :, m]
             out[f"gamma{m}_median"] = float(np.median(g))

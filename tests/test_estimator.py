@@ -235,6 +235,18 @@ def test_step_by_step_equals_offline_run(make):
     assert_allclose(f.innovation_[0], res.innovation[0, -1], atol=1e-9)
 
 
+@pytest.mark.parametrize("kw", [{"baseline": (0.0, 1.5)}, {"baseline": (0.0, 1.5), "calibrate": "gain"},
+                                {"disturbance": True}, {}], ids=["model", "gain", "disturbance", "plain"])
+def test_one_pass_gives_the_estimate_against_the_model(kw):
+    """``run(against_model=True)``: the filter without its slow stage, bit for bit, from the same pass."""
+    u, y = logs(_short_hardware_run())
+    res = AugmentedKalmanFilter.for_model("hardware", **kw).run(u, y, against_model=True)
+    np.testing.assert_array_equal(res.gamma_model, AugmentedKalmanFilter.for_model("hardware").run(u, y).gamma_raw)
+    assert AugmentedKalmanFilter.for_model("hardware", **kw).run(u, y).gamma_model is None
+    with pytest.raises(ParameterError, match="two-stage"):
+        AugmentedKalmanFilter(method="augmented").run(u, y, against_model=True)
+
+
 def test_run_accepts_single_record_and_batches_independently():
     u, y = logs(fig7_run())
     u, y = u[0, :3000], y[0, :3000]

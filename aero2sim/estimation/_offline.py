@@ -17,9 +17,43 @@ from ._recursions import affine_scan2, forget, holdoff, inv2, lmul, mv, quad, tv
 __all__ = ["run_two_stage"]
 
 
-def run_two_stage(f, u: np.ndarray, y: np.ndarray) -> dict:
+def _fast_stage(d, Mf: np.ndarray, bf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gamma (runs, T, 2) and its covariance (runs, T, 2, 2) from the per-sample information ``Mf``
+    (runs, T, 2, 2) and information vector ``bf`` (runs, T, 2) of the fast stage (design ``d``)."""
+    lam = d.forgetting(Mf)  # (n, T, 2); sample 0 has M = 0 -> 1
+    pf = d.terms.prior[:2, :2]
+    # the information matrix: three scalar recursions in one pass
+    a3 = np.stack([lam[..., 0], lam[..., 1], np.sqrt(lam[..., 0] * lam[..., 1])], -1)
+    x3 = np.stack([Mf[..., 0, 0], Mf[..., 1, 1], Mf[..., 0, 1]], -1)
+    z3 = tv_filter(a3, x3, np.array([pf[0, 0], pf[1, 1], pf[0, 1]]))
+    Lf = np.empty_like(Mf)
+    Lf[..., 0, 0], Lf[..., 1, 1], Lf[..., 0, 1] = z3[..., 0], z3[..., 1], z3[..., 2]
+    Lf[..., 1, 0] = z3[..., 2]
+    cov = inv2(Lf)
+    # the estimate: gamma_k = gamma_{k-1} + cov_k (b_k - M_k gamma_{k-1}), gamma_{-1} = 0, an affine
+    # recursion with data-only coefficients, solved by a parallel prefix scan
+    Amat = -np.matmul(cov, Mf)
+    Amat[..., 0, 0] += 1.0
+    Amat[..., 1, 1] += 1.0
+    return affine_scan2(Amat, mv(cov, bf)), cov
+
+
+def _plain_information(d, U: np.ndarray, r: np.ndarray, wv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fast-stage information ``(Mf, bf)`` of gamma alone against the model: sensitivities ``U``
+    (runs, T, 4, 2), innovations ``r`` (runs, T, 4), weights ``wv`` (runs, T, 1)."""
+    SU = lmul(d.Sinv, U)
+    return quad(SU, U) * wv[..., None], tvec(SU, r) * wv
+
+
+def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) -> dict:
     """The two-stage filter ``f`` (an AugmentedKalmanFilter) over records ``u`` (runs, T, 2) [V] and
-    ``y`` (runs, T, 4); returns the fields of :class:`~.result.EstimatorResult` (runs first)."""
+    ``y`` (runs, T, 4); returns the fields of :class:`~.result.EstimatorResult` (runs first).
+
+    ``against_model``: also ``gamma_model``, the estimate of the same filter without its slow
+    stage (no baseline window, no disturbance), from the same first stage. Its sensitivities are
+    the first two columns of ``U``, recomputed on their own so that every operation is the one
+    the plain filter does: the numbers are that filter's, bit for bit.
+    """
     d, tm = f.design_, f.design_.terms
     n, T = u.shape[:2]
     dt, p = d.dt, tm.p
@@ -44,15 +78,15 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray) -> dict:
     h[:, 1:] = tm.regressors(g, xf, a, sens)[:, :-1]
     U = d.modal.solve(h)
     V = lmul(d.IK, U)
+    h_model = np.ascontiguousarray(h[..., :2]) if against_model and d.slow else None  # gamma's columns
     # weights: gates (sample 0 never updates) and the information knee
     raw = d.gated(np.concatenate([np.zeros((n, 1, 2)), u[:, :-1]], 1), y)
     w = holdoff(raw, d.hold_n)
     w[:, 0] = 0.0
     Ur, rr = U[..., :p], r  # the parameters' columns (no shadows), the innovations
-    SU = lmul(d.Sinv, Ur)
-    SUt = np.swapaxes(SU, -1, -2)  # slow stage only
     wv = w[..., None]
     if d.slow:
+        SUt = np.swapaxes(lmul(d.Sinv, Ur), -1, -2)
         if d.baseline is not None:
             # the slow stage learns only inside the window and is frozen after it
             win = d.in_window(t)
@@ -75,31 +109,20 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray) -> dict:
         bf = tvec(SUg, rr - mv(Ur, tm.slow_effective(th_s))) * wv
     else:
         th_s = np.zeros((n, T, p))
-        Mf = quad(SU, Ur) * wv[..., None]
-        bf = tvec(SU, rr) * wv
-    lam = d.forgetting(Mf)  # (n, T, 2); sample 0 has M = 0 -> 1
-    pf = tm.prior[:2, :2]
-    # the information matrix: three scalar recursions in one pass
-    a3 = np.stack([lam[..., 0], lam[..., 1], np.sqrt(lam[..., 0] * lam[..., 1])], -1)
-    x3 = np.stack([Mf[..., 0, 0], Mf[..., 1, 1], Mf[..., 0, 1]], -1)
-    z3 = tv_filter(a3, x3, np.array([pf[0, 0], pf[1, 1], pf[0, 1]]))
-    Lf = np.empty_like(Mf)
-    Lf[..., 0, 0], Lf[..., 1, 1], Lf[..., 0, 1] = z3[..., 0], z3[..., 1], z3[..., 2]
-    Lf[..., 1, 0] = z3[..., 2]
-    cov = inv2(Lf)
-    # the estimate: gamma_k = gamma_{k-1} + cov_k (b_k - M_k gamma_{k-1}), gamma_{-1} = 0, an affine
-    # recursion with data-only coefficients, solved by a parallel prefix scan
-    Amat = -np.matmul(cov, Mf)
-    Amat[..., 0, 0] += 1.0
-    Amat[..., 1, 1] += 1.0
-    gam = affine_scan2(Amat, mv(cov, bf))
+        Mf, bf = _plain_information(d, Ur, rr, wv)
+    gam, cov = _fast_stage(d, Mf, bf)
     theta = tm.total_theta(gam, th_s)
     theta_prev = np.concatenate([np.zeros((n, 1, tm.n_cols)), theta[:, :-1]], 1)
     innov = r - mv(U, theta_prev)
     xhat = xf + mv(V, theta)
     c = 1.0 - th_s[..., :2] if d.baseline is not None else None
-    return {"gamma_hat": np.clip(gam, 0.0, 1.0),
-            "gamma_raw": theta[..., :2],
-            "gamma_std": np.sqrt(np.clip(np.diagonal(cov, axis1=-2, axis2=-1), 0.0, f.gamma_prior_std**2)),
-            "state_hat": xhat, "innovation": innov, "weight": w, "extras": th_s[..., 2:],
-            "baseline": None if c is None else c[:, -1]}
+    out = {"gamma_hat": np.clip(gam, 0.0, 1.0),
+           "gamma_raw": theta[..., :2],
+           "gamma_std": np.sqrt(np.clip(np.diagonal(cov, axis1=-2, axis2=-1), 0.0, f.gamma_prior_std**2)),
+           "state_hat": xhat, "innovation": innov, "weight": w, "extras": th_s[..., 2:],
+           "baseline": None if c is None else c[:, -1], "gamma_model": None}
+    if against_model:
+        # without a slow stage the filter is the plain one: gamma_raw is already against the model
+        out["gamma_model"] = out["gamma_raw"] if h_model is None else \
+            _fast_stage(d, *_plain_information(d, d.modal.solve(h_model), rr, wv))[0]
+    return out

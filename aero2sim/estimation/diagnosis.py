@@ -39,6 +39,9 @@ class Diagnosis:
         start-up, or the end of its baseline window).
     baseline : ndarray (runs, 2) or None
         Healthy effectiveness the estimator calibrated in its baseline window.
+    gamma_model : ndarray (runs, T, 2) or None
+        Unclipped estimates against the model itself (the estimator without
+        its baseline window), with ``diagnose(..., against_model=True)``.
     """
 
     t: np.ndarray
@@ -48,6 +51,7 @@ class Diagnosis:
     detection: Detection
     warmup: float = 0.0
     baseline: np.ndarray | None = None
+    gamma_model: np.ndarray | None = None
 
     @property
     def detected_signal(self) -> np.ndarray:
@@ -72,7 +76,7 @@ class Diagnosis:
         return out
 
 
-def diagnose(u, y, t=None, *, estimator=None, detector=None) -> Diagnosis:
+def diagnose(u, y, t=None, *, estimator=None, detector=None, against_model: bool = False) -> Diagnosis:
     """Estimate both rotors' loss of effectiveness over whole logs and decide fault / no fault.
 
     Parameters
@@ -89,6 +93,9 @@ def diagnose(u, y, t=None, *, estimator=None, detector=None) -> Diagnosis:
     detector : FaultDetector, optional
         Default ``FaultDetector()``. No decision is taken inside the estimator's
         baseline window (the model is being calibrated there).
+    against_model : bool
+        Also the estimate against the model itself (:attr:`Diagnosis.gamma_model`,
+        :meth:`AugmentedKalmanFilter.run`), from the same pass.
 
     Returns
     -------
@@ -114,7 +121,7 @@ def diagnose(u, y, t=None, *, estimator=None, detector=None) -> Diagnosis:
     if T > 1 and abs(float(np.mean(np.diff(t))) - est.dt) > 1e-6 * est.dt:
         raise ParameterError(f"the estimator's dt ({est.dt:g} s) does not match the sample period of t "
                              f"({float(np.mean(np.diff(t))):g} s)")
-    res = est.run(u, y)
+    res = est.run(u, y, against_model=True) if against_model else est.run(u, y)
     warmup = max(det.ignore_before, 1.0)
     weight = res.weight
     if getattr(est, "baseline", None) is not None:
@@ -122,4 +129,4 @@ def diagnose(u, y, t=None, *, estimator=None, detector=None) -> Diagnosis:
         weight = weight * (t - t[0] >= est.baseline[1])[None, :]
     detection = det.run(res.gamma_hat, t, weight=weight)
     return Diagnosis(t=t, gamma_hat=res.gamma_hat, gamma_raw=res.gamma_raw, weight=res.weight,
-                     detection=detection, warmup=warmup, baseline=res.baseline)
+                     detection=detection, warmup=warmup, baseline=res.baseline, gamma_model=res.gamma_model)

@@ -398,7 +398,7 @@ class AugmentedKalmanFilter:
         return s.gamma_hat
 
     # ------------------------------------------------------------------ offline
-    def run(self, u, y, *, chunk: int = 1) -> EstimatorResult:
+    def run(self, u, y, *, chunk: int = 1, against_model: bool = False) -> EstimatorResult:
         """Estimate over whole logs (the same recursion as :meth:`step`).
 
         Parameters
@@ -411,6 +411,11 @@ class AugmentedKalmanFilter:
             Runs processed together (``"two-stage"`` only). The work is
             vectorised over time; one run at a time (default) keeps the arrays
             in cache and is fastest.
+        against_model : bool
+            Also return :attr:`EstimatorResult.gamma_model`: the estimate of this
+            filter without its slow stage (no baseline window, no disturbance),
+            i.e. against the model itself, from the same pass (``"two-stage"``
+            only; equal to ``gamma_raw`` for a filter without a slow stage).
 
         Returns
         -------
@@ -420,13 +425,16 @@ class AugmentedKalmanFilter:
         u, y, single = _records(u, y)
         chunk = max(int(chunk), 1)
         if self.method == "augmented":
+            if against_model:
+                raise ParameterError("against_model needs method='two-stage'")
             parts = [self._run_by_steps(u, y)]
         else:
             p = self.design_.terms.p
             chunk = max(1, min(chunk, int(4e7 // (u.shape[1] * p**2 * 4))))  # bound the (runs, T, p, p) arrays
-            parts = [run_two_stage(self, u[i:i + chunk], y[i:i + chunk]) for i in range(0, u.shape[0], chunk)]
+            parts = [run_two_stage(self, u[i:i + chunk], y[i:i + chunk], against_model)
+                     for i in range(0, u.shape[0], chunk)]
         fields_ = ("gamma_hat", "gamma_raw", "gamma_std", "state_hat", "innovation", "weight", "extras",
-                   "baseline")
+                   "baseline", "gamma_model")
         cat = {f: None if parts[0][f] is None else np.concatenate([q[f] for q in parts], 0) for f in fields_}
         if single:
             cat = {f: None if v is None else v[0] for f, v in cat.items()}
@@ -451,6 +459,7 @@ class AugmentedKalmanFilter:
         finally:
             self._st = saved
         out["baseline"] = self.baseline_
+        out["gamma_model"] = None
         return out
 
     def __repr__(self) -> str:

@@ -41,6 +41,10 @@ class EstimatorResult:
         Names of the ``extras`` columns (:data:`EXTRA_TERMS`).
     dt : float
         Sample period [s].
+    gamma_model : ndarray (runs, T, 2) or None
+        Unclipped estimates against the model itself -- the filter without its
+        slow stage (no baseline window, no disturbance) -- with
+        ``run(..., against_model=True)``; None otherwise.
     """
 
     gamma_hat: np.ndarray
@@ -53,6 +57,7 @@ class EstimatorResult:
     baseline: np.ndarray | None = None
     extra_names: tuple = ()
     dt: float = 1.0 / CONTROL_RATE
+    gamma_model: np.ndarray | None = None
 
     @property
     def t(self) -> np.ndarray:

@@ -92,15 +92,16 @@ def run(args) -> int:
     model = _model_of(r, args.model)
     if params is not None and model != "hardware":
         log.warning("--params describe the hardware plant; model %r does not use them", model)
-    diag, notes = diagnose_run(r, model=model, params=params, baseline=args.baseline)
+    rd = diagnose_run(r, model=model, params=params, baseline=args.baseline)
+    diag = rd.diagnosis
     summary = diag.summary(0)
     for m in range(2):  # an undriven motor keeps its prior (0): nothing was learned about it
-        summary[f"motor{m}"]["driven"] = m not in notes["undriven"]
-        summary[f"motor{m}"]["gamma_model"] = notes["gamma_model"][m]
-    out = {**summary, "file": str(args.log), "model": model, "baseline": notes["baseline"],
+        summary[f"motor{m}"]["driven"] = m not in rd.undriven
+        summary[f"motor{m}"]["gamma_model"] = rd.gamma_model[m]
+    out = {**summary, "file": str(args.log), "model": model, "baseline": rd.baseline,
            "warmup_s": diag.warmup, "duration_s": float(r.t[-1] - r.t[0]), "sample_rate_hz": r.meta.sample_rate,
            "faulty": any(summary[f"motor{m}"]["detected"] for m in range(2)),
-           "warnings": list(r.warnings) + notes["warnings"]}
+           "warnings": list(r.warnings) + rd.warnings}
     if args.write is not None:
         d = r.data.copy()
         d["gamma0"], d["gamma1"] = diag.gamma_hat[0, :, 0], diag.gamma_hat[0, :, 1]
@@ -121,7 +122,7 @@ def run(args) -> int:
         when = "" if s["detection_time"] is None else f" at {s['detection_time']:.2f} s"
         print(f"  motor{m}: gamma {s['gamma']:.3f} (mean {s['gamma_mean']:.3f}, max {s['gamma_max']:.3f}), "
               f"fault {'DETECTED' + when if s['detected'] else 'not detected'}")
-    for w in notes["warnings"]:
+    for w in rd.warnings:
         print(f"  note: {w}")
     if "written" in out:
         print(f"  wrote {out['written']}")
