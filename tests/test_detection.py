@@ -2,7 +2,7 @@
 
 The closed-loop requirements are tested on :func:`aero2sim.simulate.simulate` with the
 estimator and the detector running online in the loop; the runs are the cached ones of
-``test_estimator.py`` (imported, so both modules share them).
+``_estimation_data.py`` (shared with ``test_estimator.py``).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import functools
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from test_estimator import (
+from _estimation_data import (
     DT,
     MISMATCH_GAMMAS,
     ONSET,
@@ -29,6 +29,7 @@ from aero2sim.simulate import simulate
 
 
 # ----------------------------------------------------------------------------- closed loop
+@pytest.mark.slow
 def test_fig7_detected_within_05s_on_both_motors_online_and_offline():
     res = fig7_run()
     online = res.signal("detected")[0] > 0.5  # the simulator's detector, in the loop
@@ -53,6 +54,7 @@ def healthy_runs(n: int = 50):
     return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
 
 
+@pytest.mark.slow
 def test_no_false_detection_on_50_healthy_hardware_runs():
     res = healthy_runs()
     g = logged_gamma(res)[:, res.t >= 1.0]
@@ -63,6 +65,7 @@ def test_no_false_detection_on_50_healthy_hardware_runs():
     assert not diag.detection.detected.any()
 
 
+@pytest.mark.slow
 def test_mismatch_no_false_alarm_and_faults_from_03_detected():
     res = mismatch_runs()
     det = FaultDetector(ignore_before=ONSET).run(logged_gamma(res), res.t)
@@ -74,6 +77,7 @@ def test_mismatch_no_false_alarm_and_faults_from_03_detected():
     assert_allclose(online, (G >= 0.3).any(1))
 
 
+@pytest.mark.slow
 def test_diagnose_summarises_after_the_baseline():
     res = mismatch_runs()
     u, y = logs(res, slice(9, 10))  # gamma0 = 0.7 alone

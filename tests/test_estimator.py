@@ -13,6 +13,17 @@ import functools
 import control as ct
 import numpy as np
 import pytest
+from _estimation_data import (
+    DT,
+    MISMATCH_GAMMAS,
+    ONSET,
+    fig7_run,
+    logged_gamma,
+    logs,
+    mismatch_runs,
+    true_params,
+    voltages,
+)
 from numpy.testing import assert_allclose
 
 from aero2sim.errors import ParameterError
@@ -20,7 +31,6 @@ from aero2sim.estimation import (
     ActuatorModel,
     AugmentedKalmanFilter,
     EstimatorResult,
-    FaultDetector,
     accommodate,
     discretise,
     measurement_noise,
@@ -30,56 +40,10 @@ from aero2sim.motor import DCMotor
 from aero2sim.params import PUBLISHED_A, PUBLISHED_B, HardwareParams
 from aero2sim.plant import HardwarePlant
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import STATE, simulate
+from aero2sim.simulate import simulate
 from pipeline.metrics import step_metrics, summarise_steps
 
-DT = 1.0 / 500.0
-RES = np.array([2 * np.pi / 2880, 2 * np.pi / 4096])
-ONSET = 10.0
-
-#: gamma cases of the hardware mismatch test: each motor alone and both, four sizes, plus healthy runs
-MISMATCH_GAMMAS = np.array([np.array(w) * g for g in (0.1, 0.3, 0.5, 0.7) for w in ((1, 0), (0, 1), (1, 1))]
-                           + [(0.0, 0.0)] * 3)
-
-
-# ----------------------------------------------------------------------------- simulated data
-def logs(res, runs=slice(None)):
-    """(u, y) of a SimulationResult: applied voltages (runs, T, 2), measured states (runs, T, 4)."""
-    u = np.stack([res.signal("voltage0"), res.signal("voltage1")], -1)[runs]
-    y = np.stack([res.signal(k) for k in STATE], -1)[runs]
-    return u, y
-
-
-def logged_gamma(res) -> np.ndarray:
-    """The estimates the estimator produced online in the loop, (runs, T, 2)."""
-    return np.stack([res.signal("gamma0"), res.signal("gamma1")], -1)
-
-
-@functools.cache
-def fig7_run():
-    """Paper Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square wave, paper model, 60 s, estimator online."""
-    sc = Scenario(duration=60.0, gamma=(0.7, 0.7), onset=ONSET, name="fig7")
-    return simulate(sc, model="paper", controller="lqr_ff", estimator=AugmentedKalmanFilter.for_model("paper"),
-                    detector=FaultDetector())
-
-
-@functools.cache
-def mismatch_runs():
-    """Hardware plant, +-10 % parameter variation, faults MISMATCH_GAMMAS abrupt at 10 s, square wave, 40 s.
-
-    The estimator has the *nominal* hardware constants (HardwareParams()) and the first
-    10 s (healthy) as its baseline window; it and the detector run online in the loop.
-    """
-    scs = [Scenario(duration=40.0, seed=i, variation=0.1, gamma=tuple(g), onset=ONSET, name="mismatch")
-           for i, g in enumerate(MISMATCH_GAMMAS)]
-    est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
-    return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
-
-
-def true_params(res, i: int) -> HardwareParams:
-    """The varied hardware constants run ``i`` of a simulation had."""
-    base = HardwareParams()
-    return base.replace(**{k: getattr(base, k) * v for k, v in res.meta[i]["variation"].items()})
+RES = HardwareParams().encoder_resolution  # pitch / yaw encoder steps [rad]
 
 
 def _open_loop(u, gamma, T):
@@ -247,6 +211,7 @@ def test_one_pass_gives_the_estimate_against_the_model(kw):
         AugmentedKalmanFilter(method="augmented").run(u, y, against_model=True)
 
 
+@pytest.mark.slow
 def test_run_accepts_single_record_and_batches_independently():
     u, y = logs(fig7_run())
     u, y = u[0, :3000], y[0, :3000]
@@ -260,6 +225,7 @@ def test_run_accepts_single_record_and_batches_independently():
 
 
 # ----------------------------------------------------------------------------- paper Fig. 7
+@pytest.mark.slow
 def test_fig7_both_motors_within_003_from_3s_after_onset():
     res = fig7_run()
     g = logged_gamma(res)[0]
@@ -272,6 +238,7 @@ def test_fig7_both_motors_within_003_from_3s_after_onset():
     assert_allclose(AugmentedKalmanFilter.for_model("paper").run(u, y).gamma_hat[0], g, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_fig7_with_the_paper_augmented_filter():
     u, y = logs(fig7_run())
     T = int(20 / DT)  # the per-step Riccati filter is slow: 20 s is enough
@@ -280,6 +247,7 @@ def test_fig7_with_the_paper_augmented_filter():
     assert np.abs(res.gamma_hat[0, late] - 0.7).max() <= 0.03
 
 
+@pytest.mark.slow
 def test_coupling_must_be_modelled_for_motor1():
     """With the cross terms of B dropped (a decoupled model), motor1's estimate is biased."""
     res = fig7_run()
@@ -306,15 +274,17 @@ def test_unequal_faults_do_not_bias_each_other():
 
 
 # ----------------------------------------------------------------------------- hardware plant
+@pytest.mark.slow
 def test_hardware_mismatch_10pct_within_005_from_3s_after_onset():
     """Nominal constants in the estimator, +-10 % in the plant, the first 10 s as healthy baseline."""
     res = mismatch_runs()
     late = res.t >= ONSET + 3.0
     err = np.abs(logged_gamma(res)[:, late] - MISMATCH_GAMMAS[:, None, :]).max(1)
     assert err.max() <= 0.05, f"max error per case:\n{np.round(err, 3)}"
-    assert np.abs(res.signals[..., [6, 7]]).max() <= 24.0
+    assert np.abs(voltages(res)).max() <= 24.0
 
 
+@pytest.mark.slow
 def test_hardware_model_is_the_plant():
     """With the plant's own constants (no baseline) the estimate is right to about the encoder's resolution."""
     res = mismatch_runs()
@@ -325,6 +295,7 @@ def test_hardware_model_is_the_plant():
         assert np.abs(g[late] - MISMATCH_GAMMAS[i]).max() <= 0.025, i
 
 
+@pytest.mark.slow
 def test_model_error_is_a_fault_without_baseline():
     """+-10 % mismatch reads as gamma of order 0.1 without the baseline window; linear gains are far worse."""
     res = mismatch_runs()
@@ -427,6 +398,7 @@ def accommodation_runs():
                           accommodate=acc) for acc in (False, True)}
 
 
+@pytest.mark.slow
 def test_accommodation_restores_rise_time_and_overshoot_on_the_hardware_plant():
     """gamma = 0.5 on either motor, accommodation on: pitch and yaw within 15 % of healthy, |V| <= 24.
 
@@ -437,7 +409,7 @@ def test_accommodation_restores_rise_time_and_overshoot_on_the_hardware_plant():
     """
     runs = accommodation_runs()
     healthy, acc = runs[False], runs[True]
-    assert np.abs(acc.signals[..., [6, 7]]).max() <= 24.0 + 1e-12
+    assert np.abs(voltages(acc)).max() <= 24.0 + 1e-12
     for axis in ("pitch", "yaw"):
         h = _step_summary(healthy, 0, axis, ONSET + 5.0)
         assert h["steps"] >= 2
