@@ -11,7 +11,6 @@ import functools
 
 import numpy as np
 import pytest
-from numpy.testing import assert_allclose
 from _estimation_data import (
     DT,
     MISMATCH_GAMMAS,
@@ -21,9 +20,16 @@ from _estimation_data import (
     logs,
     mismatch_runs,
 )
+from numpy.testing import assert_allclose
 
 from aero2sim.errors import ParameterError
-from aero2sim.estimation import AugmentedKalmanFilter, Detection, Diagnosis, FaultDetector, diagnose
+from aero2sim.estimation import (
+    AugmentedKalmanFilter,
+    Detection,
+    Diagnosis,
+    FaultDetector,
+    diagnose,
+)
 from aero2sim.scenarios import Scenario
 from aero2sim.simulate import simulate
 

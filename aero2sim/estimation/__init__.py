@@ -16,6 +16,7 @@ module                 holds
 ``_terms``             the parameter vector and its regressors (:data:`EXTRA_TERMS`, :data:`MOTOR_TERMS`)
 ``_modal``             the first stage on the modes of ``F``
 ``_recursions``        vectorised scans and small stacked-matrix products
+``_checks``            argument checks (shapes, finiteness, batch sizes)
 ``detection``          :class:`FaultDetector`, :class:`Detection` (CUSUM / threshold)
 ``diagnosis``          :func:`diagnose`, :class:`Diagnosis` (estimator + detector over logs)
 ``accommodation``      :func:`accommodate` (eq. 19)

@@ -40,6 +40,7 @@ import numpy as np
 from .._validation import check_option, check_range
 from ..errors import ParameterError
 from ..params import CONTROL_RATE
+from ._checks import check_runs
 
 __all__ = ["RULES", "Detection", "FaultDetector"]
 
@@ -137,9 +138,7 @@ class FaultDetector:
     # ------------------------------------------------------------------ online
     def reset(self, n_runs: int) -> None:
         """Start a new batch of ``n_runs`` runs."""
-        if isinstance(n_runs, bool) or not isinstance(n_runs, (int, np.integer)) or n_runs < 1:
-            raise ParameterError(f"n_runs must be a positive integer; got {n_runs!r}")
-        n = int(n_runs)
+        n = check_runs(n_runs)
         self._n, self._k = n, 0
         self._up = np.zeros((n, 2))
         self._down = np.zeros((n, 2))

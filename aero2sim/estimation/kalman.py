@@ -49,6 +49,7 @@ from .._validation import check_option, check_range
 from ..errors import ParameterError
 from ..linear import LINEAR_MODELS, model_matrices
 from ..params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams
+from ._checks import check_batch, check_matrix, check_pair, check_records, check_runs
 from ._offline import run_two_stage
 from ._online import OnlineState, step_two_stage
 from .actuator import ActuatorModel
@@ -227,8 +228,8 @@ class AugmentedKalmanFilter:
         self.method = check_option("method", method, METHODS)
         A = PUBLISHED_A if A is None else A
         B = PUBLISHED_B if B is None else B
-        self.A = _matrix("A", A, (4, 4))
-        self.B = _matrix("B", B, (4, 2))
+        self.A = check_matrix("A", A, (4, 4))
+        self.B = check_matrix("B", B, (4, 2))
         self.dt = float(check_range("dt", dt, 0.0, 1.0, inclusive=False))
         self.accel_noise = float(check_range("accel_noise", accel_noise, 0.0, np.inf, inclusive=False))
         self.gamma_memory = float(check_range("gamma_memory", gamma_memory, 2 * self.dt, np.inf))
@@ -263,15 +264,15 @@ class AugmentedKalmanFilter:
                                              else tach_cutoff, 0.0, np.inf, inclusive=False))
         self.use_rates = bool(use_rates)
         self.spring = check_option("spring", spring, SPRINGS)
-        self.coulomb = _pair("coulomb", coulomb, positive=False)
+        self.coulomb = check_pair("coulomb", coulomb, positive=False)
         self.coulomb_speed = float(check_range("coulomb_speed", coulomb_speed, 0.0, np.inf, inclusive=False))
         a_sd, r_sd = measurement_noise(counts, self.tach_cutoff, self.dt)
-        self.angle_noise = _pair("angle_noise", a_sd if angle_noise is None else angle_noise)  # None: white value
+        self.angle_noise = check_pair("angle_noise", a_sd if angle_noise is None else angle_noise)  # None: white value
         if not self.use_rates:
             if rate_noise is not None:
                 raise ParameterError("rate_noise has no effect with use_rates=False; give one of them")
             r_sd = np.full(2, _IGNORED_RATE_SD)
-        self.rate_noise = _pair("rate_noise", r_sd if rate_noise is None else rate_noise)
+        self.rate_noise = check_pair("rate_noise", r_sd if rate_noise is None else rate_noise)
         self.design_ = FilterDesign.build(self)
         self._st: OnlineState | None = None
 
@@ -363,9 +364,7 @@ class AugmentedKalmanFilter:
     # ------------------------------------------------------------------ online
     def reset(self, n_runs: int) -> None:
         """Start a new batch of ``n_runs`` runs (the next :meth:`step` initialises from ``y``)."""
-        if isinstance(n_runs, bool) or not isinstance(n_runs, (int, np.integer)) or n_runs < 1:
-            raise ParameterError(f"n_runs must be a positive integer; got {n_runs!r}")
-        self._st = OnlineState(n=int(n_runs))
+        self._st = OnlineState(n=check_runs(n_runs))
 
     def step(self, u_prev, y) -> np.ndarray:
         """One sample: predict with ``u_prev``, correct with ``y``.
@@ -388,8 +387,8 @@ class AugmentedKalmanFilter:
         st = self._st
         if st is None:
             raise ParameterError("call reset(n_runs) before step()")
-        u_prev = _batch("u_prev", u_prev, st.n, 2)
-        y = _batch("y", y, st.n, 4)
+        u_prev = check_batch("u_prev", u_prev, st.n, 2)
+        y = check_batch("y", y, st.n, 4)
         s = (step_two_stage if self.method == "two-stage" else step_augmented)(self, st, u_prev, y)
         self.gamma_raw_, self.gamma_std_, self.state_hat_ = s.gamma_raw, s.gamma_std, s.state_hat
         self.innovation_, self.weight_, self.extras_, self.baseline_ = s.innovation, s.weight, s.extras, s.baseline
@@ -422,7 +421,7 @@ class AugmentedKalmanFilter:
         EstimatorResult
             With a leading runs axis, dropped again for (T, .) inputs.
         """
-        u, y, single = _records(u, y)
+        u, y, single = check_records(u, y)
         chunk = max(int(chunk), 1)
         if self.method == "augmented":
             if against_model:
@@ -466,52 +465,3 @@ class AugmentedKalmanFilter:
         return (f"AugmentedKalmanFilter(method={self.method!r}, dt={self.dt}, accel_noise={self.accel_noise}, "
                 f"gamma_memory={self.gamma_memory}, disturbance={self.disturbance}, baseline={self.baseline}, "
                 f"calibrate={self.calibrate!r})")
-
-
-# ----------------------------------------------------------------------------- argument checks
-def _matrix(name: str, value, shape) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != shape:
-        raise ParameterError(f"{name} must have shape {shape}; got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be finite")
-    return arr
-
-
-def _pair(name: str, value, positive: bool = True) -> np.ndarray:
-    arr = check_range(name, value, 0.0, np.inf, inclusive=not positive)
-    if arr.ndim == 0:
-        arr = np.full(2, float(arr))
-    if arr.shape != (2,):
-        raise ParameterError(f"{name} must be a number or a (pitch, yaw) pair; got shape {arr.shape}")
-    return arr
-
-
-def _batch(name: str, value, n: int, m: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 1:
-        arr = arr[None, :]
-    if arr.shape != (n, m):
-        raise ParameterError(f"{name} must have shape ({n}, {m}) (runs, {m}); got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be finite")
-    return arr
-
-
-def _records(u, y):
-    u = np.asarray(u, dtype=float)
-    y = np.asarray(y, dtype=float)
-    single = u.ndim == 2
-    if single:
-        u, y = u[None], y[None]
-    if u.ndim != 3 or u.shape[-1] != 2:
-        raise ParameterError(f"u must have shape (runs, T, 2) or (T, 2); got {u.shape}")
-    if y.ndim != 3 or y.shape[-1] != 4:
-        raise ParameterError(f"y must have shape (runs, T, 4) or (T, 4), like u; got {y.shape}")
-    if y.shape[:2] != u.shape[:2]:
-        raise ParameterError(f"u and y must share runs and time; got {u.shape[:2]} and {y.shape[:2]}")
-    if u.shape[1] < 2:
-        raise ParameterError(f"u and y need at least 2 samples; got {u.shape[1]}")
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
-        raise ParameterError("u and y must be finite (no NaN or inf)")
-    return u, y, single
