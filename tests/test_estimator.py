@@ -460,7 +460,7 @@ def test_factory_and_actuator_errors_name_the_argument():
     with pytest.raises(ParameterError, match="Jr"):
         DCMotor(Jr=0.0)
     with pytest.raises(ParameterError, match="DCMotor"):
-        ActuatorModel().motor_sensitivities(np.zeros((1, 5, 2)), DT)
+        ActuatorModel().apply_with_sensitivities(np.zeros((1, 5, 2)), DT)
 
 
 def test_step_and_run_errors_name_the_argument():

@@ -33,7 +33,7 @@ EXTRA_TERMS = {
     "react_yaw": (1, "r1"),  # relative error of rotor 0's reaction torque on yaw (Jr/Jy)
 }
 #: Motor constants the ``model`` calibration fits when the actuator integrates the
-#: DC-motor ODE: name -> (motor, parameter of :meth:`ActuatorModel.motor_sensitivities`); each a
+#: DC-motor ODE: name -> (motor, parameter of :meth:`ActuatorModel.apply_with_sensitivities`); each a
 #: relative error acting through the motor's thrust and its rotor's reaction torque.
 MOTOR_TERMS = {"km0": (0, 0), "km1": (1, 0), "Jr0": (0, 1), "Jr1": (1, 1)}
 

@@ -66,7 +66,7 @@ class ActuatorModel:
     reaction: tuple[float, float] = (0.0, 0.0)
     motor: DCMotor | None = None
 
-    #: parameters of :meth:`motor_sensitivities` (relative changes of each motor's constants)
+    #: parameters of :meth:`apply_with_sensitivities` (relative changes of each motor's constants)
     SENSITIVITY_PARAMETERS = ("km", "Jr")
 
     def __post_init__(self):
@@ -184,8 +184,9 @@ class ActuatorModel:
             raise ParameterError("motor sensitivities need a DCMotor actuator (ActuatorModel(motor=...))")
         return self.motor
 
-    def motor_sensitivities(self, v: np.ndarray, dt: float, om0=None):
-        """Sensitivities of ``g`` and of each rotor's reaction to ``log km`` and ``log Jr`` of its motor.
+    def apply_with_sensitivities(self, v: np.ndarray, dt: float, om0=None):
+        """:meth:`apply` and the sensitivities of ``g`` and of each rotor's reaction to ``log km`` and
+        ``log Jr`` of its motor, from one integration of the motor ODE.
 
         Parameters
         ----------
@@ -198,22 +199,14 @@ class ActuatorModel:
 
         Returns
         -------
+        g, a_react : ndarray (runs, T, 2)
+            As :meth:`apply`.
         dg : ndarray (runs, T, 2, 2)
             ``d g_i / d log theta`` [V] for motor ``i`` (axis 2) and parameter ``theta``
             in :attr:`SENSITIVITY_PARAMETERS` (axis 3).
         da : ndarray (runs, T, 2, 2)
             ``d a_i / d log theta`` [rad/s^2]: rotor ``i``'s reaction acceleration (on yaw
             for rotor 0, on pitch for rotor 1) with the gains of :attr:`reaction`.
-        """
-        return self.apply_with_sensitivities(v, dt, om0)[2:]
-
-    def apply_with_sensitivities(self, v: np.ndarray, dt: float, om0=None):
-        """:meth:`apply` and :meth:`motor_sensitivities` from one integration of the motor ODE.
-
-        Returns
-        -------
-        (g, a_react, dg, da)
-            (runs, T, 2) twice, then (runs, T, 2, 2) twice (as :meth:`motor_sensitivities`).
         """
         m = self._need_motor()
         vs = np.clip(v, -self.v_max, self.v_max)
@@ -236,8 +229,8 @@ class ActuatorModel:
         return g, a, dg, da
 
     def step_sensitivities(self, om: np.ndarray, s: np.ndarray, v: np.ndarray, dt: float):
-        """One sample of :meth:`motor_sensitivities`: ``(s_next, dg, da)`` from speed ``om`` (runs, 2)
-        [rad/s] and sensitivities ``s`` (runs, 2, 2) at the start of the sample."""
+        """One sample of the sensitivities of :meth:`apply_with_sensitivities`: ``(s_next, dg, da)``
+        from speed ``om`` (runs, 2) [rad/s] and sensitivities ``s`` (runs, 2, 2) at the start of the sample."""
         m = self._need_motor()
         vs = np.clip(v, -self.v_max, self.v_max)
         hh = 0.5 * dt
