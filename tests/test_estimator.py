@@ -1,4 +1,4 @@
-"""Tests of aero2sim.estimator (paper eq. 12-18) and aero2sim.accommodation (eq. 19).
+"""Tests of aero2sim.estimation: the fault filter (paper eq. 12-18) and accommodation (eq. 19).
 
 The requirements of issue 3 are tested in closed loop on :func:`aero2sim.simulate.simulate`
 (the paper model for Fig. 7, the hardware plant with +-10 % parameter variation for the
@@ -13,73 +13,37 @@ import functools
 import control as ct
 import numpy as np
 import pytest
+from _estimation_data import (
+    DT,
+    MISMATCH_GAMMAS,
+    ONSET,
+    fig7_run,
+    logged_gamma,
+    logs,
+    mismatch_runs,
+    true_params,
+    voltages,
+)
 from numpy.testing import assert_allclose
 
-from aero2sim.accommodation import Accommodator, accommodate
-from aero2sim.detection import FaultDetector
 from aero2sim.errors import ParameterError
-from aero2sim.estimator import (
+from aero2sim.estimation import (
     ActuatorModel,
     AugmentedKalmanFilter,
-    DCMotor,
     EstimatorResult,
+    accommodate,
     discretise,
     measurement_noise,
-    model_matrices,
 )
+from aero2sim.linear import model_matrices
+from aero2sim.motor import DCMotor
 from aero2sim.params import PUBLISHED_A, PUBLISHED_B, HardwareParams
 from aero2sim.plant import HardwarePlant
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import STATE, simulate
+from aero2sim.simulate import simulate
 from pipeline.metrics import step_metrics, summarise_steps
 
-DT = 1.0 / 500.0
-RES = np.array([2 * np.pi / 2880, 2 * np.pi / 4096])
-ONSET = 10.0
-
-#: gamma cases of the hardware mismatch test: each motor alone and both, four sizes, plus healthy runs
-MISMATCH_GAMMAS = np.array([np.array(w) * g for g in (0.1, 0.3, 0.5, 0.7) for w in ((1, 0), (0, 1), (1, 1))]
-                           + [(0.0, 0.0)] * 3)
-
-
-# ----------------------------------------------------------------------------- simulated data
-def logs(res, runs=slice(None)):
-    """(u, y) of a SimulationResult: applied voltages (runs, T, 2), measured states (runs, T, 4)."""
-    u = np.stack([res.signal("voltage0"), res.signal("voltage1")], -1)[runs]
-    y = np.stack([res.signal(k) for k in STATE], -1)[runs]
-    return u, y
-
-
-def logged_gamma(res) -> np.ndarray:
-    """The estimates the estimator produced online in the loop, (runs, T, 2)."""
-    return np.stack([res.signal("gamma0"), res.signal("gamma1")], -1)
-
-
-@functools.cache
-def fig7_run():
-    """Paper Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square wave, paper model, 60 s, estimator online."""
-    sc = Scenario(duration=60.0, gamma=(0.7, 0.7), onset=ONSET, name="fig7")
-    return simulate(sc, model="paper", controller="lqr_ff", estimator=AugmentedKalmanFilter.for_model("paper"),
-                    detector=FaultDetector())
-
-
-@functools.cache
-def mismatch_runs():
-    """Hardware plant, +-10 % parameter variation, faults MISMATCH_GAMMAS abrupt at 10 s, square wave, 40 s.
-
-    The estimator has the *nominal* hardware constants (HardwareParams()) and the first
-    10 s (healthy) as its baseline window; it and the detector run online in the loop.
-    """
-    scs = [Scenario(duration=40.0, seed=i, variation=0.1, gamma=tuple(g), onset=ONSET, name="mismatch")
-           for i, g in enumerate(MISMATCH_GAMMAS)]
-    est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
-    return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
-
-
-def true_params(res, i: int) -> HardwareParams:
-    """The varied hardware constants run ``i`` of a simulation had."""
-    base = HardwareParams()
-    return base.replace(**{k: getattr(base, k) * v for k, v in res.meta[i]["variation"].items()})
+RES = HardwareParams().encoder_resolution  # pitch / yaw encoder steps [rad]
 
 
 def _open_loop(u, gamma, T):
@@ -160,7 +124,7 @@ def test_dc_motor_model_integrates_exactly_what_the_plant_does():
         om[k] = plant.om[0]
         plant.step(V[k][None], np.zeros((1, 2)))
     act = ActuatorModel.hardware(p)
-    om_est, mid = act._motor_records(V[None], DT, None)
+    om_est, mid = act.rotor_speeds(V[None], DT)
     assert_allclose(om_est[0, :T], om, rtol=0, atol=1e-7)
     g, _ = act.apply(V[None], DT)
     assert_allclose(g[0], plant.g_coef[0] * mid[0] * np.abs(mid[0]), rtol=1e-9, atol=1e-9)
@@ -174,7 +138,7 @@ def test_actuator_online_equals_offline_and_sensitivities_match_finite_differenc
     V = np.stack([6 * np.sign(np.sin(np.arange(T) * DT * 2)) + rng.normal(0, 3, T),
                   np.where(np.arange(T) < 1000, 24.0, -10.0)], -1)[None]
     act = ActuatorModel.hardware(p)
-    g, a, dg, da = act._apply_with_sensitivities(V, DT)
+    g, a, dg, da = act.apply_with_sensitivities(V, DT)
     om, s = np.zeros((1, 2)), np.zeros((1, 2, 2))
     for k in range(T):
         s, dg_k, da_k = act.step_sensitivities(om, s, V[:, k], DT)
@@ -184,7 +148,7 @@ def test_actuator_online_equals_offline_and_sensitivities_match_finite_differenc
     eps = 1e-6
     for j, name in enumerate(ActuatorModel.SENSITIVITY_PARAMETERS):
         motor = DCMotor.from_params(p.replace(**{name: getattr(p, name) * (1 + eps)}))
-        g2, a2 = ActuatorModel(v_max=act.v_max, thrust_map=act.thrust_map, reaction=act.reaction,
+        g2, a2 = ActuatorModel(v_max=act.v_max, thrust_coefficient=act.thrust_coefficient, reaction=act.reaction,
                                motor=motor).apply(V, DT)
         assert_allclose((g2 - g) / eps, dg[..., j], atol=1e-3 * np.abs(dg[..., j]).max())
         assert_allclose((a2[..., 1] - a[..., 1]) / eps, da[..., 0, j], atol=1e-3 * np.abs(da).max())
@@ -214,9 +178,8 @@ def _short_hardware_run():
     lambda: AugmentedKalmanFilter(pitch_stop=0.2, excitation_knee=3.0),
     lambda: AugmentedKalmanFilter.for_model("hardware"),
     lambda: AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, 1.5)),
-    lambda: AugmentedKalmanFilter.for_model("hardware", actuator=ActuatorModel.hardware(wiener=True),
-                                            gate_saturation=True),
-], ids=["paper", "baseline", "disturbance", "knee+stop", "hardware", "hardware+baseline", "wiener+gate"])
+    lambda: AugmentedKalmanFilter.for_model("hardware", gate_saturation=True),
+], ids=["paper", "baseline", "disturbance", "knee+stop", "hardware", "hardware+baseline", "hardware+gate"])
 def test_step_by_step_equals_offline_run(make):
     u, y = logs(_short_hardware_run())
     T = u.shape[1]
@@ -236,6 +199,19 @@ def test_step_by_step_equals_offline_run(make):
     assert_allclose(f.innovation_[0], res.innovation[0, -1], atol=1e-9)
 
 
+@pytest.mark.parametrize("kw", [{"baseline": (0.0, 1.5)}, {"baseline": (0.0, 1.5), "calibrate": "gain"},
+                                {"disturbance": True}, {}], ids=["model", "gain", "disturbance", "plain"])
+def test_one_pass_gives_the_estimate_against_the_model(kw):
+    """``run(against_model=True)``: the filter without its slow stage, bit for bit, from the same pass."""
+    u, y = logs(_short_hardware_run())
+    res = AugmentedKalmanFilter.for_model("hardware", **kw).run(u, y, against_model=True)
+    np.testing.assert_array_equal(res.gamma_model, AugmentedKalmanFilter.for_model("hardware").run(u, y).gamma_raw)
+    assert AugmentedKalmanFilter.for_model("hardware", **kw).run(u, y).gamma_model is None
+    with pytest.raises(ParameterError, match="two-stage"):
+        AugmentedKalmanFilter(method="augmented").run(u, y, against_model=True)
+
+
+@pytest.mark.slow
 def test_run_accepts_single_record_and_batches_independently():
     u, y = logs(fig7_run())
     u, y = u[0, :3000], y[0, :3000]
@@ -249,6 +225,7 @@ def test_run_accepts_single_record_and_batches_independently():
 
 
 # ----------------------------------------------------------------------------- paper Fig. 7
+@pytest.mark.slow
 def test_fig7_both_motors_within_003_from_3s_after_onset():
     res = fig7_run()
     g = logged_gamma(res)[0]
@@ -261,6 +238,7 @@ def test_fig7_both_motors_within_003_from_3s_after_onset():
     assert_allclose(AugmentedKalmanFilter.for_model("paper").run(u, y).gamma_hat[0], g, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_fig7_with_the_paper_augmented_filter():
     u, y = logs(fig7_run())
     T = int(20 / DT)  # the per-step Riccati filter is slow: 20 s is enough
@@ -269,6 +247,7 @@ def test_fig7_with_the_paper_augmented_filter():
     assert np.abs(res.gamma_hat[0, late] - 0.7).max() <= 0.03
 
 
+@pytest.mark.slow
 def test_coupling_must_be_modelled_for_motor1():
     """With the cross terms of B dropped (a decoupled model), motor1's estimate is biased."""
     res = fig7_run()
@@ -295,15 +274,17 @@ def test_unequal_faults_do_not_bias_each_other():
 
 
 # ----------------------------------------------------------------------------- hardware plant
+@pytest.mark.slow
 def test_hardware_mismatch_10pct_within_005_from_3s_after_onset():
     """Nominal constants in the estimator, +-10 % in the plant, the first 10 s as healthy baseline."""
     res = mismatch_runs()
     late = res.t >= ONSET + 3.0
     err = np.abs(logged_gamma(res)[:, late] - MISMATCH_GAMMAS[:, None, :]).max(1)
     assert err.max() <= 0.05, f"max error per case:\n{np.round(err, 3)}"
-    assert np.abs(res.signals[..., [6, 7]]).max() <= 24.0
+    assert np.abs(voltages(res)).max() <= 24.0
 
 
+@pytest.mark.slow
 def test_hardware_model_is_the_plant():
     """With the plant's own constants (no baseline) the estimate is right to about the encoder's resolution."""
     res = mismatch_runs()
@@ -314,6 +295,7 @@ def test_hardware_model_is_the_plant():
         assert np.abs(g[late] - MISMATCH_GAMMAS[i]).max() <= 0.025, i
 
 
+@pytest.mark.slow
 def test_model_error_is_a_fault_without_baseline():
     """+-10 % mismatch reads as gamma of order 0.1 without the baseline window; linear gains are far worse."""
     res = mismatch_runs()
@@ -375,9 +357,6 @@ def test_accommodate_formula_cap_and_saturation():
     assert_allclose(accommodate(u, g), [[12.0, -3.0], [24.0, 10.0]])  # 40 V saturated; 0.99 capped at 0.9
     assert_allclose(accommodate(u, np.array([[-0.2, 1.5], [0.0, 0.0]])), [[6.0, -24.0], [20.0, 1.0]])
     assert_allclose(accommodate(u, g, v_max=None)[1, 0], 40.0)
-    assert_allclose(Accommodator(enabled=False)(np.array([[30.0, -2.0]]), np.array([[0.5, 0.5]])), [[24.0, -2.0]])
-    acc = Accommodator(only_detected=True)
-    assert_allclose(acc(u, g, active=np.array([[False, True], [True, False]])), [[6.0, -3.0], [24.0, 1.0]])
 
 
 def test_accommodation_in_thrust_space_restores_the_thrust():
@@ -396,8 +375,6 @@ def test_accommodation_in_thrust_space_restores_the_thrust():
     (lambda: accommodate(np.zeros((1, 3)), np.zeros((1, 2))), "u must have shape"),
     (lambda: accommodate(np.zeros((2, 2)), np.zeros((3, 2))), "gamma_hat"),
     (lambda: accommodate(np.zeros((1, 2)), np.zeros((1, 2)), v_max=0), "v_max"),
-    (lambda: Accommodator(only_detected=True)(np.zeros((1, 2)), np.zeros((1, 2))), "active"),
-    (lambda: Accommodator(actuator="hardware"), "actuator"),
 ])
 def test_accommodation_errors_name_the_argument(call, match):
     with pytest.raises(ParameterError, match=match):
@@ -421,6 +398,7 @@ def accommodation_runs():
                           accommodate=acc) for acc in (False, True)}
 
 
+@pytest.mark.slow
 def test_accommodation_restores_rise_time_and_overshoot_on_the_hardware_plant():
     """gamma = 0.5 on either motor, accommodation on: pitch and yaw within 15 % of healthy, |V| <= 24.
 
@@ -431,7 +409,7 @@ def test_accommodation_restores_rise_time_and_overshoot_on_the_hardware_plant():
     """
     runs = accommodation_runs()
     healthy, acc = runs[False], runs[True]
-    assert np.abs(acc.signals[..., [6, 7]]).max() <= 24.0 + 1e-12
+    assert np.abs(voltages(acc)).max() <= 24.0 + 1e-12
     for axis in ("pitch", "yaw"):
         h = _step_summary(healthy, 0, axis, ONSET + 5.0)
         assert h["steps"] >= 2
@@ -477,12 +455,12 @@ def test_factory_and_actuator_errors_name_the_argument():
         AugmentedKalmanFilter.for_model("quadrotor")
     with pytest.raises(ParameterError, match="params"):
         AugmentedKalmanFilter.for_model("hardware", params={"km": 0.04})
-    with pytest.raises(ParameterError, match="either motor"):
-        ActuatorModel(lag=0.04, motor=DCMotor())
+    with pytest.raises(ParameterError, match="need a motor"):
+        ActuatorModel(reaction=(0.1, 0.1))
     with pytest.raises(ParameterError, match="Jr"):
         DCMotor(Jr=0.0)
     with pytest.raises(ParameterError, match="DCMotor"):
-        ActuatorModel().motor_sensitivities(np.zeros((1, 5, 2)), DT)
+        ActuatorModel().apply_with_sensitivities(np.zeros((1, 5, 2)), DT)
 
 
 def test_step_and_run_errors_name_the_argument():
