@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from aero2sim import identification as ident  # noqa: E402
 from aero2sim.params import HardwareParams  # noqa: E402
-from test_identification import TRUE, _segment, pd_log  # noqa: E402
+from _calibration_data import TRUE, pd_log, segment  # noqa: E402
 
 
 def main(seeds=(0, 1, 2)) -> None:
@@ -31,7 +31,7 @@ def main(seeds=(0, 1, 2)) -> None:
         t0 = time.perf_counter()
         _, Y, U, _ = pd_log(true, duration=60.0, seed=seed)
         t_sim = time.perf_counter() - t0
-        seg = _segment(Y, U)
+        seg = segment(Y, U)
         n = seg.n
         t0 = time.perf_counter()
         res_all = ident.calibrate([seg], HardwareParams(), fit_offsets=False)

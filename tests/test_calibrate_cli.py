@@ -14,7 +14,7 @@ from pipeline.cli import main
 from pipeline.rigfile import read_params
 from pipeline.logs import write_run
 from pipeline.run import Run, RunMeta
-from test_identification import TRUE, pd_log
+from _calibration_data import TRUE, pd_log
 
 
 def _write_pd_log(path, seed, duration=14.0, flip_pitch=False):
@@ -36,6 +36,13 @@ def calibrated(tmp_path_factory):
     return d, log, other, out, rep
 
 
+@pytest.fixture(scope="module")
+def short_log(tmp_path_factory):
+    """A 2 s log: enough for the argument checks, which fail before any fit."""
+    return _write_pd_log(tmp_path_factory.mktemp("short") / "rig-s.csv", seed=1, duration=2.0)
+
+
+@pytest.mark.slow
 def test_calibrate_writes_loadable_yaml_json_and_report(calibrated, capsys):
     d, log, other, out, rep = calibrated
     code = main(["calibrate", str(log), "--out", str(out), "--report", str(rep), "--json"])
@@ -57,6 +64,7 @@ def test_calibrate_writes_loadable_yaml_json_and_report(calibrated, capsys):
     assert "paper" in html and "Table 1" in html and "calibrated" in html
 
 
+@pytest.mark.slow
 def test_validate_prints_fits_for_another_log(calibrated, capsys):
     d, log, other, out, rep = calibrated
     if not out.exists():
@@ -85,8 +93,8 @@ def test_validate_prints_fits_for_another_log(calibrated, capsys):
     (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "soon"], "--long-horizon must be auto"),
     (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "0.5"], "longer than --horizon"),
 ])
-def test_bad_input_exits_2_with_one_line(calibrated, tmp_path, capsys, argv, msg):
-    log = str(calibrated[1])
+def test_bad_input_exits_2_with_one_line(short_log, tmp_path, capsys, argv, msg):
+    log = str(short_log)
     argv = [log if a == "LOG" else (str(tmp_path / a) if a.endswith((".yaml", ".txt")) else a) for a in argv]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()

@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # one calibration of a real log (about a minute)
+
 
 @pytest.fixture(scope="module")
 def cal(real_log):

@@ -1,8 +1,9 @@
 """Identification of the hardware plant (aero2sim.identification).
 
-The closed-loop case of issue 5: a PD-controlled rig with saturating +-24 V steps,
-logged with state and voltages only, simulated here with HardwarePlant and known
-(perturbed) parameters; calibrated on the first half, predicted on the second.
+The closed-loop case of issue 5 (``tests/_calibration_data.py``): a PD-controlled rig
+with saturating +-24 V steps, logged with state and voltages only, simulated with
+HardwarePlant and known (perturbed) parameters; calibrated on the first half,
+predicted on the second.
 """
 
 from __future__ import annotations
@@ -10,58 +11,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from _calibration_data import TRUE, pd_log, segment
 from aero2sim import identification as ident
 from aero2sim.errors import ParameterError
+from aero2sim.friction import dahl_states
 from aero2sim.params import HardwareParams
 from aero2sim.plant import HardwarePlant
-from aero2sim.sensors import EncoderTach
-
-#: the "real" rig of the synthetic tests: every fittable body/motor constant moved off the prior
-TRUE = dict(Kpp=0.0042, Kyy=0.0050, Kyp=-0.0026, Kpy=0.0011, Ksp=0.0095, Dp=0.0035, Dy=0.0028,
-            coulomb_pitch=3e-4, coulomb_yaw=2e-4, Jr=2.2e-5, motor_drag=2.0e-7)
-LEVELS_P = (0.0, 0.3, -0.2, 0.35, -0.3, 0.1, 0.25, -0.35)
-LEVELS_Y = (0.0, 0.9, -0.6, 1.0, -0.9, 0.4)
-
-
-def pd_log(params: HardwareParams, duration: float = 40.0, seed: int = 0, dt: float = 0.002):
-    """PD step log of a simulated rig: (t, measured [pitch, yaw, rates], voltages, true states).
-
-    Pitch steps every 4 s, yaw steps every 5.5 s; V0 = 60 e_p - 25 w_p + 4,
-    V1 = 40 e_y - 30 w_y + 0.6 V0 (yaw feed-forward of the main rotor's reaction),
-    both saturated at +-24 V; encoders quantised, rates by the software tachometer.
-    """
-    rng = np.random.default_rng(seed)
-    T = int(round(duration / dt))
-    t = np.arange(T) * dt
-    pr = np.array([LEVELS_P[int(x // 4.0) % len(LEVELS_P)] for x in t])
-    yr = np.array([LEVELS_Y[int(x // 5.5) % len(LEVELS_Y)] for x in t])
-    plant = HardwarePlant([params], dt=dt, n_sub=2)
-    res = np.array([2 * np.pi / params.pitch_counts, 2 * np.pi / params.yaw_counts])
-    sens = EncoderTach(1, res, rng.uniform(0, 1, (1, 2)) * res, fc=50.0, dt=dt)
-    Y, U, X = np.empty((T, 4)), np.empty((T, 2)), np.empty((T, 4))
-    g = np.zeros((1, 2))
-    for k in range(T):
-        X[k] = plant.states[0]
-        y = sens.measure(plant.q, plant.w)[0]
-        Y[k] = y
-        v0 = 60 * (pr[k] - y[0]) - 25 * y[2] + 4.0
-        v1 = 40 * (yr[k] - y[1]) - 30 * y[3] + 0.6 * v0
-        U[k] = np.clip([v0, v1], -24.0, 24.0)
-        plant.step(U[k][None], g)
-    return t, Y, U, X
-
-
-def _segment(Y, U, dt=0.002, name="pd"):
-    q = Y[:, :2]
-    w = np.stack([ident.causal_rates(q[:, j], dt, ident.select_rate_window(q[:, j], dt)) for j in range(2)], 1)
-    return ident.Segment(q, w, U, dt, log=name)
-
 
 @pytest.fixture(scope="module")
 def pd_case():
     true = HardwareParams().replace(**TRUE)
     t, Y, U, X = pd_log(true)
-    seg = _segment(Y, U)
+    seg = segment(Y, U)
     n = seg.n
     train, test = seg.slice(0, n // 2), seg.slice(n // 2, n)
     res = ident.calibrate([train], HardwareParams(), free=list(TRUE) + ["km", "Rm", "presliding_pitch", "presliding_yaw"],
@@ -137,6 +98,7 @@ def test_window_simulation_equals_single_runs():
 
 
 # ---- the closed-loop PD case ----------------------------------------------------------------
+@pytest.mark.slow
 def test_pd_case_recovers_parameters_within_standard_errors(pd_case):
     true, U, train, test, res = pd_case
     assert np.abs(U).max() == pytest.approx(24.0)  # the steps saturate
@@ -147,6 +109,7 @@ def test_pd_case_recovers_parameters_within_standard_errors(pd_case):
         assert v["rel_stderr"] < 0.5
 
 
+@pytest.mark.slow
 def test_pd_case_skips_the_long_windows_with_the_reason(pd_case):
     """Feedback voltages change every sample: averaged to 100 Hz ahead of the current limit they would bias
     the gains, so the long-window stage does not run on a closed-loop log (and says so)."""
@@ -170,6 +133,7 @@ def test_decimated_segment_keeps_the_voltage_impulse_and_applies_onset_and_offse
     assert on.V[:99, 0].max() == 0.0 and on.V[101:, 0].min() == 8.0
 
 
+@pytest.mark.slow
 def test_long_windows_identify_presliding_on_the_aero2_encoder():
     """The rig of the test below, but with the Aero 2's own 2880-count encoder: the short windows alone
     bias sigma to about half the truth; the long windows (one period, 100 Hz) bring it within 10 %."""
@@ -178,7 +142,7 @@ def test_long_windows_identify_presliding_on_the_aero2_encoder():
     X, V = _dahl_log(true)
     r = 2 * np.pi / true.pitch_counts
     X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
-    seg = _segment(X, V)
+    seg = segment(X, V)
     res = ident.calibrate([seg], HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
                           fit_offsets=False)
     assert len(res.stages) == 2, res.notes
@@ -191,6 +155,7 @@ def test_long_windows_identify_presliding_on_the_aero2_encoder():
         assert res.fitted[n]["value"] == pytest.approx(getattr(true, n), rel=0.05), n
 
 
+@pytest.mark.slow
 def test_pd_case_without_presliding_keeps_the_prior(pd_case):
     """The rig has plain Coulomb friction (sigma = 0): the pre-sliding stiffness is searched and dropped."""
     *_, res = pd_case
@@ -227,13 +192,14 @@ def test_dahl_states_follow_the_plant():
         Z.append(plant.z[0, 0])
         plant.step(V[k][None], np.zeros((1, 2)))
     at = np.arange(0, V.shape[0], 250)
-    z = ident.dahl_states(X[:, 0], [p.presliding_pitch], [p.coulomb_pitch], at)[0]
+    z = dahl_states(X[:, 0], [p.presliding_pitch], [p.coulomb_pitch], at)[0]
     zss = p.coulomb_pitch / p.presliding_pitch
     np.testing.assert_allclose(z, np.array(Z)[at], atol=0.02 * zss)
     assert np.abs(z).max() <= zss * (1 + 1e-9)
-    assert not ident.dahl_states(X[:, 0], [0.0], [2e-4], at).any()  # sigma = 0: no Dahl state
+    assert not dahl_states(X[:, 0], [0.0], [2e-4], at).any()  # sigma = 0: no Dahl state
 
 
+@pytest.mark.slow
 def test_presliding_stiffness_recovered_within_its_standard_error():
     """A rig with Dahl friction (sigma = 0.01 N m/rad, zone 0.02 rad): sigma and C fitted jointly from the prior 0.
 
@@ -246,7 +212,7 @@ def test_presliding_stiffness_recovered_within_its_standard_error():
     X, V = _dahl_log(true)
     r = 2 * np.pi / (16 * true.pitch_counts)
     X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
-    seg = _segment(X, V)
+    seg = segment(X, V)
     res = ident.calibrate([seg], HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
                           fit_offsets=False)
     f = res.fitted
@@ -259,6 +225,7 @@ def test_presliding_stiffness_recovered_within_its_standard_error():
     assert "presliding_yaw" in res.kept_prior
 
 
+@pytest.mark.slow
 def test_pd_case_keeps_unobservable_motor_constants_with_reason(pd_case):
     *_, res = pd_case
     assert "rotor-speed" in res.kept_prior["km"]
@@ -266,6 +233,7 @@ def test_pd_case_keeps_unobservable_motor_constants_with_reason(pd_case):
     assert res.params.km == HardwareParams().km and res.params.Rm == HardwareParams().Rm
 
 
+@pytest.mark.slow
 def test_pd_case_predicts_the_held_out_half(pd_case):
     true, U, train, test, res = pd_case
     cal = ident.score(ident.HardwareModel(res.params), [test], start_step=0.1)
@@ -278,6 +246,7 @@ def test_pd_case_predicts_the_held_out_half(pd_case):
 
 
 # ---- identifiability and errors -------------------------------------------------------------
+@pytest.mark.slow
 def test_unexcited_yaw_keeps_prior_and_says_why():
     p = HardwareParams().replace(Ksp=0.01)
     dt = 0.002
