@@ -34,10 +34,10 @@ def main(seeds=(0, 1, 2)) -> None:
         seg = segment(Y, U)
         n = seg.n
         t0 = time.perf_counter()
-        res_all = ident.calibrate([seg], HardwareParams(), fit_offsets=False)
+        res_all = ident.Calibrator(HardwareParams(), fit_offsets=False).fit([seg]).result_
         t_all = time.perf_counter() - t0
         t0 = time.perf_counter()
-        res = ident.calibrate([seg.slice(0, n // 2)], HardwareParams(), fit_offsets=False)
+        res = ident.Calibrator(HardwareParams(), fit_offsets=False).fit([seg.slice(0, n // 2)]).result_
         t_half = time.perf_counter() - t0
         z = {k: (v["value"] - TRUE[k]) / v["stderr"] for k, v in res.fitted.items() if k in TRUE}
         zs.extend(z.values())

@@ -358,7 +358,7 @@ def calibrate_runs(runs: list[Run], names: list[str] | None = None, *, holdout: 
     long_horizon : float, "auto" or None
         Windows of the long-window stage on open-loop logs [s] ("auto": one period
         of the training data's oscillation; None: off); see
-        :func:`aero2sim.identification.calibrate`.
+        :class:`aero2sim.identification.Calibrator`.
     rate_window : float or "auto"
         Window of the causal rate estimates [s] (see :func:`prepare_run`).
     n_sub, n_sub_score : int
@@ -410,10 +410,9 @@ def calibrate_runs(runs: list[Run], names: list[str] | None = None, *, holdout: 
             test[lg.name] = lg.segment.slice(k, n)
         splits[lg.name] = (k, n)
     stops = [abs(lg.stop) for lg in logs if lg.stop is not None]
-    res = ident.calibrate(train, prior, free=free, fit_offsets=fit_offsets,
-                          onset_logs=[lg.name for lg in logs if lg.constant_voltage], horizon=horizon,
-                          long_horizon=long_horizon,
-                          n_sub=n_sub, n_boot=n_boot, seed=seed)
+    res = ident.Calibrator(prior, free=free, fit_offsets=fit_offsets,
+                           onset_logs=[lg.name for lg in logs if lg.constant_voltage], horizon=horizon,
+                           long_horizon=long_horizon, n_sub=n_sub, n_boot=n_boot, seed=seed).fit(train).result_
     if stops:
         lim = max(abs(lg.stop + res.offset(lg.name)) for lg in logs if lg.stop is not None)
         res.params = res.params.replace(pitch_limit=float(lim))
@@ -582,7 +581,7 @@ def validate_params(run: Run, params: HardwareParams, meta: dict | None = None, 
     onset = None
     if lg.constant_voltage:
         onset = float(same[0]["onset"]) if same and same[0].get("onset") is not None else \
-            ident._guess_onset([lg.segment], lg.name)
+            ident.guess_onset([lg.segment], lg.name)
         notes.append(f"constant-voltage log: switch-on taken at {onset:.3f} s")
     if seg.n < int(round(1.2 / seg.dt)):
         raise CalibrationError(f"{lg.name}: {seg.n * seg.dt:.2f} s of data to score; at least 1.2 s needed "

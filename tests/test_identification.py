@@ -19,15 +19,21 @@ from aero2sim.params import HardwareParams
 from aero2sim.plant import HardwarePlant
 
 @pytest.fixture(scope="module")
-def pd_case():
+def pd_calibrator():
     true = HardwareParams().replace(**TRUE)
     t, Y, U, X = pd_log(true)
     seg = segment(Y, U)
     n = seg.n
     train, test = seg.slice(0, n // 2), seg.slice(n // 2, n)
-    res = ident.calibrate([train], HardwareParams(), free=list(TRUE) + ["km", "Rm", "presliding_pitch", "presliding_yaw"],
-                          fit_offsets=False)
-    return true, U, train, test, res
+    cal = ident.Calibrator(HardwareParams(), free=list(TRUE) + ["km", "Rm", "presliding_pitch", "presliding_yaw"],
+                           fit_offsets=False).fit([train])
+    return true, U, train, test, cal
+
+
+@pytest.fixture(scope="module")
+def pd_case(pd_calibrator):
+    true, U, train, test, cal = pd_calibrator
+    return true, U, train, test, cal.result_
 
 
 # ---- metrics and helpers ---------------------------------------------------------------
@@ -83,7 +89,7 @@ def test_window_simulation_equals_single_runs():
     seg = ident.Segment(X[:, :2], X[:, 2:], U, 0.002, speed=None)
     starts = np.array([100, 700])
     cands = [p, p.replace(Kpp=0.005)]
-    Q, _, _ = ident._window_sim(cands, np.zeros(2), seg, starts, 200, 10, 2, burn_in=701)
+    Q, _, _ = ident.simulate_windows(cands, np.zeros(2), seg, starts, 200, 10, 2, burn_in=701)
     for c, pc in enumerate(cands):
         for w, s in enumerate(starts):
             pl = HardwarePlant([pc], dt=0.002, n_sub=2)
@@ -143,8 +149,8 @@ def test_long_windows_identify_presliding_on_the_aero2_encoder():
     r = 2 * np.pi / true.pitch_counts
     X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
     seg = segment(X, V)
-    res = ident.calibrate([seg], HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
-                          fit_offsets=False)
+    res = ident.Calibrator(HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
+                           fit_offsets=False).fit([seg]).result_
     assert len(res.stages) == 2, res.notes
     s = res.fitted["presliding_pitch"]
     assert "s windows at 100 Hz" in s["method"]
@@ -213,8 +219,8 @@ def test_presliding_stiffness_recovered_within_its_standard_error():
     r = 2 * np.pi / (16 * true.pitch_counts)
     X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
     seg = segment(X, V)
-    res = ident.calibrate([seg], HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
-                          fit_offsets=False)
+    res = ident.Calibrator(HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
+                           fit_offsets=False).fit([seg]).result_
     f = res.fitted
     assert "presliding_pitch" in f, res.kept_prior
     s = f["presliding_pitch"]
@@ -245,6 +251,19 @@ def test_pd_case_predicts_the_held_out_half(pd_case):
     assert cal.fits["free_run"]["pitch"] > 80.0
 
 
+@pytest.mark.slow
+def test_calibrator_follows_the_estimator_contract(pd_calibrator):
+    """Settings stay as given (the resolved long horizon is not written back), fit returns the fitted
+    object, params_ is the result's, and score() is the k-step score of the calibrated plant."""
+    *_, test, cal = pd_calibrator
+    assert cal.long_horizon == "auto" and cal.free[-1] == "presliding_yaw"
+    assert cal.params_ is cal.result_.params
+    part = test.slice(0, 1500)
+    got = cal.score(part, start_step=0.5)
+    want = ident.score(ident.HardwareModel(cal.result_.params), [part], start_step=0.5)
+    assert got.fits == want.fits and got.model == "calibrated"
+
+
 # ---- identifiability and errors -------------------------------------------------------------
 @pytest.mark.slow
 def test_unexcited_yaw_keeps_prior_and_says_why():
@@ -262,8 +281,8 @@ def test_unexcited_yaw_keeps_prior_and_says_why():
     X[:, 1] = 0.0  # yaw locked
     X[:, 3] = 0.0
     seg = ident.Segment(X[:, :2], X[:, 2:], V, dt)
-    res = ident.calibrate([seg], HardwareParams(), free=["Ksp", "Dp", "Kpp", "Dy", "Kyy", "Kyp"], fit_offsets=False,
-                          fit_rates=False)
+    res = ident.Calibrator(HardwareParams(), free=["Ksp", "Dp", "Kpp", "Dy", "Kyy", "Kyp"], fit_offsets=False,
+                           fit_rates=False).fit([seg]).result_
     for n in ("Dy", "Kyy", "Kyp"):
         assert "yaw never moved" in res.kept_prior[n]
         assert getattr(res.params, n) == getattr(HardwareParams(), n)
@@ -278,11 +297,11 @@ def test_input_errors():
     with pytest.raises(ParameterError, match="NaN"):
         ident.Segment(np.full((100, 2), np.nan), q, q, 0.002)
     with pytest.raises(ParameterError, match="at least one Segment"):
-        ident.calibrate([])
+        ident.Calibrator().fit([])
     seg = ident.Segment(q, q, q, 0.002)
     with pytest.raises(ParameterError, match="cannot fit"):
-        ident.calibrate([seg], free=["Jp"])
+        ident.Calibrator(free=["Jp"]).fit([seg])
     with pytest.raises(ParameterError, match="shorter than one"):
-        ident.calibrate([seg])
+        ident.Calibrator().fit([seg])
     with pytest.raises(ParameterError, match="paper"):
         ident.model_by_name("nope")
