@@ -57,7 +57,10 @@ stages:
     deps:
       - data/features/paper.parquet
       - data/features/freedecay.parquet
-      - pipeline/report.py
+      - pipeline/report/paper_tables.py
+      - pipeline/report/toolkit.py
+      - pipeline/report/templates/base.html.j2
+      - pipeline/report/templates/paper_tables.html.j2
       - pipeline/commands/report.py
     outs:
       - reports/index.html

@@ -14,8 +14,9 @@ The data side of ``aero2 calibrate`` (the model side is :mod:`aero2sim.identific
 * :func:`validate_params` -- score a parameter file on another log;
 * :func:`calibration_document` / :func:`write_calibration` -- the YAML file
   (``params:`` holds every :class:`~aero2sim.params.HardwareParams` field, flat, so
-  ``aero2 simulate --params`` loads it; ``calibration:`` the metadata);
-* :func:`render_report` -- the self-contained HTML report.
+  ``aero2 simulate --params`` loads it; ``calibration:`` the metadata).
+
+The HTML report is :func:`pipeline.report.render_calibration_report`.
 
 Signals are the Run's canonical columns (SI units, radians); see
 ``docs/log-format.md`` and ``docs/calibration.md``.
@@ -23,9 +24,6 @@ Signals are the Run's canonical columns (SI units, radians); see
 
 from __future__ import annotations
 
-import base64
-import html
-import io
 import logging
 import math
 from dataclasses import dataclass, field
@@ -36,7 +34,7 @@ import numpy as np
 from aero2sim import identification as ident
 from aero2sim.params import HardwareParams
 
-from ._io import atomic_write, json_safe
+from ._io import json_safe
 from .errors import InputError, PipelineError
 from .rigfile import read_rig_file, write_rig_file
 from .run import Run
@@ -51,7 +49,6 @@ __all__ = [
     "calibration_document",
     "write_calibration",
     "read_calibration",
-    "render_report",
     "MODELS",
     "FORMAT",
 ]
@@ -657,163 +654,3 @@ def write_calibration(cal: Calibration, path) -> Path:
 
 
 read_calibration = read_rig_file
-
-
-# --------------------------------------------------------------------------------------
-# HTML report
-# --------------------------------------------------------------------------------------
-_LABELS = {"paper": "paper (published A, B)", "table1": "Table 1 (A, B from Table 1)",
-           "prior": "hardware plant, prior constants", "calibrated": "hardware plant, calibrated"}
-_COLORS = {"paper": "#d62728", "table1": "#ff7f0e", "prior": "#9467bd", "calibrated": "#2ca02c"}
-
-
-def _fig_png(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
-
-
-def _trace_figures(name: str, seg: ident.Segment, scores: dict) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figs = []
-    t = seg.t
-    axes = [j for j in range(2) if np.ptp(seg.q[:, j]) > 0.02]
-    for kind in ("free_run", "1s"):
-        fig, axs = plt.subplots(len(axes) or 1, 1, figsize=(9, 2.6 * max(len(axes), 1)), squeeze=False)
-        for r, j in enumerate(axes or [0]):
-            ax = axs[r, 0]
-            ax.plot(t, seg.q[:, j], color="k", lw=1.2, label="measured")
-            for k, sc in scores.items():
-                if kind == "free_run":
-                    if not sc.free_run:
-                        continue
-                    y = sc.free_run[0][:, j]
-                    ax.plot(t[:y.size], y, color=_COLORS[k], lw=0.9, label=_LABELS[k])
-                else:
-                    y, tt = _one_second_trace(sc, seg, j)
-                    if y is not None:
-                        ax.plot(tt, y, color=_COLORS[k], lw=0.9, label=_LABELS[k])
-            ax.set_ylabel(("pitch", "yaw")[j] + " [rad]")
-            lo, hi = np.min(seg.q[:, j]), np.max(seg.q[:, j])
-            pad = 0.5 * (hi - lo) + 0.02
-            ax.set_ylim(lo - pad, hi + pad)
-            ax.grid(alpha=0.3)
-        axs[-1, 0].set_xlabel("time [s]")
-        axs[0, 0].set_title(f"{name}: {'free run from the first held-out sample' if kind == 'free_run' else '1 s-ahead predictions (each point predicted from the measured state 1 s earlier)'}",
-                            fontsize=9)
-        axs[0, 0].legend(fontsize=7, loc="best")
-        figs.append(_fig_png(fig))
-    return figs
-
-
-def _one_second_trace(sc, seg, j):
-    tr = sc.traces.get("1s")
-    if not tr:
-        return None, None
-    idx, yhat = tr[0]
-    return yhat[:, j], seg.t0 + idx * seg.dt
-
-
-def _fit_table(scores: dict) -> str:
-    if not scores:
-        return "<p>No held-out data (holdout 0): no fit figures.</p>"
-    hk = list(next(iter(scores.values())).fits)
-    rows = ["<tr><th rowspan=2>horizon</th>" + "".join(f"<th colspan=2>{html.escape(_LABELS[m])}</th>"
-                                                       for m in scores) + "</tr>",
-            "<tr>" + "<th>pitch</th><th>yaw</th>" * len(scores) + "</tr>"]
-    for h in hk:
-        cells = []
-        for m, s in scores.items():
-            for ax in ("pitch", "yaw"):
-                v = s.fits[h][ax]
-                cells.append("<td>–</td>" if v is None else f"<td>{v:.1f}</td>")
-        rows.append(f"<tr><td>{html.escape(h.replace('_', ' '))}</td>{''.join(cells)}</tr>")
-    return "<table>" + "".join(rows) + "</table>"
-
-
-def _param_table(cal: Calibration) -> str:
-    res = cal.result
-    rows = ["<tr><th>parameter</th><th>prior</th><th>calibrated</th><th>standard error</th><th>note</th></tr>"]
-    for n, v in res.fitted.items():
-        rel = v.get("rel_stderr")
-        rows.append(f"<tr><td>{n}</td><td>{v['prior']:.4g}</td><td>{v['value']:.4g}</td>"
-                    f"<td>{v['stderr']:.2g} ({100 * rel:.1f} %)</td><td>{html.escape(v.get('method', 'fitted'))}</td></tr>")
-    for n, why in res.kept_prior.items():
-        val = getattr(res.params, n)
-        rows.append(f"<tr><td>{n}</td><td>{val:.4g}</td><td>{val:.4g}</td><td>–</td>"
-                    f"<td>kept the prior: {html.escape(why)}</td></tr>")
-    for g, o in res.offsets.items():
-        se = o.get("stderr")
-        rows.append(f"<tr><td>pitch offset [{html.escape(g)}]</td><td>0</td><td>{o['value']:.4f}</td>"
-                    f"<td>{'–' if se is None else f'{se:.2g}'}</td><td>sensor / centre-of-mass offset</td></tr>")
-    return "<table>" + "".join(rows) + "</table>"
-
-
-def _open_loop_table(ol: dict) -> str:
-    if not ol:
-        return ""
-    rows = ["<tr><th>log</th><th>quantity</th><th>measured (held out)</th><th>calibrated model (equilibrium, "
-            "linearised sliding)</th><th>model free run</th><th>error (free run vs measured)</th></tr>"]
-    for name, d in ol.items():
-        if not d:
-            continue
-        m, mo, fr = d["measured"], d["model"], d.get("model_free_run", {})
-        e = d["error"]
-        for q, lab, ek in (("steady_pitch", "steady pitch [rad]", "steady_pitch_free_run"),
-                           ("omega_d", "natural frequency ω_d [rad/s]", "omega_d")):
-            err = e.get(ek)
-            rows.append(f"<tr><td>{html.escape(name)}</td><td>{lab}</td><td>{_f(m.get(q))}</td><td>{_f(mo.get(q))}</td>"
-                        f"<td>{_f(fr.get(q))}</td><td>{'–' if err is None else f'{100 * err:+.1f} %'}</td></tr>")
-    return "<h2>Open-loop characteristics</h2><table>" + "".join(rows) + "</table>"
-
-
-def _f(v):
-    return "–" if v is None or not np.isfinite(v) else f"{v:.4f}"
-
-
-def render_report(cal: Calibration | None = None, *, validation: dict | None = None,
-                  validation_seg=None) -> str:
-    """Self-contained HTML (inline PNG figures): fits per model, parameters, traces."""
-    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>aero2 calibrate</title><style>",
-             "body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
-             "table{border-collapse:collapse;margin:1em 0;font-size:13px}td,th{border:1px solid #bbb;"
-             "padding:3px 7px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
-             "img{max-width:100%}.note{color:#555;font-size:13px}",
-             "</style></head><body><h1>Hardware-plant calibration</h1>"]
-    if cal is not None:
-        res = cal.result
-        parts.append(f"<p class=note>Logs: {', '.join(html.escape(lg.name) for lg in cal.logs)}. Fitted on the first "
-                     f"{100 * (1 - cal.holdout):.0f} % of each log; every figure below is on the held-out "
-                     f"last {100 * cal.holdout:.0f} % only. {res.n_windows} windows, {res.nfev} function "
-                     f"evaluations, {res.elapsed:.1f} s.</p>")
-        parts.append("<h2>Fit on held-out data [%]</h2><p class=note>fit = 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖); k-step: "
-                     "from the measured state, the logged voltages replayed for the horizon; free run: from the "
-                     "first held-out sample to the end. – : the signal never moved.</p>")
-        parts.append(_fit_table(cal.scores))
-        parts.append(_open_loop_table(cal.open_loop))
-        parts.append("<h2>Parameters</h2>" + _param_table(cal))
-        for lg in cal.logs:
-            parts.append(f"<h3>{html.escape(lg.name)}</h3><ul class=note>" +
-                         "".join(f"<li>{html.escape(n)}</li>" for n in lg.notes) + "</ul>")
-            if lg.name in cal.test_segments:
-                parts.append(_fit_table(cal.scores_per_log[lg.name]))
-                for img in _trace_figures(lg.name, cal.test_segments[lg.name], cal.scores_per_log[lg.name]):
-                    parts.append(f"<img src='{img}'>")
-    if validation is not None:
-        parts.append(f"<h2>Validation on {html.escape(str(validation.get('log')))}</h2>"
-                     f"<p class=note>{html.escape(str(validation.get('scored')))}</p>")
-        rows = ["<tr><th>horizon</th><th>model</th><th>pitch</th><th>yaw</th></tr>"]
-        for k in [k for k in validation if k.startswith("fit_")]:
-            for m, d in [("calibrated", validation)] + list(validation.get("models", {}).items()):
-                v = d.get(k, {})
-                rows.append(f"<tr><td>{k[4:]}</td><td>{m}</td><td>{_f(v.get('pitch'))}</td><td>{_f(v.get('yaw'))}</td></tr>")
-        parts.append("<table>" + "".join(rows) + "</table>")
-    parts.append("</body></html>")
-    return "".join(parts)

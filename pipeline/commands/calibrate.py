@@ -93,6 +93,7 @@ def _read(path: str, mapping):
 
 def run(args) -> int:
     from .. import calibrate as cal_mod
+    from ..report import render_calibration_report
 
     args.signs = _signs(args.signs)
     if args.validate is not None:
@@ -108,7 +109,7 @@ def run(args) -> int:
                                       signs=None if args.signs == "auto" else args.signs)
         out["params_file"] = str(args.params)
         if args.report is not None:
-            html = cal_mod.render_report(validation=out)
+            html = render_calibration_report(validation=out)
             with atomic_write(args.report, "w") as f:
                 f.write(html)
         if args.json:
@@ -160,7 +161,7 @@ def run(args) -> int:
         lg.source["file"] = str(p)
     cal_mod.write_calibration(cal, args.out)
     if args.report is not None:
-        html = cal_mod.render_report(cal)
+        html = render_calibration_report(cal)
         with atomic_write(args.report, "w") as f:
             f.write(html)
     summary = {

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .errors import InputError
+from ..errors import InputError
+from .toolkit import render
 
 __all__ = ["CONDITIONS", "PAPER_TABLES", "compare", "render_report"]
 
@@ -130,58 +131,17 @@ def compare(features: pd.DataFrame, open_loop: pd.DataFrame | None = None) -> di
     return out
 
 
-def _fmt(v, digits: int = 3) -> str:
-    return "—" if v is None else f"{v:.{digits}g}"
-
-
 def render_report(features: pd.DataFrame, open_loop: pd.DataFrame | None = None, *, source: str = "",
                   tables: dict | None = None) -> str:
-    """The report as one self-contained HTML page (no external files); see :func:`compare`.
+    """The report as one self-contained HTML page (no external files; ``templates/paper_tables.html.j2``);
+    see :func:`compare`.
 
     ``tables``: the result of ``compare(features, open_loop)`` if the caller already has it.
     """
-    import jinja2
-
     if tables is None:
         tables = compare(features, open_loop)
-    env = jinja2.Environment(autoescape=True)
-    env.filters["num"] = _fmt
-    tpl = env.from_string(_TEMPLATE)
     vib = [c for c in ("rotor0_1p_accel", "rotor1_1p_accel", "speed0_mean", "speed1_mean", "gamma0_median",
                        "gamma1_median") if c in features.columns]
     extra = [{"condition": cond, "values": [float(features.loc[cond, c]) for c in vib]} for cond in CONDITIONS]
-    return tpl.render(tables=tables.values(), labels=_LABEL, source=source, vib=vib, extra=extra)
-
-
-_TEMPLATE = """<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>aero2-fdd: the paper's Tables 2-6 beside ours</title>
-<style>
-body{font-family:system-ui,sans-serif;max-width:70em;margin:2em auto;padding:0 1em;color:#222}
-table{border-collapse:collapse;margin:0.5em 0 0.3em}td,th{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}
-th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}.paper{color:#555}.diff{color:#a40}
-.note{font-size:0.9em;color:#444;max-width:60em}
-</style></head><body>
-<h1>The paper's Tables 2–6 beside ours</h1>
-<p>Paper: measured on a real Aero 2. Ours: the hardware-like simulator (<code>aero2sim</code>), one run per
-condition{% if source %}, feature table <code>{{ source }}</code>{% endif %}. Each cell: <span class="paper">paper</span>
-/ ours / <span class="diff">ours − paper</span>. Differences are shown, not hidden; their causes are in
-<code>docs/model.md</code> §9.</p>
-{% for t in tables %}
-<h2>{{ t.title }}</h2>
-<table><tr><th rowspan="2">condition</th>{% for h in t.headers %}<th colspan="3">{{ h }}</th>{% endfor %}</tr>
-<tr>{% for h in t.headers %}<th>paper</th><th>ours</th><th>Δ</th>{% endfor %}</tr>
-{% for r in t.rows %}<tr><td>{{ labels[r.condition] }}</td>{% for c in r.cells %}<td class="paper">{{ c.paper|num }}</td><td>{{ c.ours|num }}</td><td class="diff">{{ c.diff|num(2) }}</td>{% endfor %}</tr>
-{% endfor %}</table>
-{% if t.note %}<p class="note">{{ t.note }}</p>{% endif %}
-{% endfor %}
-{% if vib %}
-<h2>Beyond the paper: what finds the fault</h2>
-<table><tr><th>condition</th>{% for c in vib %}<th>{{ c }}</th>{% endfor %}</tr>
-{% for r in extra %}<tr><td>{{ labels[r.condition] }}</td>{% for v in r["values"] %}<td>{{ v|num }}</td>{% endfor %}</tr>
-{% endfor %}</table>
-<p class="note">Order-1 (1P) vibration per rotor [m/s²], mean rotor speed [rad/s] and the augmented Kalman estimate of
-the loss of effectiveness (docs/features.md): the 1P line finds a rotor with an odd set of broken blades, speed and
-estimate grow with the damage whatever its symmetry, while the time response of Tables 2–3 barely changes.</p>
-{% endif %}
-</body></html>
-"""
+    return render("paper_tables.html.j2", tables=tables.values(), labels=_LABEL, source=source, vib=vib,
+                  extra=extra)
