@@ -59,11 +59,12 @@ def main(seeds=(0, 1, 2)) -> None:
           f"sd {zs.std():.2f} (1 if the standard errors are right), max |z| {np.abs(zs).max():.2f}")
     real = Path(__file__).resolve().parents[2] / "shared" / "real" / "NO_WEIGHTS_4V.mat"
     if real.exists():
-        from pipeline.calibrate import calibrate_runs
+        from pipeline.calibration import RigCalibrator
         from pipeline.logs import read_run
 
         t0 = time.perf_counter()
-        cal = calibrate_runs([read_run(real, mapping="quanser-open-loop-11")], ["NO_WEIGHTS_4V"], holdout=0.5)
+        cal = RigCalibrator(holdout=0.5).fit([read_run(real, mapping="quanser-open-loop-11")],
+                                             ["NO_WEIGHTS_4V"]).calibration_
         dt = time.perf_counter() - t0
         print(f"real NO_WEIGHTS_4V (88.8 s, first half fitted): {dt:.1f} s including scoring")
         for name, s in cal.scores.items():

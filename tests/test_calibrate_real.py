@@ -13,12 +13,17 @@ pytestmark = pytest.mark.slow  # one calibration of a real log (about a minute)
 
 
 @pytest.fixture(scope="module")
-def cal(real_log):
-    from pipeline.calibrate import calibrate_runs
+def rig(real_log):
+    from pipeline.calibration import RigCalibrator
     from pipeline.logs import read_run
 
     run = read_run(real_log("NO_WEIGHTS_4V.mat"), mapping="quanser-open-loop-11")
-    return calibrate_runs([run], ["NO_WEIGHTS_4V"], holdout=0.5)
+    return RigCalibrator(holdout=0.5).fit([run], ["NO_WEIGHTS_4V"]), run
+
+
+@pytest.fixture(scope="module")
+def cal(rig):
+    return rig[0].calibration_
 
 
 def test_conventions_and_unreliable_channels(cal):
@@ -109,3 +114,13 @@ def test_long_window_stage_ran_and_improved_its_own_fit(cal):
     assert st[1]["fit_after"]["pitch"] > st[1]["fit_before"]["pitch"]
     assert "s windows at 100 Hz" in cal.result.fitted["presliding_pitch"]["method"]
     assert "method" not in cal.result.fitted["km"]  # the motor constants stay with the short windows
+
+
+def test_score_on_a_training_log_uses_its_held_out_part_only(rig, cal):
+    """RigCalibrator.score is ``calibrate --validate`` with this calibration's metadata: the training log
+    is scored on its held-out half, with its own pitch offset, and agrees with the calibration's figures."""
+    calibrator, run = rig
+    out = calibrator.score(run, name="NO_WEIGHTS_4V", score_step=2.0)  # sparse starts: the free run is compared
+    assert out["scored"].startswith("held-out part only")
+    assert out["pitch_offset"] == cal.result.offset("NO_WEIGHTS_4V")
+    assert out["fit_free_run"] == cal.scores["calibrated"].fits["free_run"]

@@ -1,6 +1,6 @@
 """Identification of the hardware plant's physical parameters from logged data.
 
-Arrays in, result objects out (no files, no pandas): :mod:`pipeline.calibrate`
+Arrays in, result objects out (no files, no pandas): :mod:`pipeline.calibration`
 turns logs into :class:`Segment` objects and back. Method (``docs/calibration.md``):
 
 1. **Equation error** (:func:`equation_error`): linear least squares on the

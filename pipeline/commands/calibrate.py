@@ -92,7 +92,7 @@ def _read(path: str, mapping):
 
 
 def run(args) -> int:
-    from .. import calibrate as cal_mod
+    from ..calibration import RigCalibrator, read_calibration, validate_params, write_calibration
     from ..report import render_calibration_report
 
     args.signs = _signs(args.signs)
@@ -103,10 +103,10 @@ def run(args) -> int:
             raise InputError("--validate needs --params FILE (the parameter file to score)")
         if args.out is not None:
             raise InputError("--out is for calibrating; --validate only reads --params")
-        params, meta = cal_mod.read_calibration(args.params)
+        params, meta = read_calibration(args.params)
         r = _read(args.validate, args.mapping)
-        out = cal_mod.validate_params(r, params, meta, name=Path(args.validate).stem,
-                                      signs=None if args.signs == "auto" else args.signs)
+        out = validate_params(r, params, meta, name=Path(args.validate).stem,
+                              signs=None if args.signs == "auto" else args.signs)
         out["params_file"] = str(args.params)
         if args.report is not None:
             html = render_calibration_report(validation=out)
@@ -148,18 +148,17 @@ def run(args) -> int:
     free = [n for n in free if n not in fix]
     prior = None
     if args.params is not None:
-        prior, _ = cal_mod.read_calibration(args.params)
+        prior, _ = read_calibration(args.params)
     runs = [_read(p, args.mapping) for p in args.logs]
     names = [Path(p).stem for p in args.logs]
     if len(set(names)) != len(names):
         names = [f"{i}-{n}" for i, n in enumerate(names)]
-    cal = cal_mod.calibrate_runs(runs, names, holdout=args.holdout, prior=prior, free=free, signs=args.signs,
-                                 horizon=args.horizon, long_horizon=long_horizon or None,
-                                 n_boot=args.bootstrap, seed=args.seed,
-                                 fit_offsets=not args.no_offset)
+    cal = RigCalibrator(holdout=args.holdout, prior=prior, free=free, signs=args.signs, horizon=args.horizon,
+                        long_horizon=long_horizon or None, n_boot=args.bootstrap, seed=args.seed,
+                        fit_offsets=not args.no_offset).fit(runs, names).calibration_
     for lg, p in zip(cal.logs, args.logs):
         lg.source["file"] = str(p)
-    cal_mod.write_calibration(cal, args.out)
+    write_calibration(cal, args.out)
     if args.report is not None:
         html = render_calibration_report(cal)
         with atomic_write(args.report, "w") as f:

@@ -18,11 +18,11 @@ from .toolkit import figure_data_uri, render
 if TYPE_CHECKING:
     from aero2sim.identification import Segment
 
-    from ..calibrate import Calibration
+    from ..calibration import Calibration
 
 __all__ = ["LABELS", "COLORS", "render_calibration_report", "trace_figures"]
 
-#: How each model of :data:`pipeline.calibrate.MODELS` is named and drawn.
+#: How each model of :data:`pipeline.calibration.MODELS` is named and drawn.
 LABELS = {"paper": "paper (published A, B)", "table1": "Table 1 (A, B from Table 1)",
           "prior": "hardware plant, prior constants", "calibrated": "hardware plant, calibrated"}
 COLORS = {"paper": "#d62728", "table1": "#ff7f0e", "prior": "#9467bd", "calibrated": "#2ca02c"}
@@ -31,8 +31,8 @@ COLORS = {"paper": "#d62728", "table1": "#ff7f0e", "prior": "#9467bd", "calibrat
 def render_calibration_report(cal: Calibration | None = None, *, validation: dict | None = None) -> str:
     """Self-contained HTML (inline PNG figures): fits per model, parameters, traces.
 
-    ``cal``: a calibration (:func:`pipeline.calibrate.calibrate_runs`);
-    ``validation``: the result of :func:`pipeline.calibrate.validate_params`. Either or both.
+    ``cal``: a calibration (:attr:`pipeline.calibration.RigCalibrator.calibration_`);
+    ``validation``: the result of :func:`pipeline.calibration.validate_params`. Either or both.
     """
     logs = []
     if cal is not None:
