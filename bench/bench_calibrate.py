@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from aero2sim import identification as ident  # noqa: E402
 from aero2sim.params import HardwareParams  # noqa: E402
-from test_identification import TRUE, _segment, pd_log  # noqa: E402
+from _calibration_data import TRUE, pd_log, segment  # noqa: E402
 
 
 def main(seeds=(0, 1, 2)) -> None:
@@ -31,13 +31,13 @@ def main(seeds=(0, 1, 2)) -> None:
         t0 = time.perf_counter()
         _, Y, U, _ = pd_log(true, duration=60.0, seed=seed)
         t_sim = time.perf_counter() - t0
-        seg = _segment(Y, U)
+        seg = segment(Y, U)
         n = seg.n
         t0 = time.perf_counter()
-        res_all = ident.calibrate([seg], HardwareParams(), fit_offsets=False)
+        res_all = ident.Calibrator(HardwareParams(), fit_offsets=False).fit([seg]).result_
         t_all = time.perf_counter() - t0
         t0 = time.perf_counter()
-        res = ident.calibrate([seg.slice(0, n // 2)], HardwareParams(), fit_offsets=False)
+        res = ident.Calibrator(HardwareParams(), fit_offsets=False).fit([seg.slice(0, n // 2)]).result_
         t_half = time.perf_counter() - t0
         z = {k: (v["value"] - TRUE[k]) / v["stderr"] for k, v in res.fitted.items() if k in TRUE}
         zs.extend(z.values())
@@ -59,11 +59,12 @@ def main(seeds=(0, 1, 2)) -> None:
           f"sd {zs.std():.2f} (1 if the standard errors are right), max |z| {np.abs(zs).max():.2f}")
     real = Path(__file__).resolve().parents[2] / "shared" / "real" / "NO_WEIGHTS_4V.mat"
     if real.exists():
-        from pipeline.calibrate import calibrate_runs
+        from pipeline.calibration import RigCalibrator
         from pipeline.logs import read_run
 
         t0 = time.perf_counter()
-        cal = calibrate_runs([read_run(real, mapping="quanser-open-loop-11")], ["NO_WEIGHTS_4V"], holdout=0.5)
+        cal = RigCalibrator(holdout=0.5).fit([read_run(real, mapping="quanser-open-loop-11")],
+                                             ["NO_WEIGHTS_4V"]).calibration_
         dt = time.perf_counter() - t0
         print(f"real NO_WEIGHTS_4V (88.8 s, first half fitted): {dt:.1f} s including scoring")
         for name, s in cal.scores.items():
