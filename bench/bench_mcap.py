@@ -24,8 +24,8 @@ import pandas as pd
 from mcap.reader import make_reader
 
 from pipeline.logs import read_mcap, write_mcap
-from pipeline.run import (COMMAND_SIGNALS, IMU_SIGNALS, MOTOR_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS,
-                          FaultLabels, Run, RunMeta)
+from pipeline.run import FaultLabels, Run, RunMeta
+from pipeline.signals import COMMAND_SIGNALS, IMU_SIGNALS, MOTOR_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
 
 from _timing import best_of
 

@@ -34,7 +34,8 @@ from aero2sim.params import HardwareParams
 
 from .errors import InputError
 from .metrics import step_metrics, summarise_steps
-from .run import COMMAND_SIGNALS, STATE_SIGNALS, Run
+from .run import Run
+from .signals import REQUIRED_SIGNALS
 from .vibration import order_amplitude
 
 __all__ = ["FEATURE_VERSION", "LABEL_COLUMNS", "feature_names", "run_features", "feature_table",
@@ -137,7 +138,7 @@ def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", p
     dict
         ``{feature name: float}`` for every name of :func:`feature_names`.
     """
-    run.require(STATE_SIGNALS + COMMAND_SIGNALS, "extracting features")
+    run.require(REQUIRED_SIGNALS, "extracting features")
     fs = float(run.meta.sample_rate)
     if not np.isfinite(fs) or fs <= 0:
         raise InputError(f"the log's sample rate is not usable: {run.meta.sample_rate!r}")

@@ -2,7 +2,7 @@
 
 A Run is uniformly sampled signals -- a :class:`pandas.DataFrame` indexed by time
 in seconds (index name ``"time"``), one column per canonical signal in SI units
-and radians (see :data:`CANONICAL_SIGNALS`) -- plus typed metadata
+and radians (the schema: :mod:`pipeline.signals`) -- plus typed metadata
 (:class:`RunMeta`) and fault labels (:class:`FaultLabels`). Everything in the
 pipeline produces or consumes Runs; file formats live at the edges
 (:mod:`pipeline.logs`).
@@ -20,33 +20,16 @@ import pandas as pd
 from aero2sim.labels import FaultLabels
 
 from .errors import InputError, MissingSignalError
+# The signal names live in pipeline.signals; these two are still imported from here by pipeline.diagnosis.
+from .signals import COMMAND_SIGNALS, STATE_SIGNALS  # noqa: F401
 
 __all__ = [
-    "STATE_SIGNALS",
-    "REFERENCE_SIGNALS",
-    "COMMAND_SIGNALS",
-    "MOTOR_SIGNALS",
-    "IMU_SIGNALS",
-    "DIAGNOSIS_SIGNALS",
-    "CANONICAL_SIGNALS",
-    "REQUIRED_SIGNALS",
     "FaultLabels",
     "RunMeta",
     "Run",
     "runs_from_simulation",
 ]
 
-STATE_SIGNALS = ("pitch", "yaw", "pitch_rate", "yaw_rate")
-REFERENCE_SIGNALS = ("pitch_ref", "yaw_ref")
-COMMAND_SIGNALS = ("voltage0", "voltage1")
-MOTOR_SIGNALS = ("speed0", "speed1", "current0", "current1", "angle0", "angle1")
-IMU_SIGNALS = ("accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z")
-DIAGNOSIS_SIGNALS = ("gamma0", "gamma1", "detected")
-CANONICAL_SIGNALS = (
-    STATE_SIGNALS + REFERENCE_SIGNALS + COMMAND_SIGNALS + MOTOR_SIGNALS + IMU_SIGNALS + DIAGNOSIS_SIGNALS
-)
-#: Signals every Run must carry (state and command).
-REQUIRED_SIGNALS = STATE_SIGNALS + COMMAND_SIGNALS
 
 @dataclass
 class RunMeta:

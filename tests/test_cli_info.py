@@ -10,7 +10,8 @@ import pytest
 
 from pipeline import cli
 from pipeline.logs import write_run
-from pipeline.run import COMMAND_SIGNALS, IMU_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS, FaultLabels, Run, RunMeta
+from pipeline.run import FaultLabels, Run, RunMeta
+from pipeline.signals import COMMAND_SIGNALS, IMU_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
 
 
 @pytest.fixture(autouse=True)

@@ -21,8 +21,8 @@ from pipeline.errors import InputError, LogFormatError, MissingSignalError, Pipe
 from pipeline.logs import (NotNativeMcapError, detect_format, read_csv, read_mcap, read_parquet, read_run,
                            write_csv, write_mcap, write_parquet, write_run)
 from pipeline.logs import mcap_native
-from pipeline.run import (CANONICAL_SIGNALS, COMMAND_SIGNALS, MOTOR_SIGNALS, STATE_SIGNALS, FaultLabels, Run,
-                          RunMeta)
+from pipeline.run import FaultLabels, Run, RunMeta
+from pipeline.signals import CANONICAL_SIGNALS, COMMAND_SIGNALS, MOTOR_SIGNALS, STATE_SIGNALS
 
 AWKWARD = [1e-300, -0.0, 0.1 + 0.2, 5e-324, 1.7976931348623157e308, 1 / 3, -2.5e-17, 123456789.123456789]
 

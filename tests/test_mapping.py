@@ -13,7 +13,8 @@ from pipeline.errors import InputError, MissingSignalError
 from pipeline.logs import read_run, write_csv, write_mcap
 from pipeline.logs.mapping import (apply_mapping_table, detect_rows_preset, detect_topics_preset,
                                    list_presets, load_preset, parse_mapping, parse_unit)
-from pipeline.run import CANONICAL_SIGNALS, Run, RunMeta
+from pipeline.run import Run, RunMeta
+from pipeline.signals import CANONICAL_SIGNALS
 
 
 def test_rows_string():

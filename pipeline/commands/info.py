@@ -9,29 +9,16 @@ import math
 import numpy as np
 
 from .._io import json_safe
-from ..logs import SIGNAL_UNITS, detect_format, read_run
-from ..run import (
-    COMMAND_SIGNALS,
-    DIAGNOSIS_SIGNALS,
-    IMU_SIGNALS,
-    MOTOR_SIGNALS,
-    REFERENCE_SIGNALS,
-    STATE_SIGNALS,
-    Run,
-)
+from ..logs import detect_format, read_run
+from ..run import Run
+from ..signals import GROUPS as SIGNAL_GROUPS
+from ..signals import is_canonical, signal
 from ._common import add_map_argument
 
 __all__ = ["register", "summarize", "format_summary", "GROUPS"]
 
 #: Signal groups reported, in order.
-GROUPS = {
-    "state": STATE_SIGNALS,
-    "reference": REFERENCE_SIGNALS,
-    "command": COMMAND_SIGNALS,
-    "motor": MOTOR_SIGNALS,
-    "imu": IMU_SIGNALS,
-    "diagnosis": DIAGNOSIS_SIGNALS,
-}
+GROUPS = {g.name: g.names for g in SIGNAL_GROUPS}
 
 
 def register(subparsers) -> None:
@@ -84,7 +71,7 @@ def _describe(run: Run, name: str, fmt: str) -> dict:
         ranges[str(c)] = {
             "min": _num(finite.min()) if finite.size else None,
             "max": _num(finite.max()) if finite.size else None,
-            "unit": SIGNAL_UNITS.get(c, ("?", ""))[0],
+            "unit": signal(c).unit if is_canonical(c) else "?",
             "nan": int(np.isnan(v).sum()),
         }
     lab, meta = run.labels, run.meta

@@ -44,7 +44,7 @@ import pandas as pd
 from ..errors import InputError, LogFormatError, MissingSignalError
 from ..run import FaultLabels, Run, RunMeta
 from ._sniff import FORMATS, check_path, detect_format
-from .mcap_native import SIGNAL_UNITS, TOPICS, NotNativeMcapError, read_mcap, write_mcap
+from .mcap_native import TOPICS, NotNativeMcapError, read_mcap, write_mcap
 from .tabular import (read_csv, read_csv_table, read_parquet, read_parquet_table, table_to_run,
                       write_csv, write_parquet)
 
@@ -64,7 +64,6 @@ __all__ = [
     "read_parquet_table",
     "table_to_run",
     "TOPICS",
-    "SIGNAL_UNITS",
     "NotNativeMcapError",
 ]
 

@@ -9,14 +9,13 @@ from __future__ import annotations
 import codecs
 from pathlib import Path
 
-import numpy as np
-
 import logging
 
+import numpy as np
 import pandas as pd
 
 from ..errors import InputError, LogFormatError
-from ..run import CANONICAL_SIGNALS, FaultLabels, Run, RunMeta
+from ..run import FaultLabels, Run, RunMeta
 
 log = logging.getLogger("pipeline")
 
@@ -28,7 +27,6 @@ __all__ = [
     "detect_format",
     "check_path",
     "estimate_sample_rate",
-    "canonical_order",
     "finish_run",
 ]
 
@@ -135,13 +133,6 @@ def estimate_sample_rate(t: np.ndarray) -> tuple[float, str | None]:
         warn = (f"time steps are not uniform: median {med:.6g} s, from {dt.min():.6g} "
                 f"to {dt.max():.6g} s")
     return 1.0 / med, warn
-
-
-def canonical_order(columns) -> list[str]:
-    """Canonical signals first, in :data:`~pipeline.run.CANONICAL_SIGNALS` order, then the rest."""
-    cols = list(columns)
-    known = [c for c in CANONICAL_SIGNALS if c in cols]
-    return known + [c for c in cols if c not in CANONICAL_SIGNALS]
 
 
 def finish_run(data: pd.DataFrame, record: dict[str, str] | None, warnings: list[str], *, name: str,

@@ -48,10 +48,11 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError, LogFormatError, MissingSignalError, PipelineError
-from ..run import CANONICAL_SIGNALS, Run, RunMeta
+from ..run import Run, RunMeta
+from ..signals import LOG_REQUIRED_SIGNALS, group, is_canonical
 from .mapping import Mapping, SignalSource, detect_topics_preset, did_you_mean, parse_mapping
 from .resample import merge_streams
-from .validate import REQUIRED, validate_run
+from .validate import validate_run
 
 __all__ = ["read_foreign_mcap", "is_mcap", "MCAP_MAGIC"]
 
@@ -355,12 +356,11 @@ def _detect(chans: dict[int, Any], name: str) -> Mapping:
     if preset is not None:
         return preset
     found: dict[str, list[str]] = {}
+    reference = dict(group("reference").fields)  # pitch -> pitch_ref, yaw -> yaw_ref
     for ci in chans.values():
         for fld in ci.fields or ():
-            canon = fld
-            if "reference" in ci.topic and fld in ("pitch", "yaw"):
-                canon = f"{fld}_ref"
-            if canon in CANONICAL_SIGNALS:
+            canon = reference.get(fld, fld) if "reference" in ci.topic else fld
+            if is_canonical(canon):
                 found.setdefault(canon, []).append(f"{ci.topic}.{fld}")
     dup = {k: v for k, v in found.items() if len(v) > 1}
     if dup:
@@ -379,7 +379,7 @@ def _check_topics(plan: dict[str, _Topic], known: set[str], m: Mapping, name: st
     for topic in [t for t in plan if t not in known]:
         sig = [s.canonical for s, _ in plan[topic].signals]
         hint = did_you_mean(topic, sorted(known))
-        if any(s in REQUIRED for s in sig) or m.name is None:
+        if any(s in LOG_REQUIRED_SIGNALS for s in sig) or m.name is None:
             raise MissingSignalError(f"{name}: topic {topic!r} (for {', '.join(sig)}) is not in the file{hint}; "
                                      f"topics: {', '.join(sorted(known)[:20])}")
         warnings.append(f"topic {topic} ({', '.join(sig)}) is not in the file; skipped")
@@ -534,14 +534,14 @@ def _streams(plan: dict[str, _Topic], name: str, warnings: list[str], seen: set[
         if not tp.encoding:  # no channel with this topic in the file
             sig = ", ".join(s.canonical for s, _ in tp.signals)
             hint = did_you_mean(tp.name, sorted(seen))
-            if any(s.canonical in REQUIRED for s, _ in tp.signals) or not preset:
+            if any(s.canonical in LOG_REQUIRED_SIGNALS for s, _ in tp.signals) or not preset:
                 raise MissingSignalError(f"{name}: topic {tp.name!r} (for {sig}) is not in the file{hint}; "
                                          f"topics: {', '.join(sorted(seen)[:20]) or 'none'}")
             warnings.append(f"topic {tp.name} ({sig}) is not in the file; skipped")
             continue
         if ts.size < 2:
             sig = ", ".join(s.canonical for s, _ in tp.signals)
-            if any(s.canonical in REQUIRED for s, _ in tp.signals):
+            if any(s.canonical in LOG_REQUIRED_SIGNALS for s, _ in tp.signals):
                 raise LogFormatError(f"{name}: topic {tp.name} has {ts.size} readable message(s); "
                                      f"at least 2 are needed (for {sig})")
             warnings.append(f"topic {tp.name} has {ts.size} readable message(s); dropped ({sig})")

@@ -51,7 +51,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError, MissingSignalError
-from ..run import CANONICAL_SIGNALS
+from ..signals import CANONICAL_SIGNALS, is_canonical, signal
 
 __all__ = [
     "UNITS",
@@ -102,15 +102,13 @@ UNITS: dict[str, tuple[str, float]] = {
 }
 _UNITS_LOWER = {k.lower(): v for k, v in UNITS.items()}
 
-_DIMENSION = {
-    **{n: "angle" for n in ("pitch", "yaw", "pitch_ref", "yaw_ref", "angle0", "angle1")},
-    **{n: "rate" for n in ("pitch_rate", "yaw_rate", "speed0", "speed1", "gyro_x", "gyro_y", "gyro_z")},
-    **{n: "voltage" for n in ("voltage0", "voltage1")},
-    **{n: "current" for n in ("current0", "current1")},
-    **{n: "accel" for n in ("accel_x", "accel_y", "accel_z")},
-    **{n: "any" for n in ("gamma0", "gamma1", "detected")},
-    "time": "time",
-}
+
+
+def dimension(canonical: str) -> str:
+    """Quantity measured by ``canonical`` (:attr:`pipeline.signals.Signal.dimension`; ``"time"`` for time)."""
+    if canonical == "time":
+        return "time"
+    return signal(canonical).dimension if is_canonical(canonical) else "any"
 
 #: MCAP time sources that are not message fields.
 MCAP_CLOCKS = ("log_time", "publish_time")
@@ -259,7 +257,7 @@ def parse_unit(unit: str | None, canonical: str) -> float:
     if unit is None or unit.strip() == "":
         return 1.0
     u = unit.strip().lower().replace(" ", "").replace("²", "^2").replace("µ", "u")
-    want = _DIMENSION.get(canonical, "any")
+    want = dimension(canonical)
     if u.startswith(("counts:", "cpr:")):
         n = _positive_number(u.split(":", 1)[1], unit, canonical)
         dim, factor = ("angle" if want != "rate" else "rate"), 2.0 * math.pi / n
@@ -324,7 +322,7 @@ def _canonical(name: str, where: str) -> str:
     n = name.strip()
     if n.lower() in TIME_NAMES:
         return "time"
-    if n in CANONICAL_SIGNALS:
+    if is_canonical(n):
         return n
     hint = did_you_mean(n, CANONICAL_SIGNALS + TIME_NAMES)
     raise InputError(

@@ -30,7 +30,8 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError, LogFormatError, MissingSignalError, PipelineError
-from ..run import CANONICAL_SIGNALS, Run, RunMeta
+from ..run import Run, RunMeta
+from ..signals import is_canonical
 from .mapping import Mapping, detect_rows_preset, did_you_mean, parse_mapping
 from .validate import validate_run
 
@@ -402,7 +403,7 @@ def _detect(variables: dict[str, Any], name: str) -> Mapping:
         raise LogFormatError(
             f"{name}: several variables fit a preset ({', '.join(f'{k}: {p.name}' for k, p in hits)}); "
             f"say which with --map VAR:t,... or a YAML mapping with 'variable'")
-    vec = {k: _numeric(v) for k, v in variables.items() if k in CANONICAL_SIGNALS}
+    vec = {k: _numeric(v) for k, v in variables.items() if is_canonical(k)}
     vec = {k: v for k, v in vec.items() if v is not None and v.squeeze().ndim == 1}
     tvar = next((k for k in _TIME_VARS if k in variables and _numeric(variables[k]) is not None), None)
     if vec and tvar:

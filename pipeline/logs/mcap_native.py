@@ -49,8 +49,9 @@ from mcap.writer import CompressionType, Writer
 
 from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
-from ..run import REQUIRED_SIGNALS, Run
-from ._sniff import MCAP_MAGIC, canonical_order, check_path, finish_run
+from ..run import Run
+from ..signals import GROUPS, REQUIRED_SIGNALS, SignalGroup, canonical_order, signal
+from ._sniff import MCAP_MAGIC, check_path, finish_run
 
 try:  # optional codecs of the mcap package; only their error classes are needed
     import zstandard as _zstd
@@ -58,9 +59,7 @@ except ImportError:  # pragma: no cover
     _zstd = None
 
 __all__ = [
-    "TopicSpec",
     "TOPICS",
-    "SIGNAL_UNITS",
     "METADATA_NAME",
     "NotNativeMcapError",
     "write_mcap",
@@ -72,94 +71,10 @@ log = logging.getLogger("pipeline")
 #: Name of the MCAP metadata record holding :meth:`Run.metadata_record`.
 METADATA_NAME = "aero2.run"
 
-#: Unit and short description of every canonical signal (SI, radians).
-SIGNAL_UNITS: dict[str, tuple[str, str]] = {
-    "pitch": ("rad", "pitch angle"),
-    "yaw": ("rad", "yaw angle"),
-    "pitch_rate": ("rad/s", "pitch rate"),
-    "yaw_rate": ("rad/s", "yaw rate"),
-    "pitch_ref": ("rad", "pitch reference"),
-    "yaw_ref": ("rad", "yaw reference"),
-    "voltage0": ("V", "voltage sent to motor 0 (front/main rotor, pitch)"),
-    "voltage1": ("V", "voltage sent to motor 1 (back/tail rotor, yaw)"),
-    "speed0": ("rad/s", "rotor speed, motor 0"),
-    "speed1": ("rad/s", "rotor speed, motor 1"),
-    "current0": ("A", "motor current, motor 0"),
-    "current1": ("A", "motor current, motor 1"),
-    "angle0": ("rad", "rotor angle from the motor-0 encoder, wrapped to [0, 2pi)"),
-    "angle1": ("rad", "rotor angle from the motor-1 encoder, wrapped to [0, 2pi)"),
-    "accel_x": ("m/s^2", "IMU acceleration, x"),
-    "accel_y": ("m/s^2", "IMU acceleration, y"),
-    "accel_z": ("m/s^2", "IMU acceleration, z"),
-    "gyro_x": ("rad/s", "IMU angular rate, x"),
-    "gyro_y": ("rad/s", "IMU angular rate, y"),
-    "gyro_z": ("rad/s", "IMU angular rate, z"),
-    "gamma0": ("1", "estimated loss of effectiveness, motor 0 (0 healthy ... 1 dead)"),
-    "gamma1": ("1", "estimated loss of effectiveness, motor 1 (0 healthy ... 1 dead)"),
-    "detected": ("1", "fault detected flag (0 or 1)"),
-}
-
-
-@dataclass(frozen=True)
-class TopicSpec:
-    """One native topic: its name, schema and the Run columns it carries.
-
-    Attributes
-    ----------
-    group : str
-        Signal group (``"state"``, ``"reference"``, ...).
-    topic : str
-        MCAP topic, e.g. ``"/aero2/state"``.
-    schema_name : str
-        Name of its JSON Schema record, e.g. ``"aero2.State"``.
-    description : str
-        Schema description.
-    fields : tuple of (str, str)
-        ``(message field, Run column)`` pairs; the reference topic maps ``pitch``
-        to ``pitch_ref`` and ``yaw`` to ``yaw_ref``.
-    required : bool
-        Whether every native log has this topic.
-    """
-
-    group: str
-    topic: str
-    schema_name: str
-    description: str
-    fields: tuple[tuple[str, str], ...]
-    required: bool = False
-
-    @property
-    def columns(self) -> tuple[str, ...]:
-        return tuple(c for _, c in self.fields)
-
-
-def _same(*names: str) -> tuple[tuple[str, str], ...]:
-    return tuple((n, n) for n in names)
-
-
-#: The native topics, in canonical column order.
-TOPICS: tuple[TopicSpec, ...] = (
-    TopicSpec("state", "/aero2/state", "aero2.State",
-              "Measured attitude and rates of the Quanser Aero 2 (one message per sample)",
-              _same("pitch", "yaw", "pitch_rate", "yaw_rate"), required=True),
-    TopicSpec("reference", "/aero2/reference", "aero2.Reference",
-              "Attitude reference given to the controller",
-              (("pitch", "pitch_ref"), ("yaw", "yaw_ref"))),
-    TopicSpec("command", "/aero2/command", "aero2.Command",
-              "Voltages sent to the motor amplifiers",
-              _same("voltage0", "voltage1"), required=True),
-    TopicSpec("motor", "/aero2/motor", "aero2.Motor",
-              "Rotor speeds, motor currents and rotor angles",
-              _same("speed0", "speed1", "current0", "current1", "angle0", "angle1")),
-    TopicSpec("imu", "/aero2/imu", "aero2.Imu",
-              "IMU accelerations and angular rates",
-              _same("accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z")),
-    TopicSpec("diagnosis", "/aero2/diagnosis", "aero2.Diagnosis",
-              "Output of the fault estimator",
-              _same("gamma0", "gamma1", "detected")),
-)
+#: The native topics, in canonical column order: one per signal group of :mod:`pipeline.signals`.
+TOPICS: tuple[SignalGroup, ...] = GROUPS
 _BY_TOPIC = {s.topic: s for s in TOPICS}
-_BY_GROUP = {s.group: s for s in TOPICS}
+_BY_GROUP = {s.name: s for s in TOPICS}
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 _T_FIELD = "t"
 _MAX_T = 9.2e9  # [s]; log_time in ns must fit int64 (about 290 years)
@@ -183,11 +98,11 @@ class NotNativeMcapError(LogFormatError):
 
 
 # --------------------------------------------------------------------------- writing
-def _schema(spec: TopicSpec, fields: list[tuple[str, str]]) -> bytes:
+def _schema(spec: SignalGroup, fields: list[tuple[str, str]]) -> bytes:
     props = {_T_FIELD: {"type": "number", "description": "sample time [s] (exact float64; log_time = round(t*1e9) ns)"}}
     for key, col in fields:
-        unit, what = SIGNAL_UNITS[col]
-        props[key] = {"type": "number", "description": f"{what} [{unit}]"}
+        sig = signal(col)
+        props[key] = {"type": "number", "description": f"{sig.description} [{sig.unit}]"}
     doc = {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": spec.schema_name,
@@ -272,7 +187,7 @@ def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20,
     run.require(REQUIRED_SIGNALS, "writing an MCAP log")
     t = run.t
     ns = _check_times(t)
-    known = {c for s in TOPICS for c in s.columns}
+    known = {c for s in TOPICS for c in s.names}
     dropped = [c for c in run.data.columns if c not in known]
     if dropped:
         log.warning("not written to MCAP (not canonical signals): %s", ", ".join(map(str, dropped)))
@@ -314,7 +229,7 @@ def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20,
 class _Topic:
     """Messages of one topic, decoded in batches as they are read (bounded memory)."""
 
-    spec: TopicSpec
+    spec: SignalGroup
     schema: bytes | None
     encoding: str
     datas: list = field(default_factory=list)  # undecoded message bytes of the current batch
@@ -398,7 +313,7 @@ class _Raw:
     damage: str | None  # why the file could not be read to its end
 
 
-def _resolve_topics(topics) -> list[TopicSpec]:
+def _resolve_topics(topics) -> list[SignalGroup]:
     if topics is None:
         return list(TOPICS)
     if isinstance(topics, str):
@@ -424,7 +339,7 @@ def _size_limit(f: IO[bytes]) -> int | None:
     return max(size, 1)
 
 
-def _collect_stream(f: IO[bytes], wanted: list[TopicSpec]) -> _Raw:
+def _collect_stream(f: IO[bytes], wanted: list[SignalGroup]) -> _Raw:
     """Read sequentially (no index needed); stop at the first damage and say why."""
     want = {s.topic for s in wanted}
     raw = _Raw({}, set(), None, None)
@@ -459,7 +374,7 @@ def _why(e: BaseException) -> str:
     return f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
 
 
-def _collect(f: IO[bytes], wanted: list[TopicSpec], name: str) -> _Raw:
+def _collect(f: IO[bytes], wanted: list[SignalGroup], name: str) -> _Raw:
     """Check the magic, then read the file sequentially.
 
     A sequential read is used even when the file has an index: the native writer puts
@@ -596,7 +511,7 @@ def read_mcap(path_or_stream, topics=None) -> Run:
     return _build(raw, wanted, explicit=topics is not None, name=name)
 
 
-def _build(raw: _Raw, wanted: list[TopicSpec], explicit: bool, name: str) -> Run:
+def _build(raw: _Raw, wanted: list[SignalGroup], explicit: bool, name: str) -> Run:
     warnings: list[str] = []
     if raw.all_topics and not any(t.startswith("/aero2/") for t in raw.all_topics):
         raise NotNativeMcapError(name, raw.all_topics)

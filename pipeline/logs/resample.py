@@ -28,6 +28,7 @@ from typing import Mapping as TMapping
 import numpy as np
 
 from ..errors import InputError
+from ..signals import HELD_SIGNALS, WRAPPED_SIGNALS
 
 __all__ = [
     "GAP_FACTOR",
@@ -50,8 +51,6 @@ GAP_FACTOR = 5.0
 MAX_GRID_GROWTH = 20
 #: Length of the Savitzky-Golay differentiator window [s].
 RATE_WINDOW_S = 0.04
-_WRAPPED = ("angle0", "angle1")
-_HELD = ("detected",)
 
 
 @dataclass(frozen=True)
@@ -129,10 +128,10 @@ def interpolate(t: np.ndarray, x: np.ndarray, grid: np.ndarray, name: str = "") 
     x = np.asarray(x, dtype=np.float64)
     if t.size == grid.size and np.array_equal(t, grid):
         return x.copy()
-    if name in _HELD:
+    if name in HELD_SIGNALS:
         i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, t.size - 1)
         return x[i]
-    if name in _WRAPPED:
+    if name in WRAPPED_SIGNALS:
         return np.mod(np.interp(grid, t, np.unwrap(x)), 2.0 * math.pi)
     return np.interp(grid, t, x)
 

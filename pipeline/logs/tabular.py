@@ -1,7 +1,7 @@
 """Runs as tables: CSV and Parquet in the canonical layout.
 
 Layout (both formats): a ``time`` column [s], then one column per signal, named
-and scaled as in :data:`~pipeline.run.CANONICAL_SIGNALS` (SI units, radians).
+and scaled as in :mod:`pipeline.signals` (SI units, radians).
 Non-canonical columns are kept (with a warning on reading). Run metadata and
 labels travel with the table:
 
@@ -33,8 +33,9 @@ import pandas as pd
 
 from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
-from ..run import CANONICAL_SIGNALS, REQUIRED_SIGNALS, Run
-from ._sniff import canonical_order, check_path, finish_run
+from ..run import Run
+from ..signals import REQUIRED_SIGNALS, canonical_order, is_canonical
+from ._sniff import check_path, finish_run
 
 __all__ = [
     "METADATA_KEY",
@@ -293,7 +294,7 @@ def table_to_run(table: pd.DataFrame, record: dict[str, str] | None, *, name: st
         raise LogFormatError(f"{name} has no '{TIME}' column [s]; columns found: {', '.join(cols) or 'none'}")
     signals = [c for c in cols if c != TIME]
     missing = [c for c in REQUIRED_SIGNALS if c not in signals]
-    unknown = [c for c in signals if c not in CANONICAL_SIGNALS]
+    unknown = [c for c in signals if not is_canonical(c)]
     if missing:
         hint = (f"; unknown column(s): {', '.join(unknown)} -- give a column mapping "
                 "(docs/log-format.md, 'Foreign formats and mappings')") if unknown else ""

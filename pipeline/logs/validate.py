@@ -26,7 +26,7 @@ NaN/inf in a required signal            linear interpolation if <= 1 %, else
 NaN/inf in an optional signal           interpolated (<= 50 %) or the column dropped,
                                         warning
 value beyond a physical limit           ``InputError`` naming the likely unit
-(:data:`LIMITS`)                        (e.g. ``[deg]``) to add to the mapping
+(:data:`pipeline.signals.LIMITS`)       (e.g. ``[deg]``) to add to the mapping
 non-uniform sampling                    linear resampling to the estimated rate,
                                         gaps reported, warning
 wrapped rotor angle outside [0, 2 pi)   wrapped, warning
@@ -49,28 +49,17 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError, LogFormatError, MissingSignalError
-from ..run import CANONICAL_SIGNALS, Run
+from ..run import Run
+from ..signals import (CANONICAL_SIGNALS, DERIVED_SIGNALS, LIMITS, LOG_REQUIRED_SIGNALS, REQUIRED_SIGNALS,
+                       WRAPPED_SIGNALS, is_canonical, limited_by, signal)
 from . import resample as rs
 
-__all__ = ["LIMITS", "REQUIRED", "MAX_BAD_FRACTION", "validate_run"]
+__all__ = ["MAX_BAD_FRACTION", "validate_run"]
 
 logger = logging.getLogger("pipeline")
 
-#: Signals a run cannot do without (rates can be derived from the angles).
-REQUIRED = ("pitch", "yaw", "voltage0", "voltage1")
 #: Share of bad samples (NaN/inf, backwards or duplicate stamps) fixed with a warning.
 MAX_BAD_FRACTION = 0.01
-
-#: signal group -> (signals, limit in SI, SI unit, [(unit hint, max plausible value in that unit)])
-LIMITS: dict[str, tuple[tuple[str, ...], float, str, list[tuple[str, float]]]] = {
-    "pitch": (("pitch", "pitch_ref"), math.pi, "rad", [("deg", 200.0), ("counts:2880", 1500.0)]),
-    "yaw": (("yaw", "yaw_ref"), 100.0, "rad", [("deg", 6000.0), ("counts:4096", 7e4)]),
-    "rate": (("pitch_rate", "yaw_rate", "gyro_x", "gyro_y", "gyro_z"), 50.0, "rad/s", [("deg/s", 3000.0)]),
-    "speed": (("speed0", "speed1"), 1000.0, "rad/s", [("rpm", 1e4), ("counts:2048", 2e5)]),
-    "voltage": (("voltage0", "voltage1"), 30.0, "V", [("mV", 3e4)]),
-    "current": (("current0", "current1"), 10.0, "A", [("mA", 1e4)]),
-    "accel": (("accel_x", "accel_y", "accel_z"), 200.0, "m/s^2", [("mg", 2e4)]),
-}
 
 
 def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float = MAX_BAD_FRACTION) -> Run:
@@ -106,7 +95,7 @@ def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float
     if len(df) == 0:
         raise LogFormatError("the log holds no samples")
 
-    unknown = [str(c) for c in df.columns if c not in CANONICAL_SIGNALS]
+    unknown = [str(c) for c in df.columns if not is_canonical(c)]
     if unknown:
         warnings.append(f"ignored non-canonical column(s) {', '.join(unknown[:10])}"
                         + (f" and {len(unknown) - 10} more" if len(unknown) > 10 else ""))
@@ -143,8 +132,8 @@ def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float
 
     if derive_rates:
         derived = extra.get("derived_signals", {})
-        for angle in ("pitch", "yaw"):
-            name = f"{angle}_rate"
+        for name in DERIVED_SIGNALS:
+            angle = signal(name).derived_from
             if name not in cols:
                 cols[name] = rs.derive_rate(t, cols[angle])
                 n = rs.rate_window(t.size, rate)
@@ -167,7 +156,7 @@ def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float
 
 # --------------------------------------------------------------------------- steps
 def _require(names: list[str], derive_rates: bool) -> None:
-    need = REQUIRED if derive_rates else REQUIRED + ("pitch_rate", "yaw_rate")
+    need = LOG_REQUIRED_SIGNALS if derive_rates else LOG_REQUIRED_SIGNALS + DERIVED_SIGNALS
     miss = [n for n in need if n not in names]
     if miss:
         have = ", ".join(names) if names else "no canonical signals"
@@ -229,8 +218,9 @@ def _clean_time(t: np.ndarray, cols: dict[str, np.ndarray], frac: float,
 
 
 def _check_limits(cols: dict[str, np.ndarray]) -> None:
-    for names, limit, unit, hints in LIMITS.values():
-        for n in names:
+    for lim in LIMITS:
+        limit, unit, hints = lim.max_abs, lim.unit, lim.hints
+        for n in limited_by(lim):
             if n not in cols:
                 continue
             x = cols[n]
@@ -265,7 +255,7 @@ def _fix_nonfinite(t: np.ndarray, cols: dict[str, np.ndarray], frac: float, warn
         nb = int(x.size - ok.sum())
         if nb == 0:
             continue
-        required = n in REQUIRED or n in ("pitch_rate", "yaw_rate")
+        required = n in REQUIRED_SIGNALS
         if required and nb > frac * x.size:
             raise InputError(f"{n} is NaN/inf at {nb} of {x.size} samples ({100 * nb / x.size:.1f} %, more "
                              f"than the {100 * frac:g} % that can be interpolated)")
@@ -280,7 +270,7 @@ def _fix_nonfinite(t: np.ndarray, cols: dict[str, np.ndarray], frac: float, warn
 
 
 def _wrap_rotor_angles(cols: dict[str, np.ndarray], warnings: list[str]) -> None:
-    for n in ("angle0", "angle1"):
+    for n in WRAPPED_SIGNALS:
         if n in cols:
             x = cols[n]
             if np.any(x < 0) or np.any(x >= 2 * math.pi):
