@@ -24,11 +24,16 @@ from .errors import InputError, MissingSignalError
 from .signals import COMMAND_SIGNALS, STATE_SIGNALS  # noqa: F401
 
 __all__ = [
+    "RUN_RECORD",
     "FaultLabels",
     "RunMeta",
     "Run",
     "runs_from_simulation",
 ]
+
+#: Name of the run-metadata record (:meth:`Run.metadata_record`) in every native log format: the MCAP
+#: metadata record, the Parquet key-value metadata key and the CSV comment keys' prefix.
+RUN_RECORD = "aero2.run"
 
 
 @dataclass

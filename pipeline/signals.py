@@ -30,6 +30,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from aero2sim.params import HardwareParams
+
 from .errors import InputError
 
 __all__ = [
@@ -164,10 +166,11 @@ class SignalGroup:
         return tuple((s.field, s.name) for s in self.signals)
 
 
-_PITCH = Limit("pitch", math.pi, "rad", (("deg", 200.0), ("counts:2880", 1500.0)))
-_YAW = Limit("yaw", 100.0, "rad", (("deg", 6000.0), ("counts:4096", 7e4)))
+# the encoder-count hints name the Aero 2's encoders (HardwareParams: 2880, 4096 and 2048 counts/rev)
+_PITCH = Limit("pitch", math.pi, "rad", (("deg", 200.0), (f"counts:{HardwareParams.pitch_counts}", 1500.0)))
+_YAW = Limit("yaw", 100.0, "rad", (("deg", 6000.0), (f"counts:{HardwareParams.yaw_counts}", 7e4)))
 _RATE = Limit("rate", 50.0, "rad/s", (("deg/s", 3000.0),))
-_SPEED = Limit("speed", 1000.0, "rad/s", (("rpm", 1e4), ("counts:2048", 2e5)))
+_SPEED = Limit("speed", 1000.0, "rad/s", (("rpm", 1e4), (f"counts:{HardwareParams.motor_counts}", 2e5)))
 _VOLTAGE = Limit("voltage", 30.0, "V", (("mV", 3e4),))
 _CURRENT = Limit("current", 10.0, "A", (("mA", 1e4),))
 _ACCEL = Limit("accel", 200.0, "m/s^2", (("mg", 2e4),))

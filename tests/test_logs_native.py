@@ -5,8 +5,6 @@ from __future__ import annotations
 import io
 import json
 import logging
-import sys
-import types
 
 import numpy as np
 import pandas as pd
@@ -20,7 +18,7 @@ from mcap.writer import Writer
 from pipeline.errors import InputError, LogFormatError, MissingSignalError, PipelineError
 from pipeline.logs import (NotNativeMcapError, detect_format, read_csv, read_mcap, read_parquet, read_run,
                            write_csv, write_mcap, write_parquet, write_run)
-from pipeline.logs import mcap_native
+from pipeline.logs import dispatch, mcap_reader
 from pipeline.run import FaultLabels, Run, RunMeta
 from pipeline.signals import CANONICAL_SIGNALS, COMMAND_SIGNALS, MOTOR_SIGNALS, STATE_SIGNALS
 
@@ -192,8 +190,8 @@ def test_topic_filter_decodes_only_requested_topics(tmp_path, monkeypatch):
     p = tmp_path / "all.mcap"
     write_mcap(run, p)
     decoded = []
-    real = mcap_native._decode
-    monkeypatch.setattr(mcap_native, "_decode", lambda tp, *a: decoded.append(tp.spec.topic) or real(tp, *a))
+    real = mcap_reader._decode
+    monkeypatch.setattr(mcap_reader, "_decode", lambda tp, *a: decoded.append(tp.spec.topic) or real(tp, *a))
     back = read_mcap(p, topics=["state", "/aero2/command"])
     assert decoded == ["/aero2/state", "/aero2/command"]
     assert list(back.data.columns) == list(STATE_SIGNALS + COMMAND_SIGNALS)
@@ -232,22 +230,14 @@ def test_foreign_mcap_is_recognised(tmp_path):
 
 def test_read_run_sends_foreign_or_mapped_mcap_to_the_foreign_reader(tmp_path, monkeypatch):
     seen = []
-    fake = types.ModuleType("pipeline.logs.foreign_mcap")
-    fake.read_foreign_mcap = lambda path, mapping=None: seen.append((path.name, mapping)) or make_run(5)
-    monkeypatch.setitem(sys.modules, "pipeline.logs.foreign_mcap", fake)
+    fake = lambda path, mapping=None: seen.append((path.name, mapping)) or make_run(5)  # noqa: E731
+    monkeypatch.setattr(dispatch, "read_foreign_mcap", fake)
     write_raw(tmp_path / "foreign.mcap", {"/camera/info": [(0, {"a": 1})]})
     write_mcap(make_run(5), tmp_path / "native.mcap")
     read_run(tmp_path / "foreign.mcap")
     read_run(tmp_path / "native.mcap", mapping="x=pitch")
     assert_same_run(read_run(tmp_path / "native.mcap"), make_run(5))  # native: no detour
     assert seen == [("foreign.mcap", None), ("native.mcap", "x=pitch")]
-
-
-def test_read_run_says_when_a_reader_is_missing(tmp_path, monkeypatch):
-    monkeypatch.setitem(sys.modules, "pipeline.logs.foreign_mcap", None)  # import fails
-    write_raw(tmp_path / "foreign.mcap", {"/camera/info": [(0, {"a": 1})]})
-    with pytest.raises(LogFormatError, match="without /aero2/.*not supported yet"):
-        read_run(tmp_path / "foreign.mcap")
 
 
 def test_topics_joined_on_log_time_with_nan_for_gaps(tmp_path):
@@ -471,9 +461,8 @@ def test_read_run_path_errors(tmp_path):
 
 def test_mat_and_hdf5_content_go_to_the_mat_reader(tmp_path, monkeypatch):
     seen = []
-    fake = types.ModuleType("pipeline.logs.mat")
-    fake.read_mat = lambda path, mapping=None: seen.append((path.name, mapping)) or make_run(5)
-    monkeypatch.setitem(sys.modules, "pipeline.logs.mat", fake)
+    fake = lambda path, mapping=None: seen.append((path.name, mapping)) or make_run(5)  # noqa: E731
+    monkeypatch.setattr(dispatch, "read_mat", fake)
     (tmp_path / "a.dat").write_bytes(b"MATLAB 5.0 MAT-file, Platform: GLNXA64" + bytes(200))
     (tmp_path / "b.dat").write_bytes(b"MATLAB 7.3 MAT-file".ljust(512, b" ") + b"\x89HDF\r\n\x1a\n" + bytes(64))
     for name in ("a.dat", "b.dat"):
@@ -483,8 +472,6 @@ def test_mat_and_hdf5_content_go_to_the_mat_reader(tmp_path, monkeypatch):
 
 
 def test_csv_with_mapping_goes_through_apply_mapping_table(tmp_path):
-    pytest.importorskip("pipeline.logs.mapping")
-    pytest.importorskip("pipeline.logs.validate")
     t = np.arange(200) * 0.002
     p = tmp_path / "lab.csv"
     pd.DataFrame({"t": t, "theta": 0.1 * np.sin(t), "psi": 0.2 * np.sin(t),

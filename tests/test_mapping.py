@@ -11,8 +11,10 @@ import pytest
 
 from pipeline.errors import InputError, MissingSignalError
 from pipeline.logs import read_run, write_csv, write_mcap
-from pipeline.logs.mapping import (apply_mapping_table, detect_rows_preset, detect_topics_preset,
-                                   list_presets, load_preset, parse_mapping, parse_unit)
+from pipeline.logs.mapping import parse_mapping
+from pipeline.logs.presets import detect_rows_preset, detect_topics_preset, list_presets, load_preset
+from pipeline.logs.table_mapping import apply_mapping_table
+from pipeline.logs.units import parse_unit
 from pipeline.run import Run, RunMeta
 from pipeline.signals import CANONICAL_SIGNALS
 

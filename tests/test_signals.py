@@ -13,7 +13,7 @@ from mcap.reader import make_reader
 from aero2sim import simulate as sim
 from pipeline.errors import InputError
 from pipeline.logs import write_mcap
-from pipeline.logs.mapping import UNITS
+from pipeline.logs.units import UNITS
 from pipeline.run import Run, RunMeta
 from pipeline.signals import (CANONICAL_SIGNALS, COMMAND_SIGNALS, DERIVED_SIGNALS, GROUPS, LIMITS,
                               LOG_REQUIRED_SIGNALS, REQUIRED_SIGNALS, SIGNALS, STATE_SIGNALS, canonical_order,

@@ -1,7 +1,7 @@
 """Reader for MCAP files written by other tools (ROS 2, Foxglove, custom loggers).
 
 The project's own MCAP layout (``/aero2/*`` topics) is read by
-:mod:`pipeline.logs.mcap_native`; this reader takes any other MCAP, or any MCAP
+:mod:`pipeline.logs.mcap_reader`; this reader takes any other MCAP, or any MCAP
 when a mapping is given, and returns a validated :class:`~pipeline.run.Run`.
 
 What it copes with
@@ -16,7 +16,7 @@ What it copes with
   ``ros2msg`` schema (decoded by :class:`mcap_ros2.decoder.DecoderFactory`);
 * field paths with dots (``linear_acceleration.x``), array indices (``data.0``)
   and name selection (``position@pitch``: the element of ``position`` at the index
-  where the message's ``name`` list holds ``pitch``);
+  where the message's ``name`` list holds ``pitch``), read by :mod:`pipeline.logs.mcap_paths`;
 * topics at different or irregular rates: put on one uniform grid by
   :func:`pipeline.logs.resample.merge_streams` (linear interpolation, gaps
   reported, method and original rates in ``meta.extra["resample"]``).
@@ -50,21 +50,18 @@ import pandas as pd
 from ..errors import InputError, LogFormatError, MissingSignalError, PipelineError
 from ..run import Run, RunMeta
 from ..signals import LOG_REQUIRED_SIGNALS, group, is_canonical
-from .mapping import Mapping, SignalSource, detect_topics_preset, did_you_mean, parse_mapping
+from ._hints import did_you_mean
+from ._sniff import MCAP_MAGIC
+from .mapping import Mapping, SignalSource, parse_mapping
+from .mcap_paths import compile_path, field_names, getter, time_source
+from .mcap_schema import METADATA_NAME
+from .presets import detect_topics_preset
 from .resample import merge_streams
 from .validate import validate_run
 
-__all__ = ["read_foreign_mcap", "is_mcap", "MCAP_MAGIC"]
+__all__ = ["read_foreign_mcap"]
 
 logger = logging.getLogger("pipeline")
-
-MCAP_MAGIC = b"\x89MCAP0\r\n"
-_METADATA_NAME = "aero2.run"
-
-
-def is_mcap(head: bytes) -> bool:
-    """True if ``head`` starts with the MCAP magic bytes."""
-    return head[:8] == MCAP_MAGIC
 
 
 # --------------------------------------------------------------------------- records
@@ -102,52 +99,6 @@ def _summary(f: BinaryIO, size: int):
         return SeekingReader(f, record_size_limit=max(size, 64)).get_summary()
     except Exception:  # noqa: BLE001 - a missing/damaged summary is expected here
         return None
-
-
-# --------------------------------------------------------------------------- field access
-def _compile_path(path: str) -> list[tuple[str, Any]]:
-    steps: list[tuple[str, Any]] = []
-    for part in path.split(".") if path else []:
-        if part == "":
-            raise InputError(f"empty component in field path {path!r}")
-        if "@" in part:
-            arr, _, key = part.partition("@")
-            steps.append(("sel", (arr, key)))
-        elif part.lstrip("-").isdigit():
-            steps.append(("idx", int(part)))
-        else:
-            steps.append(("key", part))
-    return steps
-
-
-def _getter(steps: list[tuple[str, Any]], obj_style: bool) -> Callable[[Any], Any]:
-    """Function message -> value following ``steps`` (dict keys for JSON, attributes for CDR)."""
-    if not obj_style and len(steps) == 1 and steps[0][0] == "key":
-        k = steps[0][1]
-        return lambda m: m[k]
-
-    def get(m: Any) -> Any:
-        for kind, arg in steps:
-            if kind == "key":
-                m = getattr(m, arg) if obj_style else m[arg]
-            elif kind == "idx":
-                m = m[arg]
-            else:
-                arr, key = arg
-                names = getattr(m, "name") if obj_style else m["name"]
-                m = (getattr(m, arr) if obj_style else m[arr])[list(names).index(key)]
-        return m
-
-    return get
-
-
-def _stamp_ns(v: Any) -> int:
-    """A ROS-style time ({sec, nanosec|nsec} dict or object) or seconds as a number -> ns."""
-    if isinstance(v, dict):
-        return int(v["sec"]) * 1_000_000_000 + int(v.get("nanosec", v.get("nsec", 0)))
-    if hasattr(v, "sec"):
-        return int(v.sec) * 1_000_000_000 + int(getattr(v, "nanosec", getattr(v, "nsec", 0)))
-    return int(round(float(v) * 1e9))
 
 
 @dataclass
@@ -223,7 +174,7 @@ def _read(f: BinaryIO, name: str, m: Mapping | None) -> Run:
         raise InputError(f"{name}: needs a seekable binary file ({e})") from None
     if size == 0:
         raise LogFormatError(f"{name} is empty (0 bytes)")
-    if not is_mcap(head):
+    if head[:8] != MCAP_MAGIC:
         raise LogFormatError(f"{name} is not an MCAP file (no MCAP magic bytes)")
     warnings: list[str] = []
     notes: list[str] = []
@@ -279,7 +230,7 @@ def _read(f: BinaryIO, name: str, m: Mapping | None) -> Run:
             rec_meta, labels = Run.parse_metadata_record(labels_rec)
             meta = replace(rec_meta, sample_rate=merged.rate, extra={**rec_meta.extra, **extra})
         except (PipelineError, ValueError, TypeError, KeyError) as e:
-            warnings.append(f"ignored a damaged {_METADATA_NAME} metadata record ({_why(e)})")
+            warnings.append(f"ignored a damaged {METADATA_NAME} metadata record ({_why(e)})")
     warnings = list(m.warnings) + warnings
     df = pd.DataFrame(merged.signals, index=pd.Index(t, name="time"), copy=False)  # validate_run copies once
     del plan, streams, merged
@@ -397,7 +348,7 @@ def _scan(f: BinaryIO, size: int, plan: dict[str, _Topic], time_src: str,
     channels: dict[int, Any] = {}
     labels: dict | None = None
     n = 0
-    time_fn = _time_fn(time_src, time_scale)
+    time_fn = time_source(time_src, time_scale)
     try:
         for rec in _records(f, size):
             if type(rec) is Message:
@@ -425,7 +376,7 @@ def _scan(f: BinaryIO, size: int, plan: dict[str, _Topic], time_src: str,
                         out.append(math.nan)
                         tp.missing[j] += 1
                         if not tp.fields_hint:
-                            tp.fields_hint = _field_names(msg)
+                            tp.fields_hint = field_names(msg)
             elif isinstance(rec, Schema):
                 schemas[rec.id] = rec
             elif isinstance(rec, Channel):
@@ -436,28 +387,11 @@ def _scan(f: BinaryIO, size: int, plan: dict[str, _Topic], time_src: str,
                 if tp is not None:
                     _prepare(tp, rec, schemas.get(rec.schema_id))
                 by_channel[rec.id] = tp
-            elif isinstance(rec, Metadata) and rec.name == _METADATA_NAME:
+            elif isinstance(rec, Metadata) and rec.name == METADATA_NAME:
                 labels = dict(rec.metadata)
     except _Cut as cut:
         return labels, n, cut, {c.topic for c in channels.values()}
     return labels, n, None, {c.topic for c in channels.values()}
-
-
-def _time_fn(src: str, scale: float) -> Callable[[Any, Any], int]:
-    if src == "log_time":
-        return lambda rec, msg: rec.log_time
-    if src == "publish_time":
-        return lambda rec, msg: rec.publish_time
-    steps = _compile_path(src)
-    json_get, obj_get = _getter(steps, False), _getter(steps, True)
-
-    def field_time(rec: Any, msg: Any) -> int:
-        v = json_get(msg) if isinstance(msg, dict) else obj_get(msg)
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
-            return int(round(float(v) * scale * 1e9))
-        return _stamp_ns(v)
-
-    return field_time
 
 
 def _prepare(tp: _Topic, channel, schema) -> None:
@@ -487,19 +421,10 @@ def _prepare(tp: _Topic, channel, schema) -> None:
     else:
         raise LogFormatError(f"topic {tp.name}: message encoding {enc!r} is not supported (json, or cdr with a "
                              "ros2msg schema)")
-    tp.getters = [_getter(_compile_path(path), obj) for _, path in tp.signals]
+    tp.getters = [getter(compile_path(path), obj) for _, path in tp.signals]
     for (s, path) in tp.signals:
         if not path:
             raise InputError(f"{s.source} (for {s.canonical}) names a topic but no field: /topic.field=signal")
-
-
-def _field_names(msg: Any) -> list[str]:
-    if isinstance(msg, dict):
-        return [str(k) for k in msg]
-    slots = getattr(msg, "__slots__", None)
-    if slots:
-        return [str(k) for k in slots]
-    return [k for k in dir(msg) if not k.startswith("_")][:20]
 
 
 def _topic_warnings(tp: _Topic, name: str, warnings: list[str], time_src: str) -> None:

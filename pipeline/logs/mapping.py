@@ -29,91 +29,41 @@ There are two layouts:
 
 A unit in brackets (``pitch[deg]``, ``pitch[counts:2880]``, ``speed0[rpm]``,
 ``time[ms]``) declares what the source holds; values are converted to SI on
-reading (:data:`UNITS`). A mapping can also be a YAML file (same information,
-``{source: ..., unit: ...}`` per signal) or the name of a shipped preset
-(:func:`list_presets`): ``quanser-pd-2dof``, ``quanser-open-loop-11``,
-``ros2-aero2``.
+reading (:mod:`pipeline.logs.units`). A mapping can also be a YAML file (same
+information, ``{source: ..., unit: ...}`` per signal) or the name of a shipped preset
+(:func:`pipeline.logs.presets.list_presets`): ``quanser-pd-2dof``,
+``quanser-open-loop-11``, ``ros2-aero2``. Applying a mapping is the readers' job
+(:mod:`pipeline.logs.mat`, :mod:`pipeline.logs.foreign_mcap`,
+:mod:`pipeline.logs.table_mapping`).
 """
 
 from __future__ import annotations
 
-import difflib
-import logging
 import math
 import os
 import re
-from dataclasses import dataclass, field, replace
-from importlib import resources
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
-import pandas as pd
 
-from ..errors import InputError, MissingSignalError
-from ..signals import CANONICAL_SIGNALS, is_canonical, signal
+from ..errors import InputError
+from ..signals import CANONICAL_SIGNALS, is_canonical
+from ._hints import did_you_mean
+from .units import parse_unit
 
 __all__ = [
-    "UNITS",
     "TIME_NAMES",
     "SignalSource",
     "Mapping",
     "parse_mapping",
-    "parse_unit",
-    "load_preset",
-    "list_presets",
-    "detect_rows_preset",
-    "detect_topics_preset",
-    "apply_mapping_table",
-    "did_you_mean",
+    "mapping_from_dict",
 ]
-
-logger = logging.getLogger("pipeline")
 
 #: Names that mark the time row/column/field.
 TIME_NAMES = ("time", "t")
 
-_G = 9.80665
-#: unit name -> (dimension, factor to SI). ``counts:N`` (N counts per revolution; per
-#: second for rates) and ``scale:K`` (any dimension, multiply by K) are parsed apart.
-UNITS: dict[str, tuple[str, float]] = {
-    "rad": ("angle", 1.0),
-    "mrad": ("angle", 1e-3),
-    "deg": ("angle", math.pi / 180.0),
-    "rev": ("angle", 2.0 * math.pi),
-    "rad/s": ("rate", 1.0),
-    "deg/s": ("rate", math.pi / 180.0),
-    "rpm": ("rate", 2.0 * math.pi / 60.0),
-    "rev/s": ("rate", 2.0 * math.pi),
-    "rps": ("rate", 2.0 * math.pi),
-    "V": ("voltage", 1.0),
-    "mV": ("voltage", 1e-3),
-    "A": ("current", 1.0),
-    "mA": ("current", 1e-3),
-    "m/s^2": ("accel", 1.0),
-    "m/s2": ("accel", 1.0),
-    "g": ("accel", _G),
-    "mg": ("accel", _G * 1e-3),
-    "s": ("time", 1.0),
-    "ms": ("time", 1e-3),
-    "us": ("time", 1e-6),
-    "ns": ("time", 1e-9),
-    "1": ("any", 1.0),
-}
-_UNITS_LOWER = {k.lower(): v for k, v in UNITS.items()}
-
-
-
-def dimension(canonical: str) -> str:
-    """Quantity measured by ``canonical`` (:attr:`pipeline.signals.Signal.dimension`; ``"time"`` for time)."""
-    if canonical == "time":
-        return "time"
-    return signal(canonical).dimension if is_canonical(canonical) else "any"
-
-#: MCAP time sources that are not message fields.
-MCAP_CLOCKS = ("log_time", "publish_time")
-
-_PRESET_DIR = "presets"
 _UNIT_RE = re.compile(r"^(?P<name>[^\[\]]*?)\s*(?:\[(?P<unit>[^\[\]]*)\])?\s*$")
 
 
@@ -225,72 +175,6 @@ class Mapping:
         if self.time is not None:
             d["time"] = self.time.source + (f"[{self.time.unit}]" if self.time.unit else "")
         return d
-
-
-def did_you_mean(word: str, options: Iterable[str]) -> str:
-    """``"; did you mean 'x'?"`` for the option closest to ``word`` (case-insensitive), else ``""``."""
-    opts = [str(o) for o in options]
-    low = {o.lower(): o for o in opts}
-    if word.lower() in low and low[word.lower()] != word:
-        return f"; did you mean {low[word.lower()]!r}?"
-    close = difflib.get_close_matches(word.lower(), list(low), n=1)
-    return f"; did you mean {low[close[0]]!r}?" if close else ""
-
-
-# --------------------------------------------------------------------------- units
-def parse_unit(unit: str | None, canonical: str) -> float:
-    """Factor converting ``unit`` to SI for signal ``canonical``.
-
-    Parameters
-    ----------
-    unit : str or None
-        A name from :data:`UNITS` (case-insensitive), ``counts:N`` (N encoder counts
-        per revolution; counts/s for rates) or ``scale:K``. None or ``""``: 1.
-    canonical : str
-        Target signal (or ``"time"``), to check that the unit's dimension fits.
-
-    Raises
-    ------
-    InputError
-        Unknown unit, or a unit of another dimension (e.g. ``pitch[V]``).
-    """
-    if unit is None or unit.strip() == "":
-        return 1.0
-    u = unit.strip().lower().replace(" ", "").replace("²", "^2").replace("µ", "u")
-    want = dimension(canonical)
-    if u.startswith(("counts:", "cpr:")):
-        n = _positive_number(u.split(":", 1)[1], unit, canonical)
-        dim, factor = ("angle" if want != "rate" else "rate"), 2.0 * math.pi / n
-    elif u.startswith("scale:"):
-        return _number(u.split(":", 1)[1], unit, canonical)
-    elif u in _UNITS_LOWER:
-        dim, factor = _UNITS_LOWER[u]
-    else:
-        hint = did_you_mean(unit.strip(), list(UNITS) + ["counts:N", "scale:K"])
-        raise InputError(
-            f"unknown unit {unit!r} for {canonical}{hint} (known: {', '.join(UNITS)}, counts:N, scale:K)"
-        )
-    if dim not in ("any", want) and want != "any":
-        raise InputError(f"unit {unit!r} is a unit of {dim} but {canonical} is measured as {want} "
-                         f"(units for {want}: {', '.join(k for k, v in UNITS.items() if v[0] == want)})")
-    return factor
-
-
-def _number(text: str, unit: str, canonical: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise InputError(f"unit {unit!r} for {canonical}: {text!r} is not a number") from None
-    if not math.isfinite(v) or v == 0:
-        raise InputError(f"unit {unit!r} for {canonical}: the factor must be finite and non-zero")
-    return v
-
-
-def _positive_number(text: str, unit: str, canonical: str) -> float:
-    v = _number(text, unit, canonical)
-    if v <= 0:
-        raise InputError(f"unit {unit!r} for {canonical}: counts per revolution must be > 0")
-    return v
 
 
 # --------------------------------------------------------------------------- parsing
@@ -416,7 +300,14 @@ _TOP_KEYS = ("name", "description", "format", "layout", "variable", "rows", "row
              "time", "sample_rate", "warnings", "notes", "detect")
 
 
-def _from_dict(d: dict, origin: str) -> Mapping:
+def mapping_from_dict(d: dict, origin: str) -> Mapping:
+    """A :class:`Mapping` from a dict with the YAML keys (``docs/log-format.md``); ``origin`` names it in messages.
+
+    Raises
+    ------
+    InputError
+        Unknown keys (with a "did you mean" hint), or values that do not parse.
+    """
     if not isinstance(d, dict):
         raise InputError(f"{origin}: a mapping must be a YAML mapping (key: value); got {type(d).__name__}")
     _check_keys(d, _TOP_KEYS, origin)
@@ -487,61 +378,7 @@ def _load_yaml(path: Path, origin: str) -> Mapping:
         d = yaml.safe_load(text)
     except yaml.YAMLError as e:
         raise InputError(f"mapping file {path} is not valid YAML: {str(e).splitlines()[0]}") from None
-    return _from_dict(d, origin)
-
-
-# --------------------------------------------------------------------------- presets
-def _preset_files() -> dict[str, Any]:
-    root = resources.files("pipeline").joinpath(_PRESET_DIR)
-    try:
-        items = list(root.iterdir())
-    except (FileNotFoundError, NotADirectoryError):  # pragma: no cover - broken install
-        return {}
-    return {p.name[:-5]: p for p in items if p.name.endswith(".yaml")}
-
-
-_PRESET_CACHE: dict[str, Mapping] = {}
-
-
-def load_preset(name: str) -> Mapping:
-    """The shipped preset ``name`` (see :func:`list_presets`).
-
-    Raises
-    ------
-    InputError
-        Unknown name (with a "did you mean" hint).
-    """
-    if name in _PRESET_CACHE:
-        return _PRESET_CACHE[name]
-    files = _preset_files()
-    if name not in files:
-        hint = did_you_mean(name, list(files))
-        raise InputError(f"unknown mapping preset {name!r}{hint} (presets: {', '.join(sorted(files))})")
-    import yaml
-
-    d = yaml.safe_load(files[name].read_text(encoding="utf-8"))
-    m = _from_dict(d, f"preset {name}")
-    m = replace(m, name=name, origin=f"preset {name}")
-    _PRESET_CACHE[name] = m
-    return m
-
-
-def list_presets() -> dict[str, Mapping]:
-    """All shipped presets, by name."""
-    return {n: load_preset(n) for n in sorted(_preset_files())}
-
-
-def detect_rows_preset(n_rows: int) -> Mapping | None:
-    """The one preset whose ``detect: {rows: n}`` rule matches a matrix of ``n_rows`` signals."""
-    hits = [m for m in list_presets().values() if m.detect.get("rows") == n_rows]
-    return hits[0] if len(hits) == 1 else None
-
-
-def detect_topics_preset(topics: Iterable[str]) -> Mapping | None:
-    """The one preset whose ``detect: {topics: [...]}`` topics are all in ``topics``."""
-    have = set(topics)
-    hits = [m for m in list_presets().values() if m.detect.get("topics") and set(m.detect["topics"]) <= have]
-    return hits[0] if len(hits) == 1 else None
+    return mapping_from_dict(d, origin)
 
 
 # --------------------------------------------------------------------------- entry point
@@ -566,7 +403,7 @@ def parse_mapping(spec: Any) -> Mapping | None:
     if spec is None or isinstance(spec, Mapping):
         return spec
     if isinstance(spec, dict):
-        return _from_dict(spec, "mapping")
+        return mapping_from_dict(spec, "mapping")
     if isinstance(spec, os.PathLike):
         p = Path(spec)
         if not p.is_file():
@@ -597,6 +434,8 @@ def parse_mapping(spec: Any) -> Mapping | None:
     if "," in text:
         return _rows_mapping(_split_top(text, ","), variable=None, origin="--map string")
     if _PRESET_NAME.match(text):
+        from .presets import load_preset  # presets are mappings: imported here, where a name is met
+
         return load_preset(text)
     raise InputError(f"cannot parse mapping {text!r}: expected a preset name, VAR:t,signal,... or src=signal,...")
 
@@ -612,122 +451,3 @@ def _split_topic(source: str, known: list[str]) -> tuple[str, str]:
         return source, ""
     return source[:dot], source[dot + 1:]
 
-
-# --------------------------------------------------------------------------- tables
-def _time_column(df: pd.DataFrame) -> str | None:
-    lower = {str(c).lower(): c for c in df.columns}
-    for n in ("time", "t", "timestamp", "time_s", "t_s"):
-        if n in lower:
-            return lower[n]
-    return None
-
-
-def apply_mapping_table(df: pd.DataFrame, mapping: Any) -> pd.DataFrame:
-    """Apply a mapping to a table read from CSV or Parquet.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        The table as read: foreign column names, time in a column (or as the index):
-        numbers (scaled by the time unit) or date-times (seconds from the first).
-    mapping : Mapping or anything :func:`parse_mapping` takes
-        ``fields`` layout: ``column=signal`` pairs; ``rows`` layout: columns by
-        position (a preset such as ``quanser-pd-2dof`` on a 7-column table).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Index: time [s] named ``"time"`` (float64); columns: canonical names in SI
-        units (float64). ``attrs["aero2_warnings"]`` lists the mapping's warnings and
-        ``attrs["aero2_mapping"]`` describes the mapping; the result is not yet
-        validated (call :func:`pipeline.logs.validate.validate_run` on the Run).
-
-    Raises
-    ------
-    InputError
-        A mapped column is absent, the column count does not fit a ``rows``
-        mapping, or a column is not numeric.
-    MissingSignalError
-        No time column and no ``sample_rate`` in the mapping.
-    """
-    m = parse_mapping(mapping)
-    if m is None:
-        raise InputError("apply_mapping_table needs a mapping")
-    if not isinstance(df, pd.DataFrame):
-        raise InputError(f"df must be a pandas DataFrame; got {type(df).__name__}")
-    cols: dict[str, np.ndarray] = {}
-    t: np.ndarray | None = None
-    if m.layout == "rows":
-        if not isinstance(df.index, pd.RangeIndex) and m.n_rows == df.shape[1] + 1:
-            df = df.reset_index()
-        if m.n_rows != df.shape[1]:
-            raise InputError(f"{m.label} describes {m.n_rows} columns but the table has {df.shape[1]} "
-                             f"({', '.join(map(str, df.columns[:12]))})")
-        for s in m.signals:
-            cols[s.canonical] = s.convert(_numeric(df.iloc[:, s.row], df.columns[s.row]))
-        if m.time is not None:
-            t = m.time.convert(_time_seconds(df.iloc[:, m.time.row], df.columns[m.time.row]))
-    else:
-        present = {str(c): c for c in df.columns}
-        for s in m.signals:
-            if s.source not in present:
-                hint = did_you_mean(s.source, list(present))
-                raise InputError(f"column {s.source!r} (for {s.canonical}) is not in the table{hint}; "
-                                 f"columns: {', '.join(list(present)[:20])}")
-            cols[s.canonical] = s.convert(_numeric(df[present[s.source]], s.source))
-        if m.time is not None:
-            if m.time.source not in present:
-                if str(df.index.name) == m.time.source:
-                    t = m.time.convert(_time_seconds(df.index.to_series(), m.time.source))
-                else:
-                    raise InputError(f"time column {m.time.source!r} is not in the table; "
-                                     f"columns: {', '.join(list(present)[:20])}")
-            else:
-                t = m.time.convert(_time_seconds(df[present[m.time.source]], m.time.source))
-    if t is None:
-        tc = _time_column(df)
-        if tc is not None:
-            t = _time_seconds(df[tc], tc)
-        elif df.index.name is not None and str(df.index.name).lower() in ("time", "t", "timestamp"):
-            t = _time_seconds(df.index.to_series(), df.index.name)
-        elif m.sample_rate:
-            t = np.arange(len(df), dtype=np.float64) / m.sample_rate
-        else:
-            raise MissingSignalError(
-                f"{m.label}: the table has no time column (time/t/timestamp); map one "
-                "(e.g. 'stamp[ms]=time') or give sample_rate in a YAML mapping")
-    out = pd.DataFrame(cols, index=pd.Index(np.asarray(t, dtype=np.float64), name="time"))
-    out.attrs["aero2_warnings"] = list(m.warnings)
-    out.attrs["aero2_mapping"] = m.to_dict()
-    return out
-
-
-def _time_seconds(col: pd.Series, name: Any) -> np.ndarray:
-    """Time column as float seconds: numbers as they are; datetimes/durations from the first one."""
-    if pd.api.types.is_datetime64_any_dtype(col) or pd.api.types.is_timedelta64_dtype(col):
-        return ((col - col.iloc[0]) / pd.Timedelta(1, "s")).to_numpy(dtype=np.float64)
-    try:
-        return _numeric(col, name)
-    except InputError:
-        try:
-            stamps = pd.to_datetime(col, errors="raise", format="mixed")
-        except (ValueError, TypeError):
-            raise InputError(f"time column {name!r} is neither numbers nor date-times (e.g. {col.iloc[0]!r})") \
-                from None
-        return ((stamps - stamps.iloc[0]) / pd.Timedelta(1, "s")).to_numpy(dtype=np.float64)
-
-
-def _numeric(col: pd.Series, name: Any) -> np.ndarray:
-    try:
-        return pd.to_numeric(col, errors="raise").to_numpy(dtype=np.float64)
-    except (ValueError, TypeError):
-        bad = next((v for v in col if not _is_number(v)), None)
-        raise InputError(f"column {name!r} is not numeric (e.g. {bad!r})") from None
-
-
-def _is_number(v: Any) -> bool:
-    try:
-        float(v)
-        return True
-    except (TypeError, ValueError):
-        return False

@@ -32,28 +32,23 @@ import pandas as pd
 from ..errors import InputError, LogFormatError, MissingSignalError, PipelineError
 from ..run import Run, RunMeta
 from ..signals import is_canonical
-from .mapping import Mapping, detect_rows_preset, did_you_mean, parse_mapping
+from ._hints import did_you_mean
+from ._sniff import HDF5_MAGIC
+from .mapping import Mapping, parse_mapping
+from .mat_v5 import DamagedMatError, check_v5
+from .presets import detect_rows_preset
 from .validate import validate_run
 
-__all__ = ["read_mat", "is_mat", "is_mat_v73"]
+__all__ = ["read_mat", "is_mat_v73"]
 
 logger = logging.getLogger("pipeline")
 
-_HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 _TIME_VARS = ("t", "time", "tout")
 
 
 def is_mat_v73(head: bytes) -> bool:
     """True if ``head`` (the first >= 520 bytes of a file) is a MAT v7.3 / HDF5 file."""
-    return head[:10] == b"MATLAB 7.3" or head[512:520] == _HDF5_MAGIC or head[:8] == _HDF5_MAGIC
-
-
-def is_mat(head: bytes) -> bool:
-    """True if ``head`` (the first >= 128 bytes of a file) looks like a MAT v5/v7/v7.3 file.
-
-    (MAT v4 files have no signature; pass them with a ``.mat`` suffix.)
-    """
-    return head[:6] == b"MATLAB" or is_mat_v73(head)
+    return head[:10] == b"MATLAB 7.3" or head[512:520] == HDF5_MAGIC or head[:8] == HDF5_MAGIC
 
 
 def read_mat(path: str | os.PathLike | BinaryIO, mapping: Any = None) -> Run:
@@ -153,8 +148,8 @@ def _loadmat(raw: bytes, name: str, variable_names: list[str] | None) -> dict[st
 
     if raw[:6] == b"MATLAB":
         try:
-            raw = _check_v5(raw)
-        except _Damaged as e:
+            raw = check_v5(raw)
+        except DamagedMatError as e:
             raise LogFormatError(f"{name} is a damaged or truncated MAT file ({e})") from None
     try:
         d = scipy.io.loadmat(io.BytesIO(raw), simplify_cells=True, variable_names=variable_names)
@@ -166,161 +161,6 @@ def _loadmat(raw: bytes, name: str, variable_names: list[str] | None) -> dict[st
         msg = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise LogFormatError(f"{name} is not a readable MAT file (damaged or truncated?): {msg}") from None
     return {k: v for k, v in d.items() if not k.startswith("__")}
-
-
-# --------------------------------------------------------------------------- v5 structure
-class _Damaged(Exception):
-    pass
-
-
-#: MAT v5 data type -> item size [bytes]
-_ITEM = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8, 16: 1, 17: 2, 18: 4}
-_MI_MATRIX, _MI_COMPRESSED = 14, 15
-_MAX_DEPTH = 32
-_MAX_INFLATE = 4 * 2**30
-
-
-def _check_v5(raw: bytes) -> bytes:
-    """Walk the element tree of a MAT v5/v7 file and check every size against its container.
-
-    scipy's compiled MAT reader trusts the sizes it reads, and a damaged file can
-    crash the interpreter (a segmentation fault, not an exception), so sizes are
-    checked here first: each element must fit in its parent, a numeric array's
-    data must hold exactly prod(dims) items, struct and cell arrays must hold
-    their elements. Compressed variables are inflated (bounded) and checked too.
-
-    Returns the file with its compressed variables replaced by the inflated,
-    checked elements (``raw`` itself when nothing was compressed), so that scipy
-    does not inflate them a second time.
-    """
-    import struct
-    import zlib
-
-    if len(raw) < 128:
-        raise _Damaged("shorter than the 128-byte header")
-    endian = raw[126:128]
-    if endian not in (b"IM", b"MI"):
-        raise _Damaged(f"bad endian indicator {endian!r}")
-    u32 = struct.Struct("<I" if endian == b"IM" else ">I").unpack_from
-
-    def tag(buf: bytes, pos: int, end: int) -> tuple[int, int, int, int]:
-        """(type, nbytes, data start, next element) of the element at ``pos``."""
-        if pos + 8 > end:
-            raise _Damaged(f"element tag at byte {pos} runs past its container")
-        w = u32(buf, pos)[0]
-        if w >> 16:  # small data element: type and size packed in 4 bytes, data in the next 4
-            n = w >> 16
-            if n > 4:
-                raise _Damaged(f"small element at byte {pos} claims {n} bytes")
-            return w & 0xFFFF, n, pos + 4, pos + 8
-        typ, n = w, u32(buf, pos + 4)[0]
-        start = pos + 8
-        if start + n > end:
-            raise _Damaged(f"element at byte {pos} claims {n} bytes, past its container")
-        nxt = start + n if typ == _MI_COMPRESSED else start + ((n + 7) & ~7)
-        return typ, n, start, min(nxt, end)
-
-    def ints(buf: bytes, start: int, n: int) -> list[int]:
-        fmt = ("<" if endian == b"IM" else ">") + f"{n // 4}i"
-        return list(struct.unpack_from(fmt, buf, start))
-
-    def data_of(buf: bytes, pos: int, end: int, count: int, what: str) -> int:
-        typ, n, _, nxt = tag(buf, pos, end)
-        if typ not in _ITEM:
-            raise _Damaged(f"{what}: unknown data type {typ}")
-        if n != count * _ITEM[typ]:
-            raise _Damaged(f"{what}: {n} bytes for {count} items of {_ITEM[typ]} bytes")
-        return nxt
-
-    def matrix(buf: bytes, start: int, end: int, depth: int) -> None:
-        if depth > _MAX_DEPTH:
-            raise _Damaged("variables nested too deeply")
-        if start == end:  # empty matrix (e.g. an empty cell)
-            return
-        typ, n, d, pos = tag(buf, start, end)
-        if typ != 6 or n != 8:
-            raise _Damaged("array flags missing")
-        flags = u32(buf, d)[0]
-        cls, is_complex = flags & 0xFF, bool(flags & 0x0800)
-        typ, n, d, pos = tag(buf, pos, end)
-        if typ != 5 or n < 8 or n % 4:
-            raise _Damaged("array dimensions missing")
-        dims = ints(buf, d, n)
-        if any(x < 0 for x in dims):
-            raise _Damaged(f"negative dimension {dims}")
-        count = 1
-        for x in dims:
-            count *= x
-        typ, n, d, pos = tag(buf, pos, end)  # array name
-        if typ not in (1, 2, 16) and n:
-            raise _Damaged("array name missing")
-        if cls in (4, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15):  # char, numeric
-            pos = data_of(buf, pos, end, count, "array data")
-            if is_complex:
-                data_of(buf, pos, end, count, "imaginary part")
-        elif cls == 1:  # cell
-            if count * 8 > end - pos:
-                raise _Damaged(f"cell array of {count} elements in {end - pos} bytes")
-            for _ in range(count):
-                typ, n, d, pos = tag(buf, pos, end)
-                if typ != _MI_MATRIX:
-                    raise _Damaged("cell element is not a matrix")
-                matrix(buf, d, d + n, depth + 1)
-        elif cls in (2, 3):  # struct, object
-            if cls == 3:
-                _, _, _, pos = tag(buf, pos, end)  # class name
-            typ, n, d, pos = tag(buf, pos, end)
-            if typ != 5 or n != 4:
-                raise _Damaged("struct field name length missing")
-            flen = ints(buf, d, 4)[0]
-            typ, n, d, pos = tag(buf, pos, end)
-            if flen <= 0 or n % flen:
-                raise _Damaged("struct field names damaged")
-            nfields = n // flen
-            if count * nfields * 8 > end - pos:
-                raise _Damaged(f"struct of {count}x{nfields} fields in {end - pos} bytes")
-            for _ in range(count * nfields):
-                typ, n, d, pos = tag(buf, pos, end)
-                if typ != _MI_MATRIX:
-                    raise _Damaged("struct field is not a matrix")
-                matrix(buf, d, d + n, depth + 1)
-        elif cls == 5:  # sparse: ir, jc, pr (, pi)
-            for _ in range(3 + is_complex):
-                _, _, _, pos = tag(buf, pos, end)
-        # function handles and opaque objects (16, 17): sizes checked at the top level only
-
-    pieces: list[bytes] = []  # the file's top-level elements, compressed ones inflated
-    inflated = False
-
-    def elements(buf: bytes, pos: int, end: int, depth: int) -> None:
-        nonlocal inflated
-        while pos < end:
-            if end - pos < 8 and not any(buf[pos:end]):
-                return  # trailing padding
-            typ, n, d, nxt = tag(buf, pos, end)
-            if typ == _MI_MATRIX:
-                matrix(buf, d, d + n, depth)
-            elif typ == _MI_COMPRESSED:
-                if depth > 0:
-                    raise _Damaged("compressed element inside a compressed element")
-                z = zlib.decompressobj()
-                try:
-                    inner = z.decompress(buf[d:d + n], _MAX_INFLATE)
-                except zlib.error as e:
-                    raise _Damaged(f"compressed variable at byte {pos}: {e}") from None
-                if not z.eof:
-                    raise _Damaged(f"compressed variable at byte {pos} is cut short")
-                elements(inner, 0, len(inner), depth + 1)
-                pieces.append(inner)
-                inflated = True
-                pos = nxt
-                continue
-            if depth == 0:
-                pieces.append(buf[pos:nxt])
-            pos = nxt
-
-    elements(raw, 128, len(raw), 0)
-    return raw[:128] + b"".join(pieces) if inflated else raw
 
 
 # --------------------------------------------------------------------------- matrices

@@ -33,7 +33,7 @@ import pandas as pd
 
 from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
-from ..run import Run
+from ..run import RUN_RECORD, Run
 from ..signals import REQUIRED_SIGNALS, canonical_order, is_canonical
 from ._sniff import check_path, finish_run
 
@@ -51,7 +51,7 @@ __all__ = [
 log = logging.getLogger("pipeline")
 
 #: Parquet key-value metadata key, and CSV comment-key prefix (``aero2.``).
-METADATA_KEY = "aero2.run"
+METADATA_KEY = RUN_RECORD
 _CSV_PREFIX = "aero2."
 TIME = "time"
 

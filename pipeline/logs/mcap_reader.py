@@ -1,23 +1,4 @@
-"""The project's own MCAP log: write a :class:`~pipeline.run.Run`, read it back exactly.
-
-Layout (``docs/log-format.md`` has the full description):
-
-* one channel per signal group (:data:`TOPICS`): ``/aero2/state``,
-  ``/aero2/reference``, ``/aero2/command`` (required: state and command) and the
-  optional ``/aero2/motor``, ``/aero2/imu``, ``/aero2/diagnosis``; a topic is
-  written only when the run has at least one of its columns, and its schema lists
-  only the columns present;
-* JSON message encoding, one message per sample, a JSON Schema (draft 2020-12)
-  per topic with a unit in every field's description, so Foxglove plots it;
-* every message carries ``"t"``, the sample time [s] as an exact float64;
-  ``log_time = publish_time = round(t * 1e9)`` ns, ``sequence`` = sample index;
-* floats are written with :func:`repr` (shortest exact form), so values round-trip
-  bit for bit; NaN is written by *leaving the field out* of that message (the
-  schema stays ``"type": "number"``) and ±inf as ``±1e999`` (a valid JSON number
-  that every parser reads as infinity); ``null`` is also read as NaN;
-* messages in time order, chunked (1 MiB) and zstd-compressed; the metadata
-  record ``aero2.run`` (:meth:`Run.metadata_record`) is written *before* the
-  first chunk so that a truncated file still carries it.
+"""Read the project's own MCAP log back into a :class:`~pipeline.run.Run`, exactly.
 
 Reading streams the file with mcap's sequential ``StreamReader`` (one chunk in memory
 at a time; records longer than the file are refused), keeps the messages of the
@@ -26,6 +7,7 @@ over ``b"[" + b",".join(datas) + b"]"`` each, so memory grows with the samples r
 not with the messages (a 10-minute log: ~330 MB peak RSS, 110 MB of it imports). A
 cut-short or damaged file gives the readable prefix with a warning when state and
 command samples survive, else :class:`~pipeline.errors.LogFormatError`.
+The layout: :mod:`pipeline.logs.mcap_schema`.
 """
 
 from __future__ import annotations
@@ -33,7 +15,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import logging
 import os
 import struct
 from dataclasses import dataclass, field
@@ -45,39 +26,19 @@ import pandas as pd
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
-from mcap.writer import CompressionType, Writer
 
-from .._io import atomic_write
 from ..errors import InputError, LogFormatError, MissingSignalError
 from ..run import Run
-from ..signals import GROUPS, REQUIRED_SIGNALS, SignalGroup, canonical_order, signal
+from ..signals import SignalGroup, canonical_order
 from ._sniff import MCAP_MAGIC, check_path, finish_run
+from .mcap_schema import METADATA_NAME, T_FIELD, resolve_topics, topic_by_name
 
 try:  # optional codecs of the mcap package; only their error classes are needed
     import zstandard as _zstd
 except ImportError:  # pragma: no cover
     _zstd = None
 
-__all__ = [
-    "TOPICS",
-    "METADATA_NAME",
-    "NotNativeMcapError",
-    "write_mcap",
-    "read_mcap",
-]
-
-log = logging.getLogger("pipeline")
-
-#: Name of the MCAP metadata record holding :meth:`Run.metadata_record`.
-METADATA_NAME = "aero2.run"
-
-#: The native topics, in canonical column order: one per signal group of :mod:`pipeline.signals`.
-TOPICS: tuple[SignalGroup, ...] = GROUPS
-_BY_TOPIC = {s.topic: s for s in TOPICS}
-_BY_GROUP = {s.name: s for s in TOPICS}
-_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
-_T_FIELD = "t"
-_MAX_T = 9.2e9  # [s]; log_time in ns must fit int64 (about 290 years)
+__all__ = ["NotNativeMcapError", "read_mcap"]
 
 # Everything a damaged or cut-short file can make the mcap reader (or our decoding) raise.
 _DAMAGE: tuple[type[BaseException], ...] = (
@@ -97,134 +58,7 @@ class NotNativeMcapError(LogFormatError):
         super().__init__(f"{name} is an MCAP file without /aero2/* topics (it has: {shown or 'none'})")
 
 
-# --------------------------------------------------------------------------- writing
-def _schema(spec: SignalGroup, fields: list[tuple[str, str]]) -> bytes:
-    props = {_T_FIELD: {"type": "number", "description": "sample time [s] (exact float64; log_time = round(t*1e9) ns)"}}
-    for key, col in fields:
-        sig = signal(col)
-        props[key] = {"type": "number", "description": f"{sig.description} [{sig.unit}]"}
-    doc = {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": spec.schema_name,
-        "description": spec.description + ". A field left out of a message is NaN.",
-        "type": "object",
-        "properties": props,
-        "required": [_T_FIELD],
-    }
-    return json.dumps(doc, indent=None, separators=(",", ":")).encode()
 
-
-def _number(x: float) -> str | None:
-    """JSON text of one float: repr (exact), ±1e999 for ±inf, None for NaN."""
-    if x != x:
-        return None
-    if x in (float("inf"), float("-inf")):
-        return "1e999" if x > 0 else "-1e999"
-    return float.__repr__(x)
-
-
-def _encode_topic(keys: list[str], cols: list[np.ndarray], t_text: list[str]) -> list[bytes]:
-    """One JSON object per sample; ``cols[0]`` is the time column, ``t_text`` its repr."""
-    template = "{" + ",".join(f'"{k}":%s' for k in keys) + "}"
-    texts = [t_text] + [list(map(float.__repr__, c.tolist())) for c in cols[1:]]
-    out = "\n".join(map(template.__mod__, zip(*texts))).encode().split(b"\n")
-    bad = ~np.isfinite(np.column_stack(cols[1:])).all(axis=1)
-    for i in np.flatnonzero(bad).tolist():  # NaN left out, inf as 1e999
-        parts = []
-        for k, c in zip(keys, cols):
-            s = _number(float(c[i]))
-            if s is not None:
-                parts.append(f'"{k}":{s}')
-        out[i] = ("{" + ",".join(parts) + "}").encode()
-    return out
-
-
-def _check_times(t: np.ndarray) -> np.ndarray:
-    if t.size == 0:
-        raise InputError("the run has no samples; nothing to write")
-    if not np.isfinite(t).all():
-        raise InputError("the run's time index holds NaN or inf")
-    if t[0] < 0 or t[-1] > _MAX_T:
-        raise InputError(f"sample times must lie in [0, {_MAX_T:.3g}] s for MCAP log_time; "
-                         f"got {t[0]!r} ... {t[-1]!r}")
-    ns = np.rint(t * 1e9).astype(np.int64)
-    step = np.diff(ns)
-    if (step <= 0).any():
-        i = int(np.flatnonzero(step <= 0)[0])
-        raise InputError(f"sample times must increase by at least 1 ns; index {i + 1} "
-                         f"(t={t[i + 1]!r} s) follows t={t[i]!r} s")
-    return ns
-
-
-def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20,
-               compression: str = "zstd") -> None:
-    """Write ``run`` as a native MCAP log.
-
-    Parameters
-    ----------
-    run : Run
-        Must carry the state and command signals; other canonical signals are
-        written on their topics when present. Non-canonical columns are not
-        written (logged as a warning). Values are written as float64.
-    path_or_stream : str, path-like or binary file object
-        A path is written atomically (temporary file, then rename).
-    chunk_size : int, optional
-        Uncompressed chunk size [bytes]; smaller chunks lose less of a cut-short file.
-    compression : {"zstd", "lz4", "none"}, optional
-
-    Raises
-    ------
-    MissingSignalError
-        The run lacks a state or command signal.
-    InputError
-        Bad times (empty, non-finite, negative, not increasing by >= 1 ns),
-        non-numeric values, or a bad ``compression``.
-    """
-    if not isinstance(run, Run):
-        raise InputError(f"run must be a pipeline.run.Run; got {type(run).__name__}")
-    if compression not in _COMPRESSION:
-        raise InputError(f"compression must be one of {', '.join(_COMPRESSION)}; got {compression!r}")
-    run.require(REQUIRED_SIGNALS, "writing an MCAP log")
-    t = run.t
-    ns = _check_times(t)
-    known = {c for s in TOPICS for c in s.names}
-    dropped = [c for c in run.data.columns if c not in known]
-    if dropped:
-        log.warning("not written to MCAP (not canonical signals): %s", ", ".join(map(str, dropped)))
-
-    channels = []  # (spec, fields, encoded messages)
-    t_text = list(map(float.__repr__, t.tolist()))
-    for spec in TOPICS:
-        fields = [(f, c) for f, c in spec.fields if c in run.data.columns]
-        if not fields:
-            continue
-        try:
-            cols = [run.data[c].to_numpy(dtype=np.float64) for _, c in fields]
-        except (TypeError, ValueError) as e:
-            raise InputError(f"{spec.topic}: signals must be numeric ({e})") from None
-        msgs = _encode_topic([_T_FIELD] + [f for f, _ in fields], [t] + cols, t_text)
-        channels.append((spec, fields, msgs))
-
-    with contextlib.ExitStack() as stack:
-        if isinstance(path_or_stream, (str, os.PathLike)):
-            stream = stack.enter_context(atomic_write(path_or_stream, "wb"))
-        else:
-            stream = path_or_stream
-        writer = Writer(stream, chunk_size=int(chunk_size), compression=_COMPRESSION[compression])
-        writer.start(profile="", library="aero2-fdd pipeline.logs.mcap_native")
-        writer.add_metadata(METADATA_NAME, run.metadata_record())
-        ids = []
-        for spec, fields, msgs in channels:
-            sid = writer.register_schema(spec.schema_name, "jsonschema", _schema(spec, fields))
-            ids.append((writer.register_channel(spec.topic, "json", sid), msgs))
-        add = writer.add_message
-        for i, lt in enumerate(ns.tolist()):
-            for cid, msgs in ids:
-                add(cid, lt, msgs[i], lt, i & 0xFFFFFFFF)  # sequence is uint32
-        writer.finish()
-
-
-# --------------------------------------------------------------------------- reading
 @dataclass
 class _Topic:
     """Messages of one topic, decoded in batches as they are read (bounded memory)."""
@@ -274,10 +108,10 @@ class _Topic:
         if self.keys is None:
             fields = _fields_of(self, objs)
             known = dict(self.spec.fields)
-            unknown = [k for k in fields if k not in known and k != _T_FIELD]
+            unknown = [k for k in fields if k not in known and k != T_FIELD]
             if unknown:
                 self.notes.append(f"{topic}: ignored unknown field(s) {', '.join(unknown)}")
-            self.keys = ([_T_FIELD] if _T_FIELD in fields else []) + [k for k, _ in self.spec.fields if k in fields]
+            self.keys = ([T_FIELD] if T_FIELD in fields else []) + [k for k, _ in self.spec.fields if k in fields]
         getkeys = self.keys
         try:
             if len(getkeys) == 1:
@@ -313,22 +147,6 @@ class _Raw:
     damage: str | None  # why the file could not be read to its end
 
 
-def _resolve_topics(topics) -> list[SignalGroup]:
-    if topics is None:
-        return list(TOPICS)
-    if isinstance(topics, str):
-        topics = [topics]
-    out = []
-    for name in topics:
-        spec = _BY_TOPIC.get(name) or _BY_GROUP.get(name)
-        if spec is None:
-            raise InputError(f"unknown topic {name!r}; choose from "
-                             f"{', '.join(s.topic for s in TOPICS)} (or their group names)")
-        if spec not in out:
-            out.append(spec)
-    return sorted(out, key=TOPICS.index)
-
-
 def _size_limit(f: IO[bytes]) -> int | None:
     """No record can be longer than the file: a damaged length must not allocate terabytes."""
     if not f.seekable():
@@ -356,7 +174,7 @@ def _collect_stream(f: IO[bytes], wanted: list[SignalGroup]) -> _Raw:
                 if rec.topic in want and rec.id not in sinks:
                     tp = raw.topics.get(rec.topic)
                     if tp is None:
-                        tp = raw.topics[rec.topic] = _Topic(_BY_TOPIC[rec.topic], schemas.get(rec.schema_id),
+                        tp = raw.topics[rec.topic] = _Topic(topic_by_name(rec.topic), schemas.get(rec.schema_id),
                                                             rec.message_encoding)
                     sinks[rec.id] = tp.add
             elif isinstance(rec, Schema):
@@ -414,7 +232,7 @@ def _decode(tp: _Topic, name: str, warnings: list[str]):
     warnings.extend(tp.notes)
     topic = tp.spec.topic
     known = dict(tp.spec.fields)
-    has_t = bool(tp.keys) and tp.keys[0] == _T_FIELD
+    has_t = bool(tp.keys) and tp.keys[0] == T_FIELD
     keys = tp.keys[1:] if has_t else list(tp.keys or [])
     lt = np.concatenate([p[0] for p in tp.parts])
     arr = np.concatenate([p[1] for p in tp.parts])
@@ -504,7 +322,7 @@ def read_mcap(path_or_stream, topics=None) -> Run:
     InputError
         No such file, or an unknown topic name.
     """
-    wanted = _resolve_topics(topics)
+    wanted = resolve_topics(topics)
     opened, name = _open(path_or_stream)
     with opened as f:
         raw = _collect(f, wanted, name)
