@@ -23,9 +23,7 @@ stages:
     cmd: aero2 features data/paper --out data/features/paper.parquet --model ${simulate.model}
     deps:
       - data/paper
-      - pipeline/features.py
-      - pipeline/metrics.py
-      - pipeline/vibration.py
+      - pipeline/features
       - pipeline/diagnosis.py
       - pipeline/commands/features.py
     params:
@@ -47,7 +45,7 @@ stages:
     cmd: aero2 features data/freedecay --out data/features/freedecay.parquet --no-estimator
     deps:
       - data/freedecay
-      - pipeline/features.py
+      - pipeline/features
       - pipeline/commands/features.py
     outs:
       - data/features/freedecay.parquet

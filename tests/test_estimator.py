@@ -31,7 +31,7 @@ from aero2sim.params import PUBLISHED_A, PUBLISHED_B, HardwareParams
 from aero2sim.plant import HardwarePlant
 from aero2sim.scenarios import Scenario
 from aero2sim.simulate import STATE, simulate
-from pipeline.metrics import step_metrics, summarise_steps
+from pipeline.features import step_metrics, summarise_steps
 
 DT = 1.0 / 500.0
 RES = np.array([2 * np.pi / 2880, 2 * np.pi / 4096])

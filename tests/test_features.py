@@ -10,9 +10,10 @@ import pytest
 from aero2sim.scenarios import paper_scenarios
 from aero2sim.simulate import simulate
 from pipeline.cli import main
-from pipeline.features import LABEL_COLUMNS, _peak_frequency, feature_names, feature_table, run_features
+from pipeline.errors import InputError
+from pipeline.features import (LABEL_COLUMNS, FeatureExtractor, feature_names, feature_table, label_table,
+                               peak_frequency, run_features, step_metrics, summarise_steps)
 from pipeline.logs import write_run
-from pipeline.metrics import step_metrics, summarise_steps
 from pipeline.run import Run, runs_from_simulation
 
 
@@ -43,6 +44,41 @@ def test_table_layout_and_labels(table, paper_runs):
     closed = [c for c in feature_names() if not c.startswith("pitch_free_")]
     assert not table[closed].isna().any().any(), table.columns[table.isna().any()].tolist()
     assert table[["pitch_free_omega_n", "pitch_free_zeta"]].isna().all().all()
+
+
+def test_extractor_gives_the_table_s_features_and_labels_apart(paper_runs):
+    runs, names = paper_runs
+    full = feature_table(runs, names, estimator=False)
+    ext = FeatureExtractor(estimator=False)
+    X = ext.fit(runs).transform(runs, names)
+    pd.testing.assert_frame_equal(X, full[feature_names()])  # the same numbers, no label column
+    assert X.attrs == full.attrs
+    assert list(ext.get_feature_names_out()) == feature_names() and ext.n_features_out_ == X.shape[1]
+    pd.testing.assert_frame_equal(ext.labels(runs, names), full[list(LABEL_COLUMNS)])
+    pd.testing.assert_frame_equal(label_table(runs, names), full[list(LABEL_COLUMNS)])
+    assert list(ext.fit_transform(runs).index) == [f"run{i}" for i in range(len(runs))]
+
+
+def test_extractor_follows_the_scikit_learn_contract(paper_runs):
+    from sklearn.base import clone
+    from sklearn.impute import SimpleImputer
+    from sklearn.pipeline import make_pipeline
+    from sklearn.tree import DecisionTreeClassifier
+
+    runs, _ = paper_runs
+    ext = FeatureExtractor(estimator=False, skip=2.0)
+    assert clone(ext).get_params() == ext.get_params()
+    assert ext.set_params(skip=1.0).skip == 1.0
+    y = label_table(runs)["label_location"]
+    pipe = make_pipeline(FeatureExtractor(estimator=False), SimpleImputer(keep_empty_features=True),
+                         DecisionTreeClassifier(random_state=0))
+    assert list(pipe.fit(runs, y).predict(runs)) == list(y)  # a tree memorises its five training runs
+    for kw, msg in (({"model": "toy"}, "model must be one of"), ({"skip": -1.0}, "skip must be a number >= 0"),
+                    ({"steady_window": 0.0}, "steady_window must be a number > 0")):
+        with pytest.raises(InputError, match=msg):
+            FeatureExtractor(**kw).fit(runs)
+    with pytest.raises(InputError, match="item 1 is a str"):
+        FeatureExtractor().fit([runs[0], "run.mcap"])
 
 
 def test_faults_move_the_features_they_should(table):
@@ -83,8 +119,8 @@ def test_peak_frequency_of_a_damped_oscillation():
     fs = 500.0
     t = np.arange(0, 60, 1 / fs)
     x = 0.1 * np.exp(-0.02 * t) * np.sin(1.2 * t) + 0.001 * np.random.default_rng(0).standard_normal(t.size)
-    assert _peak_frequency(x, fs) == pytest.approx(1.2, rel=0.03)
-    assert np.isnan(_peak_frequency(np.zeros(5000), fs))
+    assert peak_frequency(x, fs) == pytest.approx(1.2, rel=0.03)
+    assert np.isnan(peak_frequency(np.zeros(5000), fs))
 
 
 def test_locked_axis_has_no_spectral_feature(paper_runs):

@@ -8,8 +8,7 @@ from aero2sim.errors import ParameterError
 from aero2sim.faults import SensorFault
 from aero2sim.scenarios import Scenario, paper_scenarios, random_scenarios
 from aero2sim.simulate import LOGGED_HARDWARE, LOGGED_PAPER, simulate
-from pipeline.metrics import step_metrics, summarise_steps
-from pipeline.vibration import order_amplitude
+from pipeline.features import order_amplitude, step_metrics, summarise_steps
 
 
 def _summary(r, i, axis):

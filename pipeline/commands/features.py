@@ -10,16 +10,14 @@ from pathlib import Path
 from aero2sim.estimator import MODELS
 
 from ..errors import InputError
-from ..features import feature_table_of_files
-from ..tables import table_format, write_table
+from ..features import feature_table_of_files, log_names, table_format, write_table
+from ..logs import collect_logs
+from ..rigfile import read_rig_file
 from ._common import add_map_argument
 
-__all__ = ["register", "collect_logs"]
+__all__ = ["register"]
 
 log = logging.getLogger("pipeline")
-
-#: Log suffixes picked up from a directory argument.
-LOG_SUFFIXES = (".mcap", ".parquet", ".pq", ".csv", ".mat")
 
 
 def register(sub) -> None:
@@ -45,23 +43,6 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def collect_logs(items) -> list[Path]:
-    """Files named, and the logs (by suffix) inside directories named, in order; at least one."""
-    out = []
-    for it in items:
-        p = Path(it)
-        if p.is_dir():
-            found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() in LOG_SUFFIXES)
-            if not found:
-                raise InputError(f"{p}: no logs ({', '.join(LOG_SUFFIXES)}) in this directory")
-            out += found
-        elif p.exists():
-            out.append(p)
-        else:
-            raise InputError(f"no such file or directory: {p}")
-    return out
-
-
 def run(args) -> int:
     table_format(args.out, "--out")  # before the work, not after it
     if args.out.is_dir():
@@ -69,17 +50,12 @@ def run(args) -> int:
     paths = collect_logs(args.logs)
     params = None
     if args.params is not None:
-        from ..rigfile import read_rig_file
-
         params, _ = read_rig_file(args.params)
     if args.workers < 0:
         raise InputError(f"--workers must be >= 0; got {args.workers}")
     workers = args.workers or (os.cpu_count() or 1)
-    names = [p.stem for p in paths]
-    if len(set(names)) != len(names):
-        names = [str(p) for p in paths]
     # each worker holds one log at a time
-    df = feature_table_of_files(paths, names, mapping=args.mapping, workers=workers,
+    df = feature_table_of_files(paths, log_names(paths), mapping=args.mapping, workers=workers,
                                 estimator=not args.no_estimator, model=args.model, params=params,
                                 progress=len(paths) > 20 and not args.json)
     write_table(df, args.out, "--out")

@@ -8,7 +8,7 @@ from pathlib import Path
 from .._io import atomic_write
 from ..errors import InputError
 from ..report import compare, render_report
-from ..tables import read_table
+from ..features.table_io import read_table
 
 __all__ = ["register"]
 

@@ -25,7 +25,12 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-__all__ = ["StepSegment", "reference_steps", "step_metrics", "summarise_steps"]
+__all__ = ["MIN_STEP", "STEP_METRICS", "StepSegment", "reference_steps", "step_metrics", "summarise_steps"]
+
+#: A reference change larger than this [rad] is a step.
+MIN_STEP = 1e-3
+#: Per-step metrics that :func:`summarise_steps` averages.
+STEP_METRICS = ("rise_time", "overshoot", "sse", "sd", "voltage_sd")
 
 
 @dataclass(frozen=True)
@@ -42,10 +47,15 @@ class StepSegment:
         return self.after - self.before
 
 
-def reference_steps(ref: np.ndarray, min_step: float = 1e-3) -> list[StepSegment]:
+def _changes(ref: np.ndarray, min_step: float = MIN_STEP) -> np.ndarray:
+    """Indices of the samples where ``ref`` (T,) changes by more than ``min_step``."""
+    return np.flatnonzero(np.abs(np.diff(ref)) > min_step) + 1
+
+
+def reference_steps(ref: np.ndarray, min_step: float = MIN_STEP) -> list[StepSegment]:
     """Steps of a piecewise-constant reference (T,): one segment per change larger than ``min_step``."""
     ref = np.asarray(ref, dtype=float)
-    idx = np.flatnonzero(np.abs(np.diff(ref)) > min_step) + 1
+    idx = _changes(ref, min_step)
     bounds = list(idx) + [ref.size]
     return [StepSegment(int(a), int(b), float(ref[a - 1]), float(ref[a])) for a, b in zip(bounds[:-1], bounds[1:])]
 
@@ -76,9 +86,9 @@ def step_metrics(t, y, ref, other_ref=None, voltage=None, window: float = 1.0, m
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
-    changes = np.flatnonzero(np.abs(np.diff(ref)) > 1e-3) + 1
+    changes = _changes(ref)
     if other_ref is not None:
-        changes = np.union1d(changes, np.flatnonzero(np.abs(np.diff(other_ref)) > 1e-3) + 1)
+        changes = np.union1d(changes, _changes(other_ref))
     dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     out = []
     for seg in reference_steps(ref):
@@ -115,9 +125,8 @@ def step_metrics(t, y, ref, other_ref=None, voltage=None, window: float = 1.0, m
 
 def summarise_steps(records: list[dict]) -> dict:
     """Mean of each metric over steps (NaNs ignored), plus counts."""
-    keys = ("rise_time", "overshoot", "sse", "sd", "voltage_sd")
     res = {}
-    for k in keys:
+    for k in STEP_METRICS:
         v = np.array([r[k] for r in records], float)
         v = v[np.isfinite(v)]
         res[k] = float(v.mean()) if v.size else float("nan")

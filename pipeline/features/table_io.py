@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ._io import atomic_write
-from .errors import InputError
+from .._io import atomic_write
+from ..errors import InputError
 
 __all__ = ["TABLE_SUFFIXES", "table_format", "write_table", "read_table"]
 

@@ -1,15 +1,16 @@
-"""Features of a logged run for fault diagnosis: one row of numbers per :class:`~pipeline.run.Run`.
+"""The feature table: one row of numbers per :class:`~pipeline.run.Run`, labels kept apart.
 
 Groups (``docs/features.md`` has every formula and why):
 
-* **time response** per axis, from the reference steps (:mod:`pipeline.metrics`,
+* **time response** per axis, from the reference steps (:mod:`pipeline.features.time_response`,
   the paper's Tables 2-5): rise time [s], overshoot [%], steady-state error [%],
   steady-state SD of the angle [rad] and of the axis' voltage [V]; RMS tracking error [rad];
 * **commands**: mean, SD and saturated fraction of each voltage [V, -, -];
-* **spectral**: frequency of the tracking error's spectral peak per axis [rad/s]
-  (the closed-loop counterpart of the paper's Table 6 natural frequency);
+* **spectral** (:mod:`pipeline.features.spectral`): frequency of the tracking error's spectral
+  peak per axis [rad/s] (the closed-loop counterpart of the paper's Table 6 natural frequency),
+  and the free pitch oscillation of open-loop runs;
 * **motors**: mean rotor speed [rad/s] and current [A] where logged;
-* **rotor-harmonic vibration** (order tracking, :mod:`pipeline.vibration`): amplitude of
+* **rotor-harmonic vibration** (order tracking, :mod:`pipeline.features.vibration`): amplitude of
   the accelerometer and gyro at orders 1 and 2 of each rotor [m/s^2, rad/s] — a broken
   blade unbalances its rotor at once per revolution (1P);
 * **estimator**: the augmented-state Kalman estimate of each rotor's loss of
@@ -18,28 +19,32 @@ Groups (``docs/features.md`` has every formula and why):
 
 A feature whose signal a log lacks is NaN (a plain Quanser log has no motor or IMU
 topics); :func:`feature_table` says what was missing. Labels (when the run carries
-them) go in ``label_*`` columns beside the features.
+them) go in ``label_*`` columns beside the features; :func:`label_table` gives them alone,
+and :class:`~pipeline.features.extractor.FeatureExtractor` the features alone.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Iterable
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.signal import welch
 
 from aero2sim.params import HardwareParams
 
-from .errors import InputError
-from .metrics import step_metrics, summarise_steps
-from .run import Run
-from .signals import REQUIRED_SIGNALS
+from ..errors import InputError
+from ..logs import read_run
+from ..run import Run
+from ..signals import IMU_SIGNALS, REFERENCE_SIGNALS, REQUIRED_SIGNALS, WRAPPED_SIGNALS, signal
+from .spectral import MIN_MOTION, free_oscillation, peak_frequency
+from .time_response import STEP_METRICS as _STEP_KEYS
+from .time_response import step_metrics, summarise_steps
 from .vibration import order_amplitude
 
-__all__ = ["FEATURE_VERSION", "LABEL_COLUMNS", "feature_names", "run_features", "feature_table",
-           "feature_table_of_files", "label_columns"]
+__all__ = ["FEATURE_VERSION", "LABEL_COLUMNS", "feature_names", "run_features", "label_columns", "label_table",
+           "feature_table", "feature_table_of_files", "log_names"]
 
 log = logging.getLogger("pipeline")
 
@@ -49,13 +54,10 @@ FEATURE_VERSION = 2
 LABEL_COLUMNS = ("label_location", "label_blades0", "label_blades1", "label_gamma0", "label_gamma1")
 
 _AXES = (("pitch", "voltage0"), ("yaw", "voltage1"))
-_STEP_KEYS = ("rise_time", "overshoot", "sse", "sd", "voltage_sd")
-_ACCEL = ("accel_x", "accel_y", "accel_z")
-_GYRO = ("gyro_x", "gyro_y", "gyro_z")
-#: Band searched for the tracking error's spectral peak [Hz] (above drifts, below the rotors).
-SPECTRAL_BAND = (0.05, 3.0)
-#: An axis whose angle spans less than this [rad] (a few encoder counts) did not move: no spectral feature.
-MIN_MOTION = 0.005
+_ACCEL = tuple(n for n in IMU_SIGNALS if signal(n).dimension == "accel")  # accel_x, accel_y, accel_z
+_GYRO = tuple(n for n in IMU_SIGNALS if signal(n).dimension == "rate")  # gyro_x, gyro_y, gyro_z
+#: Signal groups whose absence a table lists per run (``attrs["missing"]``): name -> the signals they need.
+_GROUPS_NEEDED = (("reference", REFERENCE_SIGNALS), ("motor", WRAPPED_SIGNALS), ("imu", IMU_SIGNALS))
 
 
 def feature_names() -> list[str]:
@@ -77,39 +79,6 @@ def feature_names() -> list[str]:
 
 def _col(run: Run, name: str) -> np.ndarray | None:
     return run.data[name].to_numpy(dtype=float) if run.has(name) else None
-
-
-def _peak_frequency(x: np.ndarray, fs: float, band=SPECTRAL_BAND) -> float:
-    """Frequency [rad/s] of the largest Welch-PSD peak of ``x`` in ``band`` [Hz] (parabolic interpolation)."""
-    x = np.asarray(x, float)
-    if x.size < 64 or not np.isfinite(x).all() or np.ptp(x) == 0:
-        return float("nan")
-    nper = min(x.size, int(round(20.0 * fs)))  # 20 s segments: 0.05 Hz bins
-    f, p = welch(x - x.mean(), fs=fs, nperseg=nper, detrend="linear")
-    sel = np.flatnonzero((f >= band[0]) & (f <= band[1]))
-    if sel.size < 3:
-        return float("nan")
-    k = sel[np.argmax(p[sel])]
-    if 0 < k < f.size - 1 and p[k - 1] > 0 and p[k + 1] > 0 and p[k] > 0:
-        a, b, c = np.log(p[k - 1]), np.log(p[k]), np.log(p[k + 1])
-        den = a - 2 * b + c
-        off = 0.5 * (a - c) / den if den != 0 else 0.0
-        fk = f[k] + np.clip(off, -0.5, 0.5) * (f[1] - f[0])
-    else:
-        fk = f[k]
-    return float(2 * np.pi * fk)
-
-
-def _free_oscillation(y: np.ndarray, fs: float) -> tuple[float, float]:
-    """``(omega_n [rad/s], zeta)`` of a free oscillation by the damped-sinusoid fit used in calibration.
-
-    ``aero2sim.identification.measured_natural_frequency`` on the angle resampled to 100 Hz
-    (the fit needs no more for oscillations below 2 Hz); NaN if no oscillation stands out.
-    """
-    from aero2sim.identification import measured_natural_frequency
-
-    m = measured_natural_frequency(y, 1.0 / fs, max_rate=100.0)
-    return float(m["omega_n"]), float(m["zeta"])
 
 
 def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", params: HardwareParams | None = None,
@@ -145,49 +114,15 @@ def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", p
     t = run.t
     out = dict.fromkeys(feature_names(), float("nan"))
     after = t - t[0] >= skip
-    v_max = (params or HardwareParams()).v_max
-    for m in range(2):
-        v = _col(run, f"voltage{m}")
-        out[f"voltage{m}_mean"] = float(np.mean(v))
-        out[f"voltage{m}_sd"] = float(np.std(v))
-        out[f"voltage{m}_saturated"] = float(np.mean(np.abs(v) >= 0.98 * v_max))
+    out.update(_command_features(run, params))
     refs = {ax: _col(run, f"{ax}_ref") for ax, _ in _AXES}
     for j, (ax, volt) in enumerate(_AXES):
-        y = _col(run, ax)
-        ref = refs[ax]
-        if ref is not None:
-            err = y - ref
-        else:  # no reference logged: the deviation from the mean angle
-            err = y - (np.mean(y[after]) if after.any() else np.mean(y))
-        if ref is not None:
-            other = refs[_AXES[1 - j][0]]
-            recs = step_metrics(t, y, ref, other_ref=other, voltage=_col(run, volt), window=steady_window)
-            summ = summarise_steps(recs)
-            for k in _STEP_KEYS:
-                out[f"{ax}_{k}"] = summ[k]
-            out[f"{ax}_steps"] = float(summ["steps"])
-            out[f"{ax}_track_rms"] = float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else float("nan")
-        if np.ptp(y) >= MIN_MOTION:  # an axis that never moved (locked) has no spectrum to speak of
-            out[f"{ax}_peak_freq"] = _peak_frequency(err[after], fs)
-        open_loop = ref is None or run.meta.controller == "off"
-        if ax == "pitch" and open_loop and np.ptp(y) >= MIN_MOTION and after.sum() > 2 * fs:
-            # open loop (no reference): natural frequency and damping of the free pitch oscillation
-            out["pitch_free_omega_n"], out["pitch_free_zeta"] = _free_oscillation(y[after], fs)
+        out.update(_axis_features(run, j, refs, after, fs, steady_window))
     for m in range(2):
-        for k in ("speed", "current"):
-            x = _col(run, f"{k}{m}")
-            if x is not None and np.isfinite(x).all():
-                out[f"{k}{m}_mean"] = float(np.mean(np.abs(x[after]))) if after.any() else float("nan")
-        ang = _col(run, f"angle{m}")
-        if ang is None:
-            continue
-        for name, chans, order in ((f"rotor{m}_1p_accel", _ACCEL, 1.0), (f"rotor{m}_2p_accel", _ACCEL, 2.0),
-                                   (f"rotor{m}_1p_gyro", _GYRO, 1.0)):
-            amps = [order_amplitude(ang, _col(run, c), order=order, fs=fs) for c in chans if run.has(c)]
-            if amps and np.isfinite(amps).all():
-                out[name] = float(np.sqrt(np.sum(np.square(amps))))
+        out.update(_motor_features(run, m, after))
+        out.update(_vibration_features(run, m, fs))
     if estimator:
-        from .diagnosis import diagnose_run
+        from ..diagnosis import diagnose_run
 
         diag, notes = diagnose_run(run, model=model, params=params, baseline="none")
         if warnings is not None:
@@ -203,11 +138,95 @@ def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", p
     return out
 
 
+def _command_features(run: Run, params: HardwareParams | None) -> dict[str, float]:
+    """Mean, SD [V] and saturated fraction of each motor voltage."""
+    out = {}
+    v_max = (params or HardwareParams()).v_max
+    for m in range(2):
+        v = _col(run, f"voltage{m}")
+        out[f"voltage{m}_mean"] = float(np.mean(v))
+        out[f"voltage{m}_sd"] = float(np.std(v))
+        out[f"voltage{m}_saturated"] = float(np.mean(np.abs(v) >= 0.98 * v_max))
+    return out
+
+
+def _axis_features(run: Run, j: int, refs: dict, after: np.ndarray, fs: float,
+                   steady_window: float) -> dict[str, float]:
+    """Step metrics, RMS tracking error, spectral peak (and the free oscillation) of axis ``j``."""
+    out = {}
+    ax, volt = _AXES[j]
+    t = run.t
+    y = _col(run, ax)
+    ref = refs[ax]
+    if ref is not None:
+        err = y - ref
+    else:  # no reference logged: the deviation from the mean angle
+        err = y - (np.mean(y[after]) if after.any() else np.mean(y))
+    if ref is not None:
+        other = refs[_AXES[1 - j][0]]
+        recs = step_metrics(t, y, ref, other_ref=other, voltage=_col(run, volt), window=steady_window)
+        summ = summarise_steps(recs)
+        for k in _STEP_KEYS:
+            out[f"{ax}_{k}"] = summ[k]
+        out[f"{ax}_steps"] = float(summ["steps"])
+        out[f"{ax}_track_rms"] = float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else float("nan")
+    if np.ptp(y) >= MIN_MOTION:  # an axis that never moved (locked) has no spectrum to speak of
+        out[f"{ax}_peak_freq"] = peak_frequency(err[after], fs)
+    open_loop = ref is None or run.meta.controller == "off"
+    if ax == "pitch" and open_loop and np.ptp(y) >= MIN_MOTION and after.sum() > 2 * fs:
+        # open loop (no reference): natural frequency and damping of the free pitch oscillation
+        out["pitch_free_omega_n"], out["pitch_free_zeta"] = free_oscillation(y[after], fs)
+    return out
+
+
+def _motor_features(run: Run, m: int, after: np.ndarray) -> dict[str, float]:
+    """Mean absolute rotor speed [rad/s] and current [A] of motor ``m`` after the start-up, where logged."""
+    out = {}
+    for k in ("speed", "current"):
+        x = _col(run, f"{k}{m}")
+        if x is not None and np.isfinite(x).all():
+            out[f"{k}{m}_mean"] = float(np.mean(np.abs(x[after]))) if after.any() else float("nan")
+    return out
+
+
+def _vibration_features(run: Run, m: int, fs: float) -> dict[str, float]:
+    """Order-1 and -2 amplitudes of the IMU against rotor ``m``'s angle (root sum of squares over the axes)."""
+    out = {}
+    ang = _col(run, f"angle{m}")
+    if ang is None:
+        return out
+    for name, chans, order in ((f"rotor{m}_1p_accel", _ACCEL, 1.0), (f"rotor{m}_2p_accel", _ACCEL, 2.0),
+                               (f"rotor{m}_1p_gyro", _GYRO, 1.0)):
+        amps = [order_amplitude(ang, _col(run, c), order=order, fs=fs) for c in chans if run.has(c)]
+        if amps and np.isfinite(amps).all():
+            out[name] = float(np.sqrt(np.sum(np.square(amps))))
+    return out
+
+
 def label_columns(run: Run) -> dict:
-    """``label_*`` values of a run's fault labels."""
+    """``label_*`` values of a run's fault labels (:data:`LABEL_COLUMNS`)."""
     lab = run.labels
     return {"label_location": lab.location, "label_blades0": int(lab.blades[0]), "label_blades1": int(lab.blades[1]),
             "label_gamma0": float(lab.gamma[0]), "label_gamma1": float(lab.gamma[1])}
+
+
+def label_table(runs: Iterable[Run], names: Iterable[str] | None = None) -> pd.DataFrame:
+    """The label columns alone: one row per run (index ``run``, as in :func:`feature_table`), :data:`LABEL_COLUMNS`.
+
+    The targets ``y`` of a classifier trained on :func:`feature_table`'s features.
+    """
+    runs = list(runs)
+    names = _unique_names(names, len(runs))
+    return pd.DataFrame([label_columns(r) for r in runs], index=pd.Index(names, name="run"),
+                        columns=list(LABEL_COLUMNS))
+
+
+def _unique_names(names: Iterable[str] | None, n: int) -> list[str]:
+    """``names`` as a list (default ``run0, run1, ...`` for ``n`` runs); InputError if one repeats."""
+    names = [f"run{i}" for i in range(n)] if names is None else list(names)
+    if len(set(names)) != len(names):
+        raise InputError("run names must be unique")
+    return names
 
 
 def _row(run: Run, kw: dict) -> tuple[dict, list, list]:
@@ -215,8 +234,7 @@ def _row(run: Run, kw: dict) -> tuple[dict, list, list]:
     notes: list = []
     row = run_features(run, warnings=notes, **kw)
     row.update(label_columns(run))
-    gone = [g for g, sig in (("reference", ("pitch_ref", "yaw_ref")), ("motor", ("angle0", "angle1")),
-                             ("imu", _ACCEL + _GYRO)) if not run.has(*sig)]
+    gone = [g for g, sig in _GROUPS_NEEDED if not run.has(*sig)]
     return row, gone, notes
 
 
@@ -252,17 +270,13 @@ def feature_table(runs: Iterable[Run], names: Iterable[str] | None = None, *, pr
     and the estimator's warnings.
     """
     runs = list(runs) if names is None else runs  # with names, runs may be a generator (read one at a time)
-    names = [f"run{i}" for i in range(len(runs))] if names is None else list(names)
-    if len(set(names)) != len(names):
-        raise InputError("run names must be unique")
+    names = _unique_names(names, len(runs) if names is None else 0)
     it = _progress(iter(runs), len(names), progress)
     return _assemble(names, (_row(run, kw) for run in it))
 
 
 def _file_row(job):
     path, mapping, kw = job
-    from .logs import read_run
-
     return _row(read_run(path, mapping), kw)
 
 
@@ -275,8 +289,7 @@ def feature_table_of_files(paths, names, *, mapping=None, workers: int = 1, prog
     paths, names = list(paths), list(names)
     if len(paths) != len(names):
         raise InputError(f"{len(names)} names for {len(paths)} logs")
-    if len(set(names)) != len(names):
-        raise InputError("run names must be unique")
+    _unique_names(names, 0)
     jobs = [(p, mapping, kw) for p in paths]
     if workers <= 1 or len(paths) < 2:
         return _assemble(names, _progress(map(_file_row, jobs), len(jobs), progress))
@@ -284,3 +297,13 @@ def feature_table_of_files(paths, names, *, mapping=None, workers: int = 1, prog
 
     with mp.get_context("fork").Pool(min(workers, len(paths))) as pool:
         return _assemble(names, _progress(pool.imap(_file_row, jobs), len(jobs), progress))
+
+
+def log_names(paths) -> list[str]:
+    """Row names of the logs ``paths``: their file stems, or the whole paths where two stems coincide."""
+    paths = [Path(p) for p in paths]
+    names = [p.stem for p in paths]
+    if len(set(names)) != len(names):
+        names = [str(p) for p in paths]
+    return names
+
