@@ -128,3 +128,17 @@ def test_truncated_native_csv_drops_the_partial_row_with_a_warning(tmp_path):
     cut = read_run(p)
     assert any("middle of a line" in w for w in cut.warnings)
     assert not cut.data.iloc[-1].isna().any()
+
+
+def test_summary_is_a_typed_object_with_the_json_form(tmp_path):
+    from pipeline.logs.summary import summarize
+
+    run = make_run()
+    s = summarize(write_run(run, tmp_path / "r.parquet"))
+    assert s.signals["imu"].status == "partial" and s.signals["imu"].present == ["accel_x", "accel_y"]
+    assert s.ranges["accel_y"].nan == 1 and s.ranges["pitch"].unit == "rad"
+    d = s.to_dict()
+    assert list(d) == ["file", "format", "source", "samples", "sample_rate_hz", "duration_s", "start_s", "signals",
+                       "other_signals", "labels", "metadata", "ranges", "warnings"]
+    assert d["ranges"]["accel_y"] == {"min": s.ranges["accel_y"].min, "max": s.ranges["accel_y"].max,
+                                      "unit": "m/s^2", "nan": 1}

@@ -1,32 +1,22 @@
-"""``aero2 simulate``: one simulated run, or a named scenario set, written as logs."""
+"""``aero2 simulate``: one simulated run, or a named scenario set, written as logs.
+
+The work is :func:`pipeline.simulation.simulate_logs`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-import logging
-import os
-import sys
 from pathlib import Path
 
-import numpy as np
-
 from aero2sim.faults import LOE_PROFILES, PATTERNS, SENSOR_FAULT_KINDS, SensorFault
-from aero2sim.scenarios import REFERENCES, Scenario, paper_scenarios, random_scenarios
-from aero2sim.simulate import MODELS, simulate
+from aero2sim.scenarios import REFERENCES
+from aero2sim.simulate import MODELS
 
-from ..errors import InputError
 from ..rigfile import read_params
-from ..run import runs_from_simulation
+from ..simulation import SCENARIO_SETS, check_output, simulate_logs
 
-__all__ = ["register", "run", "SCENARIO_SETS"]
-
-log = logging.getLogger("pipeline")
-
-SCENARIO_SETS = ("paper", "random", "fig7")
-#: the paper's Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square-wave reference, paper model
-FIG7_GAMMA, FIG7_ONSET = (0.7, 0.7), 10.0
-_SUFFIXES = (".mcap", ".csv", ".parquet")
+__all__ = ["register", "run"]
 
 
 def _pair(kind):
@@ -121,73 +111,17 @@ def _window(text: str) -> tuple[float, float]:
     return vals
 
 
-def _scenarios(args) -> list[Scenario]:
-    common = dict(duration=args.duration, reference=args.reference, variation=args.variation,
-                  noise=args.noise, gust=args.gust)
-    if args.scenario == "fig7":
-        return [Scenario(gamma=FIG7_GAMMA, onset=FIG7_ONSET, seed=args.seed, name="fig7", **common)]
-    if args.scenario == "paper":
-        return paper_scenarios(seed=args.seed, pattern=args.pattern, break_fraction=args.break_fraction, **common)
-    if args.scenario == "random":
-        if args.runs < 1:
-            raise InputError(f"--runs must be at least 1; got {args.runs}")
-        common.pop("reference")
-        common.pop("variation")
-        common.pop("noise")
-        return random_scenarios(args.runs, seed=args.seed, **common)
-    return [Scenario(gamma=args.gamma, onset=args.onset, profile=args.profile, blades=args.blades,
-                     pattern=args.pattern, break_fraction=args.break_fraction, sensor_faults=args.sensor_fault,
-                     seed=args.seed, name="custom", **common)]
-
-
 def run(args) -> int:
-    from ..logs import write_run
-
-    out = Path(args.out)
-    if args.scenario is None and out.suffix.lower() not in _SUFFIXES:
-        raise InputError(f"--out must end in {', '.join(_SUFFIXES)}; got {out.name!r}")
-    if args.scenario is not None and out.suffix.lower() in _SUFFIXES:
-        raise InputError(f"--scenario writes one log per run: --out must be a directory, got {out.name!r}")
+    out = check_output(args.out, args.scenario)
     params = read_params(args.params)
-    fig7 = args.scenario == "fig7"
-    model = args.model or ("paper" if fig7 else "hardware")
-    controller = args.controller or ("lqr_ff" if fig7 else "lqi")
-    scenarios = _scenarios(args)
-    workers = args.workers if args.workers else min(len(scenarios), os.cpu_count() or 1, 4)
-    common = dict(model=model, controller=controller, params=params, saturate=not args.no_saturate,
-                  progress=workers == 1 and len(scenarios) > 1 and sys.stderr.isatty(), workers=workers)
-    if fig7:  # the same run without and with accommodation, the estimator and detector online in both
-        results = [simulate(scenarios, **_diagnosis(args, model, params), accommodate=acc, **common)
-                   for acc in (False, True)]
-        runs = [r for res in results for r in runs_from_simulation(res)]
-        scenarios = [sc.replace(name=f"fig7-{tag}") for tag in ("no-accommodation", "accommodation")
-                     for sc in scenarios]
-        res = results[0]
-    else:
-        diag = _diagnosis(args, model, params) if (args.accommodate or args.estimate) else {}
-        res = simulate(scenarios, **diag, accommodate=args.accommodate, **common)
-        runs = runs_from_simulation(res)
-    written = []
-    if args.scenario is None:
-        written.append(write_run(runs[0], out))
-    else:
-        out.mkdir(parents=True, exist_ok=True)
-        width = len(str(len(runs)))
-        for i, (r, sc) in enumerate(zip(runs, scenarios)):
-            stem = sc.name if args.scenario in ("paper", "fig7") else f"run{i:0{width}d}-{sc.name}"
-            name = f"{stem}.{args.format}"
-            written.append(write_run(r, out / name))
-    if fig7:
-        written.append(_fig7_figure(runs[0], runs[1], out / "fig7.png"))
-    summary = {
-        "written": [str(p) for p in written],
-        "runs": [{"file": str(p), "scenario": r.meta.scenario, "seed": r.meta.seed, "location": r.labels.location,
-                  "gamma": list(r.labels.gamma), "blades": list(r.labels.blades),
-                  "max_abs_voltage": float(np.abs(r.array(["voltage0", "voltage1"])).max()),
-                  **_estimates(r)}
-                 for p, r in zip(written, runs)],
-        "model": model, "controller": controller, "duration": args.duration, "sample_rate": res.sample_rate,
-    }
+    result = simulate_logs(
+        out, args.scenario, duration=args.duration, fmt=args.format, model=args.model, controller=args.controller,
+        params=params, saturate=not args.no_saturate, accommodate=args.accommodate, estimate=args.estimate,
+        baseline=args.baseline, workers=args.workers, runs=args.runs, seed=args.seed, reference=args.reference,
+        variation=args.variation, noise=args.noise, gust=args.gust, gamma=args.gamma, onset=args.onset,
+        profile=args.profile, blades=args.blades, pattern=args.pattern, break_fraction=args.break_fraction,
+        sensor_faults=args.sensor_fault)
+    summary = result.summary()
     if args.json:
         print(json.dumps(summary))
     else:
@@ -196,68 +130,6 @@ def run(args) -> int:
                 f", estimated {item['gamma_hat'][0]:.3f},{item['gamma_hat'][1]:.3f}"
             print(f"{item['file']}: {item['scenario']} (seed {item['seed']}), fault {item['location']}, "
                   f"gamma {item['gamma'][0]:.3f},{item['gamma'][1]:.3f}{est}")
-        if fig7:
-            print(f"{written[-1]}: estimates and tracking without / with accommodation")
+        if result.figure is not None:
+            print(f"{result.figure}: estimates and tracking without / with accommodation")
     return 0
-
-
-def _diagnosis(args, model: str, params) -> dict:
-    """Estimator (for the plant model) and online detector for :func:`aero2sim.simulate.simulate`."""
-    from aero2sim.detection import FaultDetector
-    from aero2sim.estimator import AugmentedKalmanFilter
-
-    kw = {} if args.baseline is None else {"baseline": args.baseline}
-    estimator = AugmentedKalmanFilter.for_model(model, params, **kw)
-    # no decision while the estimator calibrates its model in the baseline window
-    detector = FaultDetector(ignore_before=max(0.5, args.baseline[1] if args.baseline else 0.0))
-    return {"estimator": estimator, "detector": detector}
-
-
-def _estimates(run) -> dict:
-    """Final estimates and first detection time of a run that logged them (else nothing)."""
-    if not run.has("gamma0", "gamma1"):
-        return {}
-    g = run.array(["gamma0", "gamma1"])
-    out = {"gamma_hat": [float(g[-1, 0]), float(g[-1, 1])]}
-    if run.has("detected"):
-        d = run.data["detected"].to_numpy(dtype=float) > 0.5
-        out["detection_time"] = float(run.t[np.argmax(d)]) if d.any() else None
-    return out
-
-
-def _fig7_figure(off, on, path: Path) -> Path:
-    """The paper's Fig. 7: both rotors' estimates, pitch and yaw tracking without / with accommodation."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = on.t
-    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-    truth = np.where(t >= FIG7_ONSET, 1.0, 0.0)
-    for m, (name, c) in enumerate((("front rotor (motor0)", "C0"), ("back rotor (motor1)", "C1"))):
-        ax[0].plot(t, on.data[f"gamma{m}"], color=c, label=f"estimate, {name}")
-        ax[0].plot(t, FIG7_GAMMA[m] * truth, color=c, ls="--", lw=0.8, label=f"injected, {name}")
-    ax[0].set_ylabel("loss of effectiveness")
-    ax[0].set_ylim(-0.05, 1.05)
-    for k, (axis, unit) in enumerate((("pitch", "pitch [deg]"), ("yaw", "yaw [deg]")), start=1):
-        ax[k].plot(t, np.rad2deg(on.data[f"{axis}_ref"]), color="k", lw=0.8, label="reference")
-        ax[k].plot(t, np.rad2deg(off.data[axis]), color="C3", label="without accommodation")
-        ax[k].plot(t, np.rad2deg(on.data[axis]), color="C2", label="with accommodation")
-        ax[k].set_ylabel(unit)
-    ax[3].plot(t, off.data["voltage0"], color="C3", lw=0.6, label="V0 without")
-    ax[3].plot(t, on.data["voltage0"], color="C2", lw=0.6, label="V0 with")
-    ax[3].plot(t, on.data["voltage1"], color="C4", lw=0.6, label="V1 with")
-    ax[3].set_ylabel("command [V]")
-    ax[3].set_xlabel("time [s]")
-    for a in ax:
-        a.axvline(FIG7_ONSET, color="0.6", lw=0.8)
-        a.legend(fontsize=7, loc="upper right")
-        a.grid(alpha=0.3)
-    fig.suptitle(f"Fig. 7: fault estimation and accommodation, Gamma = [{FIG7_GAMMA[0]:g}, {FIG7_GAMMA[1]:g}] "
-                 f"at {FIG7_ONSET:g} s ({on.meta.model} model, {on.meta.controller})", fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

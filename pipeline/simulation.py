@@ -1,0 +1,276 @@
+"""Simulated runs written as logs (``aero2 simulate``): scenario sets, the online estimator, Fig. 7.
+
+:func:`simulate_logs` builds the scenarios (:func:`scenarios`: one custom run or a
+named set, :data:`SCENARIO_SETS`), simulates them with :func:`aero2sim.simulate.simulate`
+(optionally with the fault estimator and detector online, :func:`online_diagnosis`),
+splits the result into :class:`~pipeline.run.Run` objects and writes one log per run
+(:func:`pipeline.logs.write_run`). The ``fig7`` set simulates the paper's Fig. 7 run
+without and with accommodation and draws the figure (:func:`fig7_figure`).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from aero2sim.params import HardwareParams
+from aero2sim.scenarios import Scenario, paper_scenarios, random_scenarios
+from aero2sim.simulate import simulate
+
+from .errors import InputError
+from .logs import write_run
+from .run import Run, runs_from_simulation
+
+__all__ = ["SCENARIO_SETS", "FIG7_GAMMA", "FIG7_ONSET", "LOG_SUFFIXES", "SimulatedLogs", "check_output",
+           "scenarios", "online_diagnosis", "simulate_logs", "run_estimates", "fig7_figure"]
+
+#: Named scenario sets: the paper's five propeller conditions, random training runs, the paper's Fig. 7.
+SCENARIO_SETS = ("paper", "random", "fig7")
+#: the paper's Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square-wave reference, paper model
+FIG7_GAMMA, FIG7_ONSET = (0.7, 0.7), 10.0
+#: Suffixes of the one log of a single simulated run.
+LOG_SUFFIXES = (".mcap", ".csv", ".parquet")
+
+
+@dataclass
+class SimulatedLogs:
+    """What :func:`simulate_logs` simulated and wrote.
+
+    Attributes
+    ----------
+    written : list of pathlib.Path
+        The files written: one log per run, then ``fig7.png`` for the ``fig7`` set.
+    runs : list of Run
+        The simulated runs, in the order of their logs.
+    model, controller : str
+        Plant model and controller simulated.
+    duration : float
+        Run length [s].
+    sample_rate : float
+        [Hz]
+    figure : pathlib.Path or None
+        The Fig. 7 figure (``fig7`` set only).
+    """
+
+    written: list[Path]
+    runs: list[Run]
+    model: str
+    controller: str
+    duration: float
+    sample_rate: float
+    figure: Path | None = None
+
+    def summary(self) -> dict:
+        """JSON-ready summary: ``written``, per run ``file, scenario, seed, location, gamma, blades,
+        max_abs_voltage`` (and ``gamma_hat``, ``detection_time`` when estimated), ``model, controller,
+        duration, sample_rate``."""
+        return {
+            "written": [str(p) for p in self.written],
+            "runs": [{"file": str(p), "scenario": r.meta.scenario, "seed": r.meta.seed,
+                      "location": r.labels.location, "gamma": list(r.labels.gamma), "blades": list(r.labels.blades),
+                      "max_abs_voltage": float(np.abs(r.array(["voltage0", "voltage1"])).max()),
+                      **run_estimates(r)}
+                     for p, r in zip(self.written, self.runs)],
+            "model": self.model, "controller": self.controller, "duration": self.duration,
+            "sample_rate": self.sample_rate,
+        }
+
+
+def check_output(out, scenario_set: str | None) -> Path:
+    """``out`` as a Path: a log file (``.mcap``, ``.csv``, ``.parquet``) for one run, a directory for a set.
+
+    Raises
+    ------
+    InputError
+        A single run's ``out`` without a log suffix, or a set's ``out`` with one.
+    """
+    out = Path(out)
+    if scenario_set is None and out.suffix.lower() not in LOG_SUFFIXES:
+        raise InputError(f"--out must end in {', '.join(LOG_SUFFIXES)}; got {out.name!r}")
+    if scenario_set is not None and out.suffix.lower() in LOG_SUFFIXES:
+        raise InputError(f"--scenario writes one log per run: --out must be a directory, got {out.name!r}")
+    return out
+
+
+def scenarios(scenario_set: str | None = None, *, runs: int = 20, seed: int = 0, duration: float = 60.0,
+              reference: str = "square", variation: float = 0.0, noise: float = 1.0, gust: float = 0.0,
+              gamma=(0.0, 0.0), onset: float = 0.0, profile: str = "abrupt", blades=(0, 0),
+              pattern: str = "spread", break_fraction: float = 0.5, sensor_faults=()) -> list[Scenario]:
+    """The scenarios of one custom run (``scenario_set=None``) or of a named set (:data:`SCENARIO_SETS`).
+
+    Parameters
+    ----------
+    scenario_set : {None, "paper", "random", "fig7"}
+        None: one run from the fault arguments (``gamma`` ... ``sensor_faults``); ``paper``: the five
+        propeller conditions (``pattern``, ``break_fraction`` apply); ``random``: ``runs`` random
+        faulty/healthy runs (``reference``, ``variation``, ``noise`` do not apply); ``fig7``: Gamma =
+        :data:`FIG7_GAMMA` at :data:`FIG7_ONSET`.
+    runs : int
+        Number of runs of the ``random`` set.
+    seed, duration, reference, variation, noise, gust
+        As :class:`aero2sim.scenarios.Scenario` ([s], relative spread, noise multiplier, disturbance SD [N m]).
+    gamma, onset, profile, blades, pattern, break_fraction, sensor_faults
+        The custom run's faults (:class:`aero2sim.scenarios.Scenario`).
+
+    Raises
+    ------
+    InputError
+        ``runs`` < 1 for the ``random`` set; invalid scenario values raise the simulator's errors.
+    """
+    common = dict(duration=duration, reference=reference, variation=variation, noise=noise, gust=gust)
+    if scenario_set == "fig7":
+        return [Scenario(gamma=FIG7_GAMMA, onset=FIG7_ONSET, seed=seed, name="fig7", **common)]
+    if scenario_set == "paper":
+        return paper_scenarios(seed=seed, pattern=pattern, break_fraction=break_fraction, **common)
+    if scenario_set == "random":
+        if runs < 1:
+            raise InputError(f"--runs must be at least 1; got {runs}")
+        common.pop("reference")
+        common.pop("variation")
+        common.pop("noise")
+        return random_scenarios(runs, seed=seed, **common)
+    return [Scenario(gamma=gamma, onset=onset, profile=profile, blades=blades, pattern=pattern,
+                     break_fraction=break_fraction, sensor_faults=list(sensor_faults), seed=seed, name="custom",
+                     **common)]
+
+
+def online_diagnosis(model: str, params: HardwareParams | None, baseline=None) -> dict:
+    """Estimator (for the plant model) and online detector, as keywords of :func:`aero2sim.simulate.simulate`.
+
+    ``baseline`` : (float, float), optional -- healthy window [s] the estimator calibrates its model in;
+    the detector decides nothing before it ends (nor before 0.5 s).
+    """
+    from aero2sim.detection import FaultDetector
+    from aero2sim.estimator import AugmentedKalmanFilter
+
+    kw = {} if baseline is None else {"baseline": baseline}
+    estimator = AugmentedKalmanFilter.for_model(model, params, **kw)
+    # no decision while the estimator calibrates its model in the baseline window
+    detector = FaultDetector(ignore_before=max(0.5, baseline[1] if baseline else 0.0))
+    return {"estimator": estimator, "detector": detector}
+
+
+def simulate_logs(out, scenario_set: str | None = None, *, duration: float = 60.0, fmt: str = "mcap",
+                  model: str | None = None,
+                  controller: str | None = None, params: HardwareParams | None = None, saturate: bool = True,
+                  accommodate: bool = False, estimate: bool = False, baseline=None, workers: int = 0,
+                  progress: bool | None = None, **scenario_kw) -> SimulatedLogs:
+    """Simulate one run (``out`` a log file) or a named scenario set (``out`` a directory) and write the logs.
+
+    Parameters
+    ----------
+    out : str or path-like
+        See :func:`check_output`.
+    scenario_set : {None, "paper", "random", "fig7"}
+        See :func:`scenarios`; ``scenario_kw`` go there.
+    duration : float
+        Run length [s].
+    fmt : {"mcap", "parquet", "csv"}
+        Format of a set's logs (a single run's follows the suffix of ``out``).
+    model, controller : str, optional
+        Default ``hardware`` and ``lqi``; ``paper`` and ``lqr_ff`` for the ``fig7`` set.
+    params : HardwareParams, optional
+        Rig constants of the hardware plant.
+    saturate : bool
+        Saturate commands at ``+-v_max``.
+    accommodate, estimate : bool
+        Close the loop with the estimator and accommodation; run the estimator and detector online
+        (both are on for ``fig7``, which simulates without and with accommodation).
+    baseline : (float, float), optional
+        See :func:`online_diagnosis`.
+    workers : int
+        Processes for a batch; 0: up to the CPU count, at most 4.
+    progress : bool, optional
+        Progress bar; default: for a batch in one process when stderr is a terminal.
+
+    Returns
+    -------
+    SimulatedLogs
+    """
+    out = check_output(out, scenario_set)
+    fig7 = scenario_set == "fig7"
+    model = model or ("paper" if fig7 else "hardware")
+    controller = controller or ("lqr_ff" if fig7 else "lqi")
+    scs = scenarios(scenario_set, duration=duration, **scenario_kw)
+    workers = workers if workers else min(len(scs), os.cpu_count() or 1, 4)
+    if progress is None:
+        progress = workers == 1 and len(scs) > 1 and sys.stderr.isatty()
+    common = dict(model=model, controller=controller, params=params, saturate=saturate, progress=progress,
+                  workers=workers)
+    if fig7:  # the same run without and with accommodation, the estimator and detector online in both
+        results = [simulate(scs, **online_diagnosis(model, params, baseline), accommodate=acc, **common)
+                   for acc in (False, True)]
+        runs = [r for res in results for r in runs_from_simulation(res)]
+        scs = [sc.replace(name=f"fig7-{tag}") for tag in ("no-accommodation", "accommodation") for sc in scs]
+        res = results[0]
+    else:
+        diag = online_diagnosis(model, params, baseline) if (accommodate or estimate) else {}
+        res = simulate(scs, **diag, accommodate=accommodate, **common)
+        runs = runs_from_simulation(res)
+    written = []
+    if scenario_set is None:
+        written.append(write_run(runs[0], out))
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        width = len(str(len(runs)))
+        for i, (r, sc) in enumerate(zip(runs, scs)):
+            stem = sc.name if scenario_set in ("paper", "fig7") else f"run{i:0{width}d}-{sc.name}"
+            written.append(write_run(r, out / f"{stem}.{fmt}"))
+    figure = None
+    if fig7:
+        figure = fig7_figure(runs[0], runs[1], out / "fig7.png")
+        written.append(figure)
+    return SimulatedLogs(written, runs, model, controller, duration, res.sample_rate, figure)
+
+
+def run_estimates(run: Run) -> dict:
+    """Final estimates (``gamma_hat``) and first detection time [s] of a run that logged them (else ``{}``)."""
+    if not run.has("gamma0", "gamma1"):
+        return {}
+    g = run.array(["gamma0", "gamma1"])
+    out = {"gamma_hat": [float(g[-1, 0]), float(g[-1, 1])]}
+    if run.has("detected"):
+        d = run.data["detected"].to_numpy(dtype=float) > 0.5
+        out["detection_time"] = float(run.t[np.argmax(d)]) if d.any() else None
+    return out
+
+
+def fig7_figure(off: Run, on: Run, path) -> Path:
+    """The paper's Fig. 7: both rotors' estimates, pitch and yaw tracking without / with accommodation."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = on.t
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    truth = np.where(t >= FIG7_ONSET, 1.0, 0.0)
+    for m, (name, c) in enumerate((("front rotor (motor0)", "C0"), ("back rotor (motor1)", "C1"))):
+        ax[0].plot(t, on.data[f"gamma{m}"], color=c, label=f"estimate, {name}")
+        ax[0].plot(t, FIG7_GAMMA[m] * truth, color=c, ls="--", lw=0.8, label=f"injected, {name}")
+    ax[0].set_ylabel("loss of effectiveness")
+    ax[0].set_ylim(-0.05, 1.05)
+    for k, (axis, unit) in enumerate((("pitch", "pitch [deg]"), ("yaw", "yaw [deg]")), start=1):
+        ax[k].plot(t, np.rad2deg(on.data[f"{axis}_ref"]), color="k", lw=0.8, label="reference")
+        ax[k].plot(t, np.rad2deg(off.data[axis]), color="C3", label="without accommodation")
+        ax[k].plot(t, np.rad2deg(on.data[axis]), color="C2", label="with accommodation")
+        ax[k].set_ylabel(unit)
+    ax[3].plot(t, off.data["voltage0"], color="C3", lw=0.6, label="V0 without")
+    ax[3].plot(t, on.data["voltage0"], color="C2", lw=0.6, label="V0 with")
+    ax[3].plot(t, on.data["voltage1"], color="C4", lw=0.6, label="V1 with")
+    ax[3].set_ylabel("command [V]")
+    ax[3].set_xlabel("time [s]")
+    for a in ax:
+        a.axvline(FIG7_ONSET, color="0.6", lw=0.8)
+        a.legend(fontsize=7, loc="upper right")
+        a.grid(alpha=0.3)
+    fig.suptitle(f"Fig. 7: fault estimation and accommodation, Gamma = [{FIG7_GAMMA[0]:g}, {FIG7_GAMMA[1]:g}] "
+                 f"at {FIG7_ONSET:g} s ({on.meta.model} model, {on.meta.controller})", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
