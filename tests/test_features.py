@@ -31,6 +31,7 @@ def table(paper_runs):
     return feature_table(runs, names)
 
 
+@pytest.mark.slow
 def test_table_layout_and_labels(table, paper_runs):
     runs, names = paper_runs
     assert list(table.index) == names
@@ -81,6 +82,7 @@ def test_extractor_follows_the_scikit_learn_contract(paper_runs):
         FeatureExtractor().fit([runs[0], "run.mcap"])
 
 
+@pytest.mark.slow
 def test_faults_move_the_features_they_should(table):
     h, one, eight = table.loc["healthy"], table.loc["1-blade"], table.loc["8-blade"]
     # one broken blade unbalances rotor 0: once-per-revolution vibration
@@ -94,6 +96,7 @@ def test_faults_move_the_features_they_should(table):
     assert eight["pitch_rise_time"] > h["pitch_rise_time"]
 
 
+@pytest.mark.slow
 def test_time_response_features_are_the_step_metrics(paper_runs, table):
     run = paper_runs[0][0]
     d = run.data
@@ -132,6 +135,7 @@ def test_locked_axis_has_no_spectral_feature(paper_runs):
     assert np.isnan(f["yaw_peak_freq"]) and np.isfinite(f["pitch_peak_freq"])
 
 
+@pytest.mark.slow
 def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
     runs, names = paper_runs
     d = tmp_path / "logs"
@@ -157,8 +161,9 @@ def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
     (["features", "EMPTY", "--out", "OUT.parquet"], "no logs"),
     (["features", "BAD", "--out", "OUT.parquet"], "bad.mcap"),
     (["features", "EMPTY", "--out", "OUT.txt"], "--out must end in"),
-    (["features", "MIXED", "--out", "OUT.parquet", "--workers", "2"], "bad.mcap"),
-    (["features", "MIXED", "--out", "OUT.parquet", "--workers", "-1"], "--workers must be >= 0"),
+    pytest.param(["features", "MIXED", "--out", "OUT.parquet", "--workers", "2"], "bad.mcap", marks=pytest.mark.slow),
+    pytest.param(["features", "MIXED", "--out", "OUT.parquet", "--workers", "-1"], "--workers must be >= 0",
+                 marks=pytest.mark.slow),
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(paper_runs, tmp_path, capsys, argv, msg):
     (tmp_path / "empty").mkdir()
@@ -190,6 +195,7 @@ def test_real_open_loop_log(real_log):
     assert any("wrong sign" in w for w in warn)  # this lab's pitch goes down with positive voltage0
 
 
+@pytest.mark.slow
 def test_free_decay_gives_the_open_loop_natural_frequency():
     """Table 6's quantity: controller off, released from 0.35 rad; the hardware plant's small-angle
     frequency is sqrt(Ksp / Jp) (0.566 rad/s with Table 1), a little lower at 0.35 rad (sin spring)."""

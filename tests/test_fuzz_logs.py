@@ -1,7 +1,7 @@
 """Fuzz: mutated MCAP / MAT / CSV files raise PipelineError (or read), never anything else, never hang.
 
-Deterministic (``derandomize=True``) and bounded: 500 examples per seed file, about 30 s in all. Every call runs
-under a SIGALRM watchdog, so a hang fails the test instead of stalling the suite.
+Deterministic (``derandomize=True``) and bounded: 500 examples per seed file, about 30 s in all (marked slow).
+Every call runs under a SIGALRM watchdog, so a hang fails the test instead of stalling the suite.
 """
 
 from __future__ import annotations
@@ -18,16 +18,15 @@ import numpy as np
 import pandas as pd
 import pytest
 import scipy.io as sio
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.writer import CompressionType
 
 from pipeline.errors import PipelineError
 from pipeline.logs import read_run, write_csv, write_mcap
-from pipeline.logs.foreign_mcap import read_foreign_mcap
 from pipeline.run import Run, RunMeta
-from test_logs_foreign import RENAMED_MAP, mcap_bytes, write_ros2
-from test_logs_mat import pd_2dof
+
+from _log_data import RENAMED_MAP, mcap_bytes, pd_2dof, write_ros2
 
 WATCHDOG_S = 20
 
@@ -148,6 +147,7 @@ def test_seeds_read_cleanly():
 
 
 @pytest.mark.parametrize("name", ["json-zstd-chunks", "json-lz4-renamed", "json-unchunked-nosummary", "ros2-cdr"])
+@pytest.mark.slow
 @FUZZ
 @given(ops=mutations)
 def test_fuzz_foreign_mcap(name, ops):
@@ -155,6 +155,7 @@ def test_fuzz_foreign_mcap(name, ops):
     check(name, ops)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(ops=mutations)
 def test_fuzz_native_mcap(ops):
@@ -162,6 +163,7 @@ def test_fuzz_native_mcap(ops):
 
 
 @pytest.mark.parametrize("name", ["mat-raw", "mat-z", "mat-struct"])
+@pytest.mark.slow
 @FUZZ
 @given(ops=mutations)
 def test_fuzz_mat(name, ops):
@@ -169,6 +171,7 @@ def test_fuzz_mat(name, ops):
 
 
 @pytest.mark.parametrize("name", ["csv-native", "csv-foreign"])
+@pytest.mark.slow
 @FUZZ
 @given(ops=mutations)
 def test_fuzz_csv(name, ops):

@@ -18,19 +18,7 @@ from pipeline.logs.mat import read_mat
 from pipeline.logs.validate import validate_run
 from pipeline.run import FaultLabels, Run, RunMeta
 
-FS = 500.0
-
-
-def pd_2dof(n: int = 2500, fs: float = FS):
-    """A Quanser 2-DOF PD example log: rows t, Vp, pitch_ref, pitch, Vy, yaw_ref, yaw (s, V, rad)."""
-    t = np.arange(n) / fs
-    pitch_ref = np.where(t % 4 < 2, 0.2, -0.2)
-    pitch = 0.2 * np.sin(2 * np.pi * 0.5 * t)
-    yaw_ref = np.where(t % 5 < 2.5, 0.5, -0.5)
-    yaw = 0.5 * np.sin(2 * np.pi * 0.2 * t)
-    vp = 3.0 + 10 * (pitch_ref - pitch)
-    vy = 1.0 + 5 * (yaw_ref - yaw)
-    return np.vstack([t, vp, pitch_ref, pitch, vy, yaw_ref, yaw])
+from _log_data import FS, pd_2dof
 
 
 def save(path, variables, compress=True):

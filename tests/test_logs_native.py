@@ -105,8 +105,9 @@ def test_mcap_round_trip_is_exact(tmp_path):
     back = read_mcap(p)
     assert_same_run(back, run)
     assert back.warnings == []
-    assert np.signbit(back.data.iloc[1, 0])  # -0.0 kept
-    assert np.isnan(back.data.iloc[50, 1]) and back.data.iloc[51, 2] == np.inf and back.data.iloc[52, 3] == -np.inf
+    d = back.data  # make_run: -0.0 in pitch at sample 1, NaN in yaw at 50, +-inf in pitch_rate, yaw_rate at 51, 52
+    assert np.signbit(d["pitch"].iloc[1])  # -0.0 kept
+    assert np.isnan(d["yaw"].iloc[50]) and d["pitch_rate"].iloc[51] == np.inf and d["yaw_rate"].iloc[52] == -np.inf
 
 
 def test_mcap_round_trip_through_streams():
@@ -504,6 +505,7 @@ def test_any_float64_round_trips_in_every_format(values, times):
         np.testing.assert_array_equal(bits(np.where(nan, 0.0, got)), bits(np.where(nan, 0.0, values)))
 
 
+@pytest.mark.slow
 def test_reading_a_long_log_needs_bounded_memory(tmp_path):
     """Memory grows with the samples, not with the messages: decoding is batched (tracemalloc peak)."""
     import tracemalloc

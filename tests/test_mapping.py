@@ -24,7 +24,8 @@ def test_rows_string():
     assert m.layout == "rows" and m.variable == "DataPDControl" and m.n_rows == 7
     assert m.time.row == 0 and m.canonical == ("voltage0", "pitch_ref", "pitch", "voltage1", "yaw")
     assert [s.row for s in m.signals] == [1, 2, 3, 4, 6]
-    assert m.signals[2].scale == pytest.approx(math.pi / 180)
+    by_name = {s.canonical: s for s in m.signals}
+    assert by_name["pitch"].scale == pytest.approx(math.pi / 180)
     any_var = parse_mapping(":time[ms],pitch,yaw,voltage0,voltage1")
     assert any_var.variable is None and any_var.time.scale == 1e-3
 
@@ -33,8 +34,9 @@ def test_fields_string_units_either_side_and_topics():
     m = parse_mapping("/imu.linear_acceleration.x=accel_x, /enc.p[counts:2880]=pitch, /a.b.yaw_deg=yaw[deg],"
                       "stamp[ms]=time")
     assert m.layout == "fields"
-    assert m.signals[1].scale == pytest.approx(2 * math.pi / 2880)
-    assert m.signals[2].scale == pytest.approx(math.pi / 180)
+    by_name = {s.canonical: s for s in m.signals}
+    assert by_name["pitch"].scale == pytest.approx(2 * math.pi / 2880)
+    assert by_name["yaw"].scale == pytest.approx(math.pi / 180)
     assert (m.time.source, m.time.scale) == ("stamp", 1e-3)
     topics = m.topics()
     assert topics["/imu"][0][1] == "linear_acceleration.x" and topics["/a"][0][1] == "b.yaw_deg"

@@ -59,6 +59,7 @@ def test_weight_and_saturation_logs(runs):
     assert s.data["pitch"].to_numpy()[-1] == pytest.approx(-1.72, abs=0.03)  # the mechanical stop
 
 
+@pytest.mark.slow
 def test_ingest_cli_on_real_log(tmp_path, capsys, real_log):
     out = tmp_path / "nw.mcap"
     assert main(["ingest", str(real_log("NO_WEIGHTS_4V.mat")), "--out", str(out), "--labels", "blades=0,0"]) == 0
