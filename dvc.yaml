@@ -5,6 +5,7 @@ stages:
     cmd: aero2 simulate --scenario paper --out data/paper --duration ${simulate.duration} --seed ${simulate.seed} --model ${simulate.model}
     deps:
       - aero2sim
+      - pipeline/simulation.py
       - pipeline/commands/simulate.py
     params:
       - simulate
@@ -15,6 +16,7 @@ stages:
     cmd: aero2 simulate --scenario fig7 --out data/fig7
     deps:
       - aero2sim
+      - pipeline/simulation.py
       - pipeline/commands/simulate.py
     outs:
       - data/fig7
@@ -35,6 +37,7 @@ stages:
     cmd: aero2 simulate --scenario paper --reference freedecay --format parquet --out data/freedecay --duration ${simulate.duration} --seed ${simulate.seed} --model ${simulate.model}
     deps:
       - aero2sim
+      - pipeline/simulation.py
       - pipeline/commands/simulate.py
     params:
       - simulate
