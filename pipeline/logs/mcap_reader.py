@@ -7,6 +7,7 @@ over ``b"[" + b",".join(datas) + b"]"`` each, so memory grows with the samples r
 not with the messages (a 10-minute log: ~330 MB peak RSS, 110 MB of it imports). A
 cut-short or damaged file gives the readable prefix with a warning when state and
 command samples survive, else :class:`~pipeline.errors.LogFormatError`.
+
 The layout: :mod:`pipeline.logs.mcap_schema`.
 """
 
@@ -56,7 +57,6 @@ class NotNativeMcapError(LogFormatError):
         self.topics = sorted(set(topics))
         shown = ", ".join(self.topics[:8]) + (" ..." if len(self.topics) > 8 else "")
         super().__init__(f"{name} is an MCAP file without /aero2/* topics (it has: {shown or 'none'})")
-
 
 
 @dataclass
