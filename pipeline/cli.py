@@ -1,6 +1,6 @@
 """The ``aero2`` command line: one subcommand per module in :mod:`pipeline.commands`.
 
-Each subcommand module defines ``register(subparsers)``, which adds its parser and
+Each subcommand module (:data:`SUBCOMMANDS`) defines ``register(subparsers)``, which adds its parser and
 sets ``func`` to a function ``(args) -> int``. Errors raised on purpose
 (:class:`pipeline.PipelineError`, :class:`aero2sim.Aero2SimError`) and OS errors on
 user files become one line on stderr and exit code 2; a traceback means a bug.
@@ -9,25 +9,25 @@ user files become one line on stderr and exit code 2; a traceback means a bug.
 from __future__ import annotations
 
 import argparse
-import importlib
 import logging
 import sys
 
 from aero2sim.errors import Aero2SimError
 
+from .commands import calibrate, diagnose, features, info, ingest, report, simulate
 from .errors import PipelineError
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
-#: subcommand name -> module under pipeline.commands
+#: subcommand name -> its module under pipeline.commands, in ``--help`` order
 SUBCOMMANDS = {
-    "simulate": "simulate",
-    "info": "info",
-    "ingest": "ingest",
-    "calibrate": "calibrate",
-    "diagnose": "diagnose",
-    "features": "features",
-    "report": "report",
+    "simulate": simulate,
+    "info": info,
+    "ingest": ingest,
+    "calibrate": calibrate,
+    "diagnose": diagnose,
+    "features": features,
+    "report": report,
 }
 
 
@@ -41,7 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for module in SUBCOMMANDS.values():
-        importlib.import_module(f"pipeline.commands.{module}").register(sub)
+        module.register(sub)
     return parser
 
 

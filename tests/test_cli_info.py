@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from pipeline import cli
+from pipeline.commands import info
 from pipeline.logs import write_run
 from pipeline.run import FaultLabels, Run, RunMeta
 from pipeline.signals import COMMAND_SIGNALS, IMU_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
@@ -17,7 +18,7 @@ from pipeline.signals import COMMAND_SIGNALS, IMU_SIGNALS, REFERENCE_SIGNALS, ST
 @pytest.fixture(autouse=True)
 def only_info(monkeypatch):
     """Test this subcommand alone, whatever else is (not yet) registered."""
-    monkeypatch.setattr(cli, "SUBCOMMANDS", {"info": "info"})
+    monkeypatch.setattr(cli, "SUBCOMMANDS", {"info": info})
 
 
 def make_run(n: int = 500) -> Run:
