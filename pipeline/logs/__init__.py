@@ -14,7 +14,8 @@ writing atomically (:mod:`pipeline.logs.dispatch`). Modules:
   :mod:`~pipeline.logs.presets` -- mappings, units and the shipped presets;
 * :mod:`~pipeline.logs.validate`, :mod:`~pipeline.logs.resample` -- cleaning a
   foreign log into a uniform Run;
-* :mod:`~pipeline.logs.summary` -- what a log holds (``aero2 info``).
+* :mod:`~pipeline.logs.summary` -- what a log holds (``aero2 info``);
+* :mod:`~pipeline.logs.ingest` -- read, label and write a log in the project's format (``aero2 ingest``).
 
 ``docs/log-format.md`` describes the formats.
 """
@@ -26,6 +27,7 @@ from .mcap_reader import NotNativeMcapError, read_mcap
 from .mcap_schema import TOPICS
 from .mcap_writer import write_mcap
 from .presets import list_presets, load_preset
+from .summary import LogSummary, summarize
 from .tabular import (read_csv, read_csv_table, read_parquet, read_parquet_table, table_to_run, write_csv,
                       write_parquet)
 from .validate import validate_run
@@ -52,6 +54,8 @@ __all__ = [
     "parse_mapping",
     "load_preset",
     "list_presets",
+    "LogSummary",
+    "summarize",
     "TOPICS",
     "NotNativeMcapError",
 ]
