@@ -5,6 +5,7 @@ stages:
     cmd: aero2 simulate --scenario paper --out data/paper --duration ${simulate.duration} --seed ${simulate.seed} --model ${simulate.model}
     deps:
       - aero2sim
+      - pipeline/simulation.py
       - pipeline/commands/simulate.py
     params:
       - simulate
@@ -15,6 +16,7 @@ stages:
     cmd: aero2 simulate --scenario fig7 --out data/fig7
     deps:
       - aero2sim
+      - pipeline/simulation.py
       - pipeline/commands/simulate.py
     outs:
       - data/fig7
@@ -23,9 +25,7 @@ stages:
     cmd: aero2 features data/paper --out data/features/paper.parquet --model ${simulate.model}
     deps:
       - data/paper
-      - pipeline/features.py
-      - pipeline/metrics.py
-      - pipeline/vibration.py
+      - pipeline/features
       - pipeline/diagnosis.py
       - pipeline/commands/features.py
     params:
@@ -37,6 +37,7 @@ stages:
     cmd: aero2 simulate --scenario paper --reference freedecay --format parquet --out data/freedecay --duration ${simulate.duration} --seed ${simulate.seed} --model ${simulate.model}
     deps:
       - aero2sim
+      - pipeline/simulation.py
       - pipeline/commands/simulate.py
     params:
       - simulate
@@ -47,7 +48,7 @@ stages:
     cmd: aero2 features data/freedecay --out data/features/freedecay.parquet --no-estimator
     deps:
       - data/freedecay
-      - pipeline/features.py
+      - pipeline/features
       - pipeline/commands/features.py
     outs:
       - data/features/freedecay.parquet

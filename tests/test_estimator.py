@@ -41,7 +41,7 @@ from aero2sim.params import PUBLISHED_A, PUBLISHED_B, HardwareParams
 from aero2sim.plant import HardwarePlant
 from aero2sim.scenarios import Scenario
 from aero2sim.simulate import simulate
-from pipeline.metrics import step_metrics, summarise_steps
+from pipeline.features import step_metrics, summarise_steps
 
 RES = HardwareParams().encoder_resolution  # pitch / yaw encoder steps [rad]
 

@@ -10,9 +10,10 @@ import pytest
 from aero2sim.scenarios import paper_scenarios
 from aero2sim.simulate import simulate
 from pipeline.cli import main
-from pipeline.features import LABEL_COLUMNS, _peak_frequency, feature_names, feature_table, run_features
+from pipeline.errors import InputError
+from pipeline.features import (LABEL_COLUMNS, FeatureExtractor, feature_names, feature_table, label_table,
+                               peak_frequency, run_features, step_metrics, summarise_steps)
 from pipeline.logs import write_run
-from pipeline.metrics import step_metrics, summarise_steps
 from pipeline.run import Run, runs_from_simulation
 
 
@@ -30,6 +31,7 @@ def table(paper_runs):
     return feature_table(runs, names)
 
 
+@pytest.mark.slow
 def test_table_layout_and_labels(table, paper_runs):
     runs, names = paper_runs
     assert list(table.index) == names
@@ -45,6 +47,42 @@ def test_table_layout_and_labels(table, paper_runs):
     assert table[["pitch_free_omega_n", "pitch_free_zeta"]].isna().all().all()
 
 
+def test_extractor_gives_the_table_s_features_and_labels_apart(paper_runs):
+    runs, names = paper_runs
+    full = feature_table(runs, names, estimator=False)
+    ext = FeatureExtractor(estimator=False)
+    X = ext.fit(runs).transform(runs, names)
+    pd.testing.assert_frame_equal(X, full[feature_names()])  # the same numbers, no label column
+    assert X.attrs == full.attrs
+    assert list(ext.get_feature_names_out()) == feature_names() and ext.n_features_out_ == X.shape[1]
+    pd.testing.assert_frame_equal(ext.labels(runs, names), full[list(LABEL_COLUMNS)])
+    pd.testing.assert_frame_equal(label_table(runs, names), full[list(LABEL_COLUMNS)])
+    assert list(ext.fit_transform(runs).index) == [f"run{i}" for i in range(len(runs))]
+
+
+def test_extractor_follows_the_scikit_learn_contract(paper_runs):
+    from sklearn.base import clone
+    from sklearn.impute import SimpleImputer
+    from sklearn.pipeline import make_pipeline
+    from sklearn.tree import DecisionTreeClassifier
+
+    runs, _ = paper_runs
+    ext = FeatureExtractor(estimator=False, skip=2.0)
+    assert clone(ext).get_params() == ext.get_params()
+    assert ext.set_params(skip=1.0).skip == 1.0
+    y = label_table(runs)["label_location"]
+    pipe = make_pipeline(FeatureExtractor(estimator=False), SimpleImputer(keep_empty_features=True),
+                         DecisionTreeClassifier(random_state=0))
+    assert list(pipe.fit(runs, y).predict(runs)) == list(y)  # a tree memorises its five training runs
+    for kw, msg in (({"model": "toy"}, "model must be one of"), ({"skip": -1.0}, "skip must be a number >= 0"),
+                    ({"steady_window": 0.0}, "steady_window must be a number > 0")):
+        with pytest.raises(InputError, match=msg):
+            FeatureExtractor(**kw).fit(runs)
+    with pytest.raises(InputError, match="item 1 is a str"):
+        FeatureExtractor().fit([runs[0], "run.mcap"])
+
+
+@pytest.mark.slow
 def test_faults_move_the_features_they_should(table):
     h, one, eight = table.loc["healthy"], table.loc["1-blade"], table.loc["8-blade"]
     # one broken blade unbalances rotor 0: once-per-revolution vibration
@@ -58,6 +96,7 @@ def test_faults_move_the_features_they_should(table):
     assert eight["pitch_rise_time"] > h["pitch_rise_time"]
 
 
+@pytest.mark.slow
 def test_time_response_features_are_the_step_metrics(paper_runs, table):
     run = paper_runs[0][0]
     d = run.data
@@ -83,8 +122,8 @@ def test_peak_frequency_of_a_damped_oscillation():
     fs = 500.0
     t = np.arange(0, 60, 1 / fs)
     x = 0.1 * np.exp(-0.02 * t) * np.sin(1.2 * t) + 0.001 * np.random.default_rng(0).standard_normal(t.size)
-    assert _peak_frequency(x, fs) == pytest.approx(1.2, rel=0.03)
-    assert np.isnan(_peak_frequency(np.zeros(5000), fs))
+    assert peak_frequency(x, fs) == pytest.approx(1.2, rel=0.03)
+    assert np.isnan(peak_frequency(np.zeros(5000), fs))
 
 
 def test_locked_axis_has_no_spectral_feature(paper_runs):
@@ -96,6 +135,7 @@ def test_locked_axis_has_no_spectral_feature(paper_runs):
     assert np.isnan(f["yaw_peak_freq"]) and np.isfinite(f["pitch_peak_freq"])
 
 
+@pytest.mark.slow
 def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
     runs, names = paper_runs
     d = tmp_path / "logs"
@@ -121,8 +161,9 @@ def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
     (["features", "EMPTY", "--out", "OUT.parquet"], "no logs"),
     (["features", "BAD", "--out", "OUT.parquet"], "bad.mcap"),
     (["features", "EMPTY", "--out", "OUT.txt"], "--out must end in"),
-    (["features", "MIXED", "--out", "OUT.parquet", "--workers", "2"], "bad.mcap"),
-    (["features", "MIXED", "--out", "OUT.parquet", "--workers", "-1"], "--workers must be >= 0"),
+    pytest.param(["features", "MIXED", "--out", "OUT.parquet", "--workers", "2"], "bad.mcap", marks=pytest.mark.slow),
+    pytest.param(["features", "MIXED", "--out", "OUT.parquet", "--workers", "-1"], "--workers must be >= 0",
+                 marks=pytest.mark.slow),
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(paper_runs, tmp_path, capsys, argv, msg):
     (tmp_path / "empty").mkdir()
@@ -154,6 +195,7 @@ def test_real_open_loop_log(real_log):
     assert any("wrong sign" in w for w in warn)  # this lab's pitch goes down with positive voltage0
 
 
+@pytest.mark.slow
 def test_free_decay_gives_the_open_loop_natural_frequency():
     """Table 6's quantity: controller off, released from 0.35 rad; the hardware plant's small-angle
     frequency is sqrt(Ksp / Jp) (0.566 rad/s with Table 1), a little lower at 0.35 rad (sin spring)."""
