@@ -38,8 +38,16 @@ from ._validation import check_option
 from .errors import ParameterError
 from .params import CONTROL_RATE, LQR_Q, LQR_R, PUBLISHED_A, PUBLISHED_B
 
-__all__ = ["CONTROLLER_KINDS", "LQI_WEIGHTS", "QUANSER_PD", "lqr_gain", "equilibrium", "LQRController",
-           "PDController", "make_controller"]
+__all__ = [
+    "CONTROLLER_KINDS",
+    "LQI_WEIGHTS",
+    "QUANSER_PD",
+    "lqr_gain",
+    "equilibrium",
+    "LQRController",
+    "PDController",
+    "make_controller",
+]
 
 CONTROLLER_KINDS = ("lqr", "lqr_ff", "lqi", "pd", "off")
 #: weights on the integrals of the pitch and yaw angle errors in the LQI design
@@ -95,8 +103,17 @@ class LQRController:
         Feedforward ``U_ss = M_ r`` (zeros for ``lqr``).
     """
 
-    def __init__(self, kind="lqi", A=PUBLISHED_A, B=PUBLISHED_B, Q=LQR_Q, R=LQR_R,
-                 dt=1.0 / CONTROL_RATE, v_max: float | None = 24.0, lqi_weights=LQI_WEIGHTS):
+    def __init__(
+        self,
+        kind="lqi",
+        A=PUBLISHED_A,
+        B=PUBLISHED_B,
+        Q=LQR_Q,
+        R=LQR_R,
+        dt=1.0 / CONTROL_RATE,
+        v_max: float | None = 24.0,
+        lqi_weights=LQI_WEIGHTS,
+    ):
         self.kind = check_option("controller", kind, CONTROLLER_KINDS)
         self.dt = float(dt)
         self.v_max = None if v_max is None else float(v_max)
@@ -194,8 +211,14 @@ class PDController:
 
     kind = "pd"
 
-    def __init__(self, kp=QUANSER_PD["kp"], kd=QUANSER_PD["kd"], wc=QUANSER_PD["wc"],
-                 dt: float = 1.0 / CONTROL_RATE, v_max: float | None = 24.0):
+    def __init__(
+        self,
+        kp=QUANSER_PD["kp"],
+        kd=QUANSER_PD["kd"],
+        wc=QUANSER_PD["wc"],
+        dt: float = 1.0 / CONTROL_RATE,
+        v_max: float | None = 24.0,
+    ):
         self.kp, self.kd, self.wc = (np.asarray(v, float).reshape(2) for v in (kp, kd, wc))
         if np.any(self.wc <= 0) or np.any(self.kp < 0) or np.any(self.kd < 0):
             raise ParameterError("PD gains must be >= 0 and the filter corners > 0")

@@ -117,9 +117,7 @@ class BladeBreakEffects:
         return d
 
 
-def blade_break_effects(
-    blades, fraction=0.5, p: HardwareParams | None = None
-) -> BladeBreakEffects:
+def blade_break_effects(blades, fraction=0.5, p: HardwareParams | None = None) -> BladeBreakEffects:
     """Physics of broken blades on one rotor.
 
     Parameters

@@ -29,8 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["COULOMB_SPEED", "STICK_SPEED", "coulomb", "stick_slip", "dahl_rate_constant", "dahl_advance",
-           "dahl_states"]
+__all__ = ["COULOMB_SPEED", "STICK_SPEED", "coulomb", "stick_slip", "dahl_rate_constant", "dahl_advance", "dahl_states"]
 
 #: Rate over which the plant's Coulomb friction reaches its full value [rad/s] (two pitch-encoder
 #: counts per 0.1 s): below the rates a tracking rig moves at, above the integrator's resolution.

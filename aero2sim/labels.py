@@ -1,6 +1,6 @@
 """Fault labels of a run: what is wrong with each rotor, typed once for the simulator and the pipeline.
 
-:func:`aero2sim.simulate.simulate` labels every run it makes with a :class:`FaultLabels`;
+:func:`aero2sim.simulation.simulate` labels every run it makes with a :class:`FaultLabels`;
 the pipeline stores them in logs (the ``aero2.run`` MCAP metadata record, the label
 columns of a feature table) and reads them back into the same type.
 """

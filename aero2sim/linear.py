@@ -21,8 +21,7 @@ from scipy.linalg import expm
 from ._validation import check_option
 from .params import PUBLISHED_A, PUBLISHED_B, TABLE1, HardwareParams, Table1
 
-__all__ = ["LINEAR_MODELS", "ACCEL_INPUT", "body_matrices", "table1_matrices", "model_matrices", "scale_body",
-           "zoh"]
+__all__ = ["LINEAR_MODELS", "ACCEL_INPUT", "body_matrices", "table1_matrices", "model_matrices", "scale_body", "zoh"]
 
 #: plant models with a linear part (the hardware plant's is its small-angle linearisation)
 LINEAR_MODELS = ("paper", "table1", "hardware")

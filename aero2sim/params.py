@@ -161,7 +161,7 @@ class HardwareParams:
     current_noise: float = 0.005  # [A]
     structural_gain: float = 1.0  # share of rotor force reaching the IMU as vibration
 
-    def replace(self, **changes) -> "HardwareParams":
+    def replace(self, **changes) -> HardwareParams:
         """Return a copy with some fields changed (unknown names raise)."""
         return replace(self, **changes)
 
@@ -171,7 +171,7 @@ class HardwareParams:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "HardwareParams":
+    def from_dict(cls, d: dict) -> HardwareParams:
         """Inverse of :meth:`to_dict`; unknown keys raise ``ValueError``."""
         known = {f.name for f in fields(cls)}
         unknown = set(d) - known

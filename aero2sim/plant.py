@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .faults import BladeBreakEffects
 from .errors import ParameterError
+from .faults import BladeBreakEffects
 from .friction import coulomb, dahl_advance, dahl_rate_constant, stick_slip
 from .linear import zoh
 from .motor import DCMotor, thrust_coefficient
@@ -98,8 +98,14 @@ class HardwarePlant:
 
     n_states = 8
 
-    def __init__(self, params: list[HardwareParams], breaks=None, imbalance_phase=None,
-                 dt: float = 1.0 / CONTROL_RATE, n_sub: int = 1):
+    def __init__(
+        self,
+        params: list[HardwareParams],
+        breaks=None,
+        imbalance_phase=None,
+        dt: float = 1.0 / CONTROL_RATE,
+        n_sub: int = 1,
+    ):
         n = len(params)
         breaks = breaks or [(BladeBreakEffects(), BladeBreakEffects())] * n
         ph = np.zeros((n, 2)) if imbalance_phase is None else np.asarray(imbalance_phase, float)
@@ -109,8 +115,9 @@ class HardwarePlant:
         self.h = self.dt / self.n_sub
         eta_t, eta_q = bb("thrust_retention"), bb("drag_retention")
         # motor (aero2sim.motor): the broken blades' drag share and removed inertia per run and motor
-        self.motor = DCMotor(km=S("km"), Rm=S("Rm"), Jr=S("Jr") - bb("inertia_removed"),
-                             drag=S("motor_drag") * eta_q, i_max=S("i_max"))
+        self.motor = DCMotor(
+            km=S("km"), Rm=S("Rm"), Jr=S("Jr") - bb("inertia_removed"), drag=S("motor_drag") * eta_q, i_max=S("i_max")
+        )
         self.Jr = self.motor.Jr  # (runs, 2)
         self.v_max = S("v_max")
         w_op = np.array([p.omega_op for p in params])[:, None]
@@ -137,8 +144,10 @@ class HardwarePlant:
         self.static = np.concatenate([S("static_pitch"), S("static_yaw")], 1)
         self.stick = bool(np.any(self.static > 0))
         if np.any((self.static > 0) & (self.sigma > 0)):
-            raise ParameterError("an axis has both a breakaway torque (static_*) and a pre-sliding stiffness "
-                                 "(presliding_*); give one friction model per axis")
+            raise ParameterError(
+                "an axis has both a breakaway torque (static_*) and a pre-sliding stiffness "
+                "(presliding_*); give one friction model per axis"
+            )
         self._stuck = np.zeros((n, 2), bool)
         self.Ksp = S("Ksp")[:, 0]
         # front mass loss -> nose up: + dm0 g Dt cos(pitch); rear loss -> nose down
@@ -203,8 +212,13 @@ class HardwarePlant:
         Fi = u * (self.Ur * s + self.Ui * c)  # Im X
         Mr = g * (self.Hr * c - self.Hi * s)
         Mi = g * (self.Hr * s + self.Hi * c)
-        tau[..., 0] += (self.grav_offset * np.cos(pitch) - self.Ksp * np.sin(pitch)
-                        + self.hub_height * Fr[..., 0] + Mi[..., 0] - self.Dt * Fr[..., 1])
+        tau[..., 0] += (
+            self.grav_offset * np.cos(pitch)
+            - self.Ksp * np.sin(pitch)
+            + self.hub_height * Fr[..., 0]
+            + Mi[..., 0]
+            - self.Dt * Fr[..., 1]
+        )
         tau[..., 1] += self.Dt * Fi[..., 0] + Mr[..., 1]
         if tau_d is not None:
             tau += tau_d

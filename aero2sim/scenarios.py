@@ -1,6 +1,6 @@
 """Scenarios: what one simulated run does (reference, faults, variation, seed).
 
-A :class:`Scenario` is plain data; :func:`aero2sim.simulate.simulate` turns a list
+A :class:`Scenario` is plain data; :func:`aero2sim.simulation.simulate` turns a list
 of them into a batch. Every random draw of a run comes from
 ``numpy.random.default_rng(scenario.seed)``, so a run is the same whatever batch
 it is simulated in.
@@ -31,8 +31,23 @@ __all__ = [
 REFERENCES = ("square", "steps", "sine", "none", "freedecay")
 
 #: hardware parameters scaled by (1 + variation * U(-1, 1)) per run
-VARIED_FIELDS = ("Jp", "Jy", "Dp", "Dy", "Ksp", "Kpp", "Kyy", "Kyp", "Kpy", "km", "Rm", "Jr", "motor_drag",
-                 "coulomb_pitch", "coulomb_yaw")
+VARIED_FIELDS = (
+    "Jp",
+    "Jy",
+    "Dp",
+    "Dy",
+    "Ksp",
+    "Kpp",
+    "Kyy",
+    "Kyp",
+    "Kpy",
+    "km",
+    "Rm",
+    "Jr",
+    "motor_drag",
+    "coulomb_pitch",
+    "coulomb_yaw",
+)
 
 
 @dataclass
@@ -120,7 +135,7 @@ class Scenario:
         check_range("onset", self.onset, 0.0)
         self.sensor_faults = [s if isinstance(s, SensorFault) else SensorFault(**s) for s in self.sensor_faults]
 
-    def replace(self, **kw) -> "Scenario":
+    def replace(self, **kw) -> Scenario:
         return replace(self, **kw)
 
     def to_dict(self) -> dict:
@@ -173,8 +188,9 @@ PAPER_CONDITIONS = (
 
 def paper_scenarios(duration: float = 60.0, seed: int = 0, **kw) -> list[Scenario]:
     """The paper's five conditions as scenarios (square-wave reference by default)."""
-    return [Scenario(duration=duration, blades=b, seed=seed + i, name=n, **kw)
-            for i, (n, b) in enumerate(PAPER_CONDITIONS)]
+    return [
+        Scenario(duration=duration, blades=b, seed=seed + i, name=n, **kw) for i, (n, b) in enumerate(PAPER_CONDITIONS)
+    ]
 
 
 def random_scenarios(n: int, seed: int = 0, duration: float = 60.0, **kw) -> list[Scenario]:
@@ -196,10 +212,20 @@ def random_scenarios(n: int, seed: int = 0, duration: float = 60.0, **kw) -> lis
         elif kind == 2:
             bv = rng.integers(1, 9, 2)
             b = (int(bv[0]) if which != 1 else 0, int(bv[1]) if which != 0 else 0)
-        out.append(Scenario(
-            duration=duration, reference=str(rng.choice(["square", "steps"])), gamma=g, blades=b,
-            onset=float(rng.uniform(0.0, duration / 3)) if kind == 1 else 0.0,
-            pattern=str(rng.choice(PATTERNS)), break_fraction=float(rng.uniform(0.2, 1.0)),
-            variation=0.1, noise=float(rng.uniform(0.5, 2.0)), seed=int(rng.integers(0, 2**31 - 1)),
-            name=("healthy", "loe", "blades")[kind], **kw))
+        out.append(
+            Scenario(
+                duration=duration,
+                reference=str(rng.choice(["square", "steps"])),
+                gamma=g,
+                blades=b,
+                onset=float(rng.uniform(0.0, duration / 3)) if kind == 1 else 0.0,
+                pattern=str(rng.choice(PATTERNS)),
+                break_fraction=float(rng.uniform(0.2, 1.0)),
+                variation=0.1,
+                noise=float(rng.uniform(0.5, 2.0)),
+                seed=int(rng.integers(0, 2**31 - 1)),
+                name=("healthy", "loe", "blades")[kind],
+                **kw,
+            )
+        )
     return out

@@ -48,8 +48,15 @@ class EncoderTach:
         If True, report the true states (the paper model's ``y = C x``).
     """
 
-    def __init__(self, n_runs: int, resolution=_ENCODER_RESOLUTION, offsets=None,
-                 fc: float = 50.0, dt: float = 1.0 / CONTROL_RATE, exact: bool = False):
+    def __init__(
+        self,
+        n_runs: int,
+        resolution=_ENCODER_RESOLUTION,
+        offsets=None,
+        fc: float = 50.0,
+        dt: float = 1.0 / CONTROL_RATE,
+        exact: bool = False,
+    ):
         self.res = np.asarray(resolution, float)
         self.off = np.zeros((n_runs, 2)) if offsets is None else np.asarray(offsets, float)
         self.a = _lowpass_coef(fc, dt)
@@ -129,11 +136,14 @@ def imu_channels(q, w, dw, f_rotor, p, accel_noise=None, gyro_noise=None):
     # a = alpha x r + omega x (omega x r), written out; omega . r for the triple product
     wr = wx * rx + wy * ry + wz * rz
     ww = wx * wx + wy * wy + wz * wz
-    acc = np.stack([
-        ay * rz - az * ry + wx * wr - rx * ww + G * s,
-        az * rx - ax * rz + wy * wr - ry * ww,
-        ax * ry - ay * rx + wz * wr - rz * ww + G * c,
-    ], -1)
+    acc = np.stack(
+        [
+            ay * rz - az * ry + wx * wr - rx * ww + G * s,
+            az * rx - ax * rz + wy * wr - ry * ww,
+            ax * ry - ay * rx + wz * wr - rz * ww + G * c,
+        ],
+        -1,
+    )
     k = p.structural_gain / p.body_mass
     f0, f1 = f_rotor[..., 0], f_rotor[..., 1]
     acc[..., 0] += k * (f0.real + f1.imag)

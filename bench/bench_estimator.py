@@ -2,7 +2,7 @@
 
 Run: ``python bench/bench_estimator.py [--runs 50] [--repeat 3] [--peer-seconds 5]``
 
-All numbers come from one process, on logs simulated with :func:`aero2sim.simulate.simulate`
+All numbers come from one process, on logs simulated with :func:`aero2sim.simulation.simulate`
 (60 s, square-wave reference, gamma = 0.3 / 0.5 from 20 s): the paper model for the
 paper-model filter and its peers, the hardware plant for the hardware-model filter.
 
@@ -28,7 +28,7 @@ import numpy as np
 
 from aero2sim.estimation import AugmentedKalmanFilter
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import STATE, simulate
+from aero2sim.simulation import STATE, simulate
 
 DURATION = 60.0
 
@@ -118,8 +118,12 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=50, help="batch size (default 50)")
     ap.add_argument("--repeat", type=int, default=3, help="repetitions, best time kept (default 3)")
-    ap.add_argument("--peer-seconds", type=float, default=5.0,
-                    help="seconds of log the per-step filters process (timed, then scaled to 60 s)")
+    ap.add_argument(
+        "--peer-seconds",
+        type=float,
+        default=5.0,
+        help="seconds of log the per-step filters process (timed, then scaled to 60 s)",
+    )
     args = ap.parse_args(argv)
     n = args.runs
     up, yp, dt = logs("paper", n)
@@ -148,18 +152,28 @@ def main(argv=None) -> None:
     add(f"augmented (paper eq. 12-18), {n} runs", best_of(lambda: steps(aug, up, yp, Tp), 1), n, scale)
     have_filterpy = filterpy_akf(up[0, :10], yp[0, :10], aug) is not None
     if have_filterpy:
-        add("filterpy KalmanFilter (peer), 1 run",
-            best_of(lambda: filterpy_akf(up[0, :Tp], yp[0, :Tp], aug), 1), 1, scale)
-    add("plain numpy per-step loop (peer), 1 run",
-        best_of(lambda: plain_loop_akf(up[0, :Tp], yp[0, :Tp], aug), 1), 1, scale)
+        add(
+            "filterpy KalmanFilter (peer), 1 run",
+            best_of(lambda: filterpy_akf(up[0, :Tp], yp[0, :Tp], aug), 1),
+            1,
+            scale,
+        )
+    add(
+        "plain numpy per-step loop (peer), 1 run",
+        best_of(lambda: plain_loop_akf(up[0, :Tp], yp[0, :Tp], aug), 1),
+        1,
+        scale,
+    )
 
     late = np.arange(T) * dt >= 30.0
     g_paper = paper.run(up[:1], yp[:1]).gamma_hat[0, late].mean(0)
     g_hw = hw.run(uh[:1], yh[:1]).gamma_hat[0, late].mean(0)
     g_peer = plain_loop_akf(up[0], yp[0], aug)[late].mean(0)
     print(f"logs: {DURATION:.0f} s at {1 / dt:.0f} Hz ({T} samples); batch {n} runs")
-    print(f"mean gamma over 30-60 s (true 0.3, 0.5): paper filter {g_paper.round(3)}, "
-          f"hardware filter on the hardware plant {g_hw.round(3)}, plain peer {g_peer.round(3)}")
+    print(
+        f"mean gamma over 30-60 s (true 0.3, 0.5): paper filter {g_paper.round(3)}, "
+        f"hardware filter on the hardware plant {g_hw.round(3)}, plain peer {g_peer.round(3)}"
+    )
     print(f"{'implementation':48s} {'runs':>5s} {'wall [s]':>10s} {'x real time':>12s}")
     for name, runs, wall, rtf in rows:
         print(f"{name:48s} {runs:5d} {wall:10.4f} {rtf:12.0f}")

@@ -21,10 +21,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import pandas as pd  # noqa: E402
-
 from _timing import best_of  # noqa: E402
+
 from aero2sim.scenarios import paper_scenarios  # noqa: E402
-from aero2sim.simulate import simulate  # noqa: E402
+from aero2sim.simulation import simulate  # noqa: E402
 from pipeline.features import feature_names, feature_table  # noqa: E402
 from pipeline.run import runs_from_simulation  # noqa: E402
 
@@ -37,7 +37,7 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--repeat", type=int, default=2)
     a = ap.parse_args()
-    sc = (paper_scenarios(duration=a.duration, seed=0) * ((a.runs + 4) // 5))[:a.runs]
+    sc = (paper_scenarios(duration=a.duration, seed=0) * ((a.runs + 4) // 5))[: a.runs]
     runs = runs_from_simulation(simulate(sc))
     names = [f"r{i}" for i in range(len(runs))]
     n = len(runs)
@@ -58,12 +58,15 @@ def main() -> None:
         out = {}
 
         def go(fc=fc, out=out):
-            out["df"] = extract_features(long, column_id="id", column_sort="time", default_fc_parameters=fc,
-                                         n_jobs=0, disable_progressbar=True)
+            out["df"] = extract_features(
+                long, column_id="id", column_sort="time", default_fc_parameters=fc, n_jobs=0, disable_progressbar=True
+            )
 
         t = best_of(go, 1 if label == "efficient" else a.repeat) / n
-        print(f"tsfresh {label:9s}       : {t:7.3f} s/run  ({out['df'].shape[1]} features over {len(CHANNELS)} "
-              f"channels); tsfresh / ours (with estimator) = {t / t_est:.1f}")
+        print(
+            f"tsfresh {label:9s}       : {t:7.3f} s/run  ({out['df'].shape[1]} features over {len(CHANNELS)} "
+            f"channels); tsfresh / ours (with estimator) = {t / t_est:.1f}"
+        )
 
 
 if __name__ == "__main__":

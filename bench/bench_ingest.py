@@ -37,26 +37,34 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import scipy.io as sio
+from _timing import best_of
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from pipeline.logs import read_mcap, read_run, write_mcap
 from pipeline.logs.foreign_mcap import read_foreign_mcap
 from pipeline.run import Run, RunMeta
-from _timing import best_of
 
 FS = 500.0
-
-
 
 
 def open_loop_11(n: int) -> np.ndarray:
     """An 11 x n matrix in the quanser-open-loop-11 layout."""
     rng = np.random.default_rng(0)
     t = np.arange(n) / FS
-    rows = [t, np.full(n, 8.0), np.zeros(n), 0.1 + 0.01 * rng.standard_normal(n), np.zeros(n),
-            -0.57 * (1 - np.exp(-t / 5) * np.cos(t)), np.zeros(n), rng.standard_normal(n),
-            9.8 + rng.standard_normal(n), 108 + rng.standard_normal(n), np.zeros(n)]
+    rows = [
+        t,
+        np.full(n, 8.0),
+        np.zeros(n),
+        0.1 + 0.01 * rng.standard_normal(n),
+        np.zeros(n),
+        -0.57 * (1 - np.exp(-t / 5) * np.cos(t)),
+        np.zeros(n),
+        rng.standard_normal(n),
+        9.8 + rng.standard_normal(n),
+        108 + rng.standard_normal(n),
+        np.zeros(n),
+    ]
     return np.vstack(rows)
 
 
@@ -66,27 +74,39 @@ def bench_mat(tmp: Path, n: int, repeat: int) -> None:
         p = tmp / f"ol11_{compress}.mat"
         sio.savemat(p, {"data": X}, do_compression=compress)
         read_run(p)
-        dt = best_of(lambda: read_run(p), repeat)
+        dt = best_of(lambda p=p: read_run(p), repeat)
         values = n * 10
-        print(f"MAT {'compressed  ' if compress else 'uncompressed'} {n:>7} rows x 10 signals: {dt * 1e3:7.1f} ms  "
-              f"{n / dt / 1e6:6.2f} M rows/s  {values / dt / 1e6:6.2f} M values/s  (target >= 1 M values/s: "
-              f"{'ok' if values / dt >= 1e6 else 'MISSED'})")
+        print(
+            f"MAT {'compressed  ' if compress else 'uncompressed'} {n:>7} rows x 10 signals: {dt * 1e3:7.1f} ms  "
+            f"{n / dt / 1e6:6.2f} M rows/s  {values / dt / 1e6:6.2f} M values/s  (target >= 1 M values/s: "
+            f"{'ok' if values / dt >= 1e6 else 'MISSED'})"
+        )
 
 
 def bench_parquet(tmp: Path, n: int, repeat: int) -> None:
     t = np.arange(n) / FS
     rng = np.random.default_rng(1)
-    foreign = pd.DataFrame({"stamp_ms": t * 1e3, "theta_deg": rng.standard_normal(n), "psi": rng.standard_normal(n),
-                            "u0": rng.standard_normal(n), "u1": rng.standard_normal(n),
-                            "w0": 100 + rng.standard_normal(n), "i0": rng.standard_normal(n) * 0.1})
+    foreign = pd.DataFrame(
+        {
+            "stamp_ms": t * 1e3,
+            "theta_deg": rng.standard_normal(n),
+            "psi": rng.standard_normal(n),
+            "u0": rng.standard_normal(n),
+            "u1": rng.standard_normal(n),
+            "w0": 100 + rng.standard_normal(n),
+            "i0": rng.standard_normal(n) * 0.1,
+        }
+    )
     p = tmp / "foreign.parquet"
     foreign.to_parquet(p)
     mapping = "stamp_ms[ms]=time,theta_deg=pitch[deg],psi=yaw,u0=voltage0,u1=voltage1,w0=speed0,i0=current0"
     read_run(p, mapping=mapping)
     dt = best_of(lambda: read_run(p, mapping=mapping), repeat)
     values = n * 6
-    print(f"Parquet foreign + mapping {n:>7} rows x 6 signals: {dt * 1e3:7.1f} ms  {n / dt / 1e6:6.2f} M rows/s  "
-          f"{values / dt / 1e6:6.2f} M values/s  ({'ok' if values / dt >= 1e6 else 'MISSED'})")
+    print(
+        f"Parquet foreign + mapping {n:>7} rows x 6 signals: {dt * 1e3:7.1f} ms  {n / dt / 1e6:6.2f} M rows/s  "
+        f"{values / dt / 1e6:6.2f} M values/s  ({'ok' if values / dt >= 1e6 else 'MISSED'})"
+    )
 
 
 TOPICS = {  # foreign layout: 5 topics, names unlike ours
@@ -125,11 +145,28 @@ def bare(path: Path, log_time_order: bool = True) -> int:
 def native_run(seconds: float) -> Run:
     n = int(seconds * FS)
     rng = np.random.default_rng(3)
-    cols = ["pitch", "yaw", "pitch_rate", "yaw_rate", "pitch_ref", "yaw_ref", "voltage0", "voltage1", "speed0",
-            "speed1", "current0", "current1", "accel_x", "accel_y", "accel_z"]
+    cols = [
+        "pitch",
+        "yaw",
+        "pitch_rate",
+        "yaw_rate",
+        "pitch_ref",
+        "yaw_ref",
+        "voltage0",
+        "voltage1",
+        "speed0",
+        "speed1",
+        "current0",
+        "current1",
+        "accel_x",
+        "accel_y",
+        "accel_z",
+    ]
     t = np.arange(n) / FS
-    return Run(pd.DataFrame(rng.standard_normal((n, len(cols))) * 0.1, index=pd.Index(t, name="time"), columns=cols),
-               RunMeta(sample_rate=FS, source="simulation"))
+    return Run(
+        pd.DataFrame(rng.standard_normal((n, len(cols))) * 0.1, index=pd.Index(t, name="time"), columns=cols),
+        RunMeta(sample_rate=FS, source="simulation"),
+    )
 
 
 def bench_mcap(tmp: Path, seconds: float, repeat: int) -> None:
@@ -138,16 +175,20 @@ def bench_mcap(tmp: Path, seconds: float, repeat: int) -> None:
     floor = best_of(lambda: bare(p), repeat)
     floor_unordered = best_of(lambda: bare(p, False), repeat)
     ours = best_of(lambda: read_foreign_mcap(p, FOREIGN_MAP), repeat)
-    print(f"foreign MCAP {seconds:g} s x {FS:g} Hz x 5 topics ({n * 5} JSON messages, with mapping): "
-          f"{ours:.2f} s; bare iteration {floor:.2f} s (file order: {floor_unordered:.2f} s) -> "
-          f"ratio {ours / floor:.2f} ({ours / floor_unordered:.2f} vs file-order iteration)")
+    print(
+        f"foreign MCAP {seconds:g} s x {FS:g} Hz x 5 topics ({n * 5} JSON messages, with mapping): "
+        f"{ours:.2f} s; bare iteration {floor:.2f} s (file order: {floor_unordered:.2f} s) -> "
+        f"ratio {ours / floor:.2f} ({ours / floor_unordered:.2f} vs file-order iteration)"
+    )
     q = tmp / "native.mcap"
     write_mcap(native_run(seconds), q)
     floor_n = best_of(lambda: bare(q), repeat)
     native = best_of(lambda: read_mcap(q), repeat)
-    print(f"native MCAP  {seconds:g} s x {FS:g} Hz x 5 topics ({n * 5} messages): {native:.2f} s; bare iteration "
-          f"{floor_n:.2f} s -> ratio {native / floor_n:.2f} (target <= 1.4: "
-          f"{'ok' if native / floor_n <= 1.4 else 'MISSED'})")
+    print(
+        f"native MCAP  {seconds:g} s x {FS:g} Hz x 5 topics ({n * 5} messages): {native:.2f} s; bare iteration "
+        f"{floor_n:.2f} s -> ratio {native / floor_n:.2f} (target <= 1.4: "
+        f"{'ok' if native / floor_n <= 1.4 else 'MISSED'})"
+    )
 
 
 def bench_memory(tmp: Path, seconds: float) -> None:
@@ -171,10 +212,12 @@ def bench_memory(tmp: Path, seconds: float) -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     base, peak, dt, rows, cols = int(out[0]), int(out[1]), float(out[2]), int(out[3]), int(out[4])
     size = p.stat().st_size / 2**20
-    print(f"memory: {seconds / 60:g}-minute foreign MCAP ({n * 5} messages, {size:.0f} MiB on disk, written in "
-          f"{wrote:.0f} s): ingest {dt:.1f} s, peak RSS {peak / 1024:.0f} MiB = {base / 1024:.0f} MiB after the "
-          f"imports + {(peak - base) / 1024:.0f} MiB for the ingest ({rows} x {cols} Run; target < ~300 MiB: "
-          f"{'ok' if peak / 1024 < 300 else 'MISSED'})")
+    print(
+        f"memory: {seconds / 60:g}-minute foreign MCAP ({n * 5} messages, {size:.0f} MiB on disk, written in "
+        f"{wrote:.0f} s): ingest {dt:.1f} s, peak RSS {peak / 1024:.0f} MiB = {base / 1024:.0f} MiB after the "
+        f"imports + {(peak - base) / 1024:.0f} MiB for the ingest ({rows} x {cols} Run; target < ~300 MiB: "
+        f"{'ok' if peak / 1024 < 300 else 'MISSED'})"
+    )
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -21,13 +21,12 @@ import tempfile
 
 import numpy as np
 import pandas as pd
+from _timing import best_of
 from mcap.reader import make_reader
 
 from pipeline.logs import read_mcap, write_mcap
 from pipeline.run import FaultLabels, Run, RunMeta
 from pipeline.signals import COMMAND_SIGNALS, IMU_SIGNALS, MOTOR_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
-
-from _timing import best_of
 
 
 def make_run(seconds: float, rate: float, seed: int = 0) -> Run:
@@ -38,9 +37,12 @@ def make_run(seconds: float, rate: float, seed: int = 0) -> Run:
     pitch = np.round((0.3 * np.sin(0.4 * t) + 0.01 * rng.standard_normal(n)) / (2 * np.pi / 2880)) * (2 * np.pi / 2880)
     yaw = np.round((0.8 * np.sin(0.2 * t + 1)) / (2 * np.pi / 4096)) * (2 * np.pi / 4096)
     cols = {
-        "pitch": pitch, "yaw": yaw,
-        "pitch_rate": np.gradient(pitch, t), "yaw_rate": np.gradient(yaw, t),
-        "pitch_ref": np.where(t % 20 < 10, 0.3, -0.3), "yaw_ref": np.zeros(n),
+        "pitch": pitch,
+        "yaw": yaw,
+        "pitch_rate": np.gradient(pitch, t),
+        "yaw_rate": np.gradient(yaw, t),
+        "pitch_ref": np.where(t % 20 < 10, 0.3, -0.3),
+        "yaw_ref": np.zeros(n),
         "voltage0": 8 + 2 * np.sin(0.4 * t) + 0.05 * rng.standard_normal(n),
         "voltage1": 6 + 1.5 * np.cos(0.2 * t) + 0.05 * rng.standard_normal(n),
     }
@@ -54,10 +56,11 @@ def make_run(seconds: float, rate: float, seed: int = 0) -> Run:
         cols[f"gyro_{axis}"] = 0.05 * rng.standard_normal(n)
     names = STATE_SIGNALS + REFERENCE_SIGNALS + COMMAND_SIGNALS + MOTOR_SIGNALS + IMU_SIGNALS
     data = pd.DataFrame({c: cols[c] for c in names}, index=pd.Index(t, name="time"))
-    return Run(data, RunMeta(sample_rate=rate, source="simulation", seed=seed, scenario="bench"),
-               FaultLabels(blades=(1, 0), gamma=(0.1, 0.0), onset=30.0))
-
-
+    return Run(
+        data,
+        RunMeta(sample_rate=rate, source="simulation", seed=seed, scenario="bench"),
+        FaultLabels(blades=(1, 0), gamma=(0.1, 0.0), onset=30.0),
+    )
 
 
 def bare(path: str, log_time_order: bool = True) -> None:
@@ -85,8 +88,10 @@ def main(argv=None) -> None:
         size = os.path.getsize(path)
         back = read_mcap(path)
     exact = back.data.equals(run.data) and back.meta == run.meta and back.labels == run.labels
-    print(f"run: {args.seconds:g} s at {args.rate:g} Hz = {n} samples x 5 topics = {5 * n} messages; "
-          f"file {size / 1e6:.2f} MB; round trip exact: {exact}")
+    print(
+        f"run: {args.seconds:g} s at {args.rate:g} Hz = {n} samples x 5 topics = {5 * n} messages; "
+        f"file {size / 1e6:.2f} MB; round trip exact: {exact}"
+    )
     print(f"write              {t_write:6.3f} s   {t_write / 2.0:5.2f} x the 2 s target")
     print(f"read (all topics)  {t_read:6.3f} s   {t_read / 2.0:5.2f} x the 2 s target")
     print(f"bare iteration     {t_bare:6.3f} s   (mcap reader floor, log_time order)")

@@ -25,7 +25,7 @@ import numpy as np
 from aero2sim.control import LQRController
 from aero2sim.params import HardwareParams
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import simulate
+from aero2sim.simulation import simulate
 
 
 def ours(n_runs: int, duration: float, workers: int = 1) -> float:
@@ -49,8 +49,16 @@ def peer_system(p: HardwareParams) -> ct.NonlinearIOSystem:
         e = (r0 - th, r1 - ps)
         v = []
         for j in range(2):
-            vj = (K[j, 0] * e[0] + K[j, 1] * e[1] - K[j, 2] * dth - K[j, 3] * dps
-                  + M[j, 0] * r0 + M[j, 1] * r1 - Ki[j, 0] * xi0 - Ki[j, 1] * xi1)
+            vj = (
+                K[j, 0] * e[0]
+                + K[j, 1] * e[1]
+                - K[j, 2] * dth
+                - K[j, 3] * dps
+                + M[j, 0] * r0
+                + M[j, 1] * r1
+                - Ki[j, 0] * xi0
+                - Ki[j, 1] * xi1
+            )
             v.append(min(24.0, max(-24.0, vj)))
         dom, g = [], []
         for j, om in enumerate((om0, om1)):
@@ -58,11 +66,22 @@ def peer_system(p: HardwareParams) -> ct.NonlinearIOSystem:
             dom.append((p.km * i - p.motor_drag * om * abs(om)) / p.Jr)
             g.append(p.v_op * om * abs(om) / w_op**2)
         fric = lambda w, c: c * max(-1.0, min(1.0, w / 0.01))  # noqa: E731
-        tp = (p.Dt * (p.Kpp * g[0] + p.Kpy * g[1]) - p.Dp * dth - fric(dth, p.coulomb_pitch)
-              - p.Ksp * math.sin(th) + p.hub_height * U0 * om0 * om0 * math.cos(ph0)
-              - p.Dt * U0 * om1 * om1 * math.cos(ph1) + math.copysign(p.Jr, p.Kpy) * dom[1])
-        ty = (p.Dt * (p.Kyp * g[0] + p.Kyy * g[1]) - p.Dy * dps - fric(dps, p.coulomb_yaw)
-              + p.Dt * U0 * om0 * om0 * math.sin(ph0) + math.copysign(p.Jr, p.Kyp) * dom[0])
+        tp = (
+            p.Dt * (p.Kpp * g[0] + p.Kpy * g[1])
+            - p.Dp * dth
+            - fric(dth, p.coulomb_pitch)
+            - p.Ksp * math.sin(th)
+            + p.hub_height * U0 * om0 * om0 * math.cos(ph0)
+            - p.Dt * U0 * om1 * om1 * math.cos(ph1)
+            + math.copysign(p.Jr, p.Kpy) * dom[1]
+        )
+        ty = (
+            p.Dt * (p.Kyp * g[0] + p.Kyy * g[1])
+            - p.Dy * dps
+            - fric(dps, p.coulomb_yaw)
+            + p.Dt * U0 * om0 * om0 * math.sin(ph0)
+            + math.copysign(p.Jr, p.Kyp) * dom[0]
+        )
         return [dth, dps, tp / p.Jp, ty / p.Jy, dom[0], dom[1], om0, om1, th - r0, ps - r1]
 
     return ct.nlsys(rhs, None, inputs=0, states=10, outputs=10, name="aero2_closed_loop")
@@ -96,16 +115,23 @@ def main() -> None:
     sim_s = a.runs * a.duration
     ours_rate = sim_s / t_ours  # simulated seconds per wall second, aggregate
     peer_rate = a.peer_duration / t_peer
-    print(f"ours : {a.runs} runs x {a.duration:g} s, 1 process: {t_one_proc:.2f} s "
-          f"-> {sim_s / t_one_proc:,.0f}x real time")
-    print(f"ours : {a.runs} runs x {a.duration:g} s, {a.workers} processes: {t_ours:.2f} s -> {ours_rate:,.0f}x "
-          f"real time (target <= 10 s, >= 1,200x): {'OK' if t_ours <= 10 and ours_rate >= 1200 else 'MISSED'}")
+    print(
+        f"ours : {a.runs} runs x {a.duration:g} s, 1 process: {t_one_proc:.2f} s "
+        f"-> {sim_s / t_one_proc:,.0f}x real time"
+    )
+    print(
+        f"ours : {a.runs} runs x {a.duration:g} s, {a.workers} processes: {t_ours:.2f} s -> {ours_rate:,.0f}x "
+        f"real time (target <= 10 s, >= 1,200x): {'OK' if t_ours <= 10 and ours_rate >= 1200 else 'MISSED'}"
+    )
     print(f"ours : 1 run x {a.duration:g} s in {t_one:.2f} s -> {a.duration / t_one:,.0f}x real time")
-    print(f"peer : python-control input_output_response, 1 run x {a.peer_duration:g} s in {t_peer:.2f} s "
-          f"-> {peer_rate:,.1f}x real time")
+    print(
+        f"peer : python-control input_output_response, 1 run x {a.peer_duration:g} s in {t_peer:.2f} s "
+        f"-> {peer_rate:,.1f}x real time"
+    )
     ratio = ours_rate / peer_rate
-    print(f"ratio: ours/peer per simulated second = {ratio:,.0f}x (target >= 100x): "
-          f"{'OK' if ratio >= 100 else 'MISSED'}")
+    print(
+        f"ratio: ours/peer per simulated second = {ratio:,.0f}x (target >= 100x): {'OK' if ratio >= 100 else 'MISSED'}"
+    )
 
 
 if __name__ == "__main__":

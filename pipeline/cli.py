@@ -50,8 +50,9 @@ def _configure_logging(verbose: int, quiet: bool) -> None:
     for name in ("pipeline", "aero2sim"):
         log = logging.getLogger(name)
         log.setLevel(level)
-        if not any(isinstance(h, logging.StreamHandler) and not isinstance(h, logging.NullHandler)
-                   for h in log.handlers):
+        if not any(
+            isinstance(h, logging.StreamHandler) and not isinstance(h, logging.NullHandler) for h in log.handlers
+        ):
             h = logging.StreamHandler(sys.stderr)
             h.setFormatter(logging.Formatter("aero2: %(levelname)s: %(message)s"))
             log.addHandler(h)

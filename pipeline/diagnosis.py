@@ -68,8 +68,9 @@ def undriven_motors(run: Run) -> list[int]:
     return out
 
 
-def diagnose_run(run: Run, *, model: str = "hardware", params=None, baseline="auto",
-                 detector: FaultDetector | None = None) -> RunDiagnosis:
+def diagnose_run(
+    run: Run, *, model: str = "hardware", params=None, baseline="auto", detector: FaultDetector | None = None
+) -> RunDiagnosis:
     """Estimator and detector over one :class:`Run`.
 
     Parameters
@@ -100,8 +101,10 @@ def diagnose_run(run: Run, *, model: str = "hardware", params=None, baseline="au
     bad = ~np.isfinite(arr)
     if bad.any():
         cols = [c for c, b in zip(STATE_SIGNALS + COMMAND_SIGNALS, bad.any(0)) if b]
-        raise InputError(f"signal(s) {', '.join(cols)} hold NaN or infinite values "
-                         f"({int(bad.sum())} in all); diagnose needs complete state and command signals")
+        raise InputError(
+            f"signal(s) {', '.join(cols)} hold NaN or infinite values "
+            f"({int(bad.sum())} in all); diagnose needs complete state and command signals"
+        )
     rate = float(run.meta.sample_rate)
     if not np.isfinite(rate) or rate <= 0:
         raise InputError(f"the log's sample rate is not usable: {run.meta.sample_rate!r}")
@@ -110,19 +113,23 @@ def diagnose_run(run: Run, *, model: str = "hardware", params=None, baseline="au
     undriven = undriven_motors(run)
     for m in undriven:
         u[:, m] = 0.0
-        warnings.append(f"voltage{m} reads {np.median(np.abs(run.data[f'voltage{m}'])):.3g} V but motor "
-                        f"{m} shows no speed and no current: it was not driven; its voltage is taken "
-                        f"as 0 and its gamma cannot be estimated")
+        warnings.append(
+            f"voltage{m} reads {np.median(np.abs(run.data[f'voltage{m}'])):.3g} V but motor "
+            f"{m} shows no speed and no current: it was not driven; its voltage is taken "
+            f"as 0 and its gamma cannot be estimated"
+        )
     if baseline == "auto":  # an uncalibrated rig needs a healthy reference; the linear models are exact
-        baseline = None if (params is not None or model != "hardware") else \
-            (0.0, min(DEFAULT_BASELINE, t.size / rate / 3.0))
+        baseline = (
+            None if (params is not None or model != "hardware") else (0.0, min(DEFAULT_BASELINE, t.size / rate / 3.0))
+        )
     elif baseline == "none":
         baseline = None
     if baseline is not None and baseline[1] <= baseline[0]:
         baseline = None
     window = None if baseline is None else (float(baseline[0]), float(baseline[1]))
-    est = AugmentedKalmanFilter.for_model(model, params, dt=1.0 / rate,
-                                          **({} if baseline is None else {"baseline": baseline}))
+    est = AugmentedKalmanFilter.for_model(
+        model, params, dt=1.0 / rate, **({} if baseline is None else {"baseline": baseline})
+    )
     det = detector or FaultDetector(dt=1.0 / rate)
     # one pass gives the estimate and, beside it, the one against the model itself (no baseline window):
     # whether the model fits the log at all
@@ -135,5 +142,6 @@ def diagnose_run(run: Run, *, model: str = "hardware", params=None, baseline="au
                 f"against the model, motor {m} acts with the wrong sign (effectiveness {1 - g:+.2f}): the log's "
                 f"sign convention for {('pitch', 'yaw')[m]} or voltage{m} differs from aero2's "
                 f"(docs/model.md: positive voltage{m} {('raises the nose', 'turns yaw positive')[m]}); "
-                f"the relative estimate is only as good as the baseline window")
+                f"the relative estimate is only as good as the baseline window"
+            )
     return RunDiagnosis(diag, model, window, undriven, warnings, gamma_model)

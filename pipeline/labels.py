@@ -97,8 +97,7 @@ def _pairs_labels(text: str) -> dict[str, Any]:
             try:
                 out[k] = [_PAIRS[k](v) for v in vals]
             except ValueError:
-                raise InputError(f"--labels: {k} values must be {_PAIRS[k].__name__}s; got {','.join(vals)}") \
-                    from None
+                raise InputError(f"--labels: {k} values must be {_PAIRS[k].__name__}s; got {','.join(vals)}") from None
         elif len(vals) != 1:
             raise InputError(f"--labels: {k} takes one value; got {','.join(vals)}")
         elif k == "onset":

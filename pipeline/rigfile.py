@@ -57,8 +57,11 @@ def write_rig_file(params: HardwareParams, path, calibration: dict | None = None
     """Write a rig file atomically: ``format`` (if given), ``params`` and ``calibration`` (if given)."""
     import yaml
 
-    doc = {**({"format": fmt} if fmt else {}), "params": params.to_dict(),
-           **({"calibration": calibration} if calibration is not None else {})}
+    doc = {
+        **({"format": fmt} if fmt else {}),
+        "params": params.to_dict(),
+        **({"calibration": calibration} if calibration is not None else {}),
+    }
     text = yaml.safe_dump(json_safe(doc), sort_keys=False, default_flow_style=None, width=100)
     p = Path(path)
     with atomic_write(p, "w") as f:

@@ -20,6 +20,7 @@ import pandas as pd
 from aero2sim.labels import FaultLabels
 
 from .errors import InputError, MissingSignalError
+
 # The signal names live in pipeline.signals; these two are still imported from here by pipeline.diagnosis.
 from .signals import COMMAND_SIGNALS, STATE_SIGNALS  # noqa: F401
 
@@ -65,7 +66,7 @@ class RunMeta:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> "RunMeta":
+    def from_dict(cls, d: dict) -> RunMeta:
         known = {f.name for f in fields(cls)}
         kw = {k: v for k, v in d.items() if k in known}
         extra = dict(kw.pop("extra", {}) or {})
@@ -149,6 +150,7 @@ class Run:
     @staticmethod
     def parse_metadata_record(rec: dict[str, str]) -> tuple[RunMeta, FaultLabels]:
         """Inverse of :meth:`metadata_record` (tolerant of missing keys)."""
+
         def opt(k):
             v = rec.get(k, "")
             return v if v != "" else None
@@ -176,7 +178,7 @@ def _json_default(o: Any):
 
 
 def runs_from_simulation(result) -> list[Run]:
-    """Split an :class:`aero2sim.simulate.SimulationResult` into one :class:`Run` per run."""
+    """Split an :class:`aero2sim.simulation.SimulationResult` into one :class:`Run` per run."""
     runs = []
     index = pd.Index(np.asarray(result.t, dtype=float), name="time")
     for i in range(result.signals.shape[0]):

@@ -178,8 +178,9 @@ _ACCEL = Limit("accel", 200.0, "m/s^2", (("mg", 2e4),))
 LIMITS: tuple[Limit, ...] = (_PITCH, _YAW, _RATE, _SPEED, _VOLTAGE, _CURRENT, _ACCEL)
 
 
-def _group(name: str, topic: str, schema_name: str, description: str, *signals: tuple,
-           required: bool = False) -> SignalGroup:
+def _group(
+    name: str, topic: str, schema_name: str, description: str, *signals: tuple, required: bool = False
+) -> SignalGroup:
     """A group from ``(name, unit, dimension, description, field or None, limit, **extra)`` rows."""
     recs = []
     for row in signals:
@@ -191,40 +192,83 @@ def _group(name: str, topic: str, schema_name: str, description: str, *signals: 
 
 #: The signal groups, in canonical order (= native MCAP topics).
 GROUPS: tuple[SignalGroup, ...] = (
-    _group("state", "/aero2/state", "aero2.State",
-           "Measured attitude and rates of the Quanser Aero 2 (one message per sample)",
-           ("pitch", "rad", "angle", "pitch angle", None, _PITCH),
-           ("yaw", "rad", "angle", "yaw angle", None, _YAW),
-           ("pitch_rate", "rad/s", "rate", "pitch rate", None, _RATE, {"derived_from": "pitch"}),
-           ("yaw_rate", "rad/s", "rate", "yaw rate", None, _RATE, {"derived_from": "yaw"}),
-           required=True),
-    _group("reference", "/aero2/reference", "aero2.Reference", "Attitude reference given to the controller",
-           ("pitch_ref", "rad", "angle", "pitch reference", "pitch", _PITCH),
-           ("yaw_ref", "rad", "angle", "yaw reference", "yaw", _YAW)),
-    _group("command", "/aero2/command", "aero2.Command", "Voltages sent to the motor amplifiers",
-           ("voltage0", "V", "voltage", "voltage sent to motor 0 (front/main rotor, pitch)", None, _VOLTAGE),
-           ("voltage1", "V", "voltage", "voltage sent to motor 1 (back/tail rotor, yaw)", None, _VOLTAGE),
-           required=True),
-    _group("motor", "/aero2/motor", "aero2.Motor", "Rotor speeds, motor currents and rotor angles",
-           ("speed0", "rad/s", "rate", "rotor speed, motor 0", None, _SPEED),
-           ("speed1", "rad/s", "rate", "rotor speed, motor 1", None, _SPEED),
-           ("current0", "A", "current", "motor current, motor 0", None, _CURRENT),
-           ("current1", "A", "current", "motor current, motor 1", None, _CURRENT),
-           ("angle0", "rad", "angle", "rotor angle from the motor-0 encoder, wrapped to [0, 2pi)", None, None,
-            {"interpolation": "wrapped"}),
-           ("angle1", "rad", "angle", "rotor angle from the motor-1 encoder, wrapped to [0, 2pi)", None, None,
-            {"interpolation": "wrapped"})),
-    _group("imu", "/aero2/imu", "aero2.Imu", "IMU accelerations and angular rates",
-           ("accel_x", "m/s^2", "accel", "IMU acceleration, x", None, _ACCEL),
-           ("accel_y", "m/s^2", "accel", "IMU acceleration, y", None, _ACCEL),
-           ("accel_z", "m/s^2", "accel", "IMU acceleration, z", None, _ACCEL),
-           ("gyro_x", "rad/s", "rate", "IMU angular rate, x", None, _RATE),
-           ("gyro_y", "rad/s", "rate", "IMU angular rate, y", None, _RATE),
-           ("gyro_z", "rad/s", "rate", "IMU angular rate, z", None, _RATE)),
-    _group("diagnosis", "/aero2/diagnosis", "aero2.Diagnosis", "Output of the fault estimator",
-           ("gamma0", "1", "any", "estimated loss of effectiveness, motor 0 (0 healthy ... 1 dead)", None, None),
-           ("gamma1", "1", "any", "estimated loss of effectiveness, motor 1 (0 healthy ... 1 dead)", None, None),
-           ("detected", "1", "any", "fault detected flag (0 or 1)", None, None, {"interpolation": "hold"})),
+    _group(
+        "state",
+        "/aero2/state",
+        "aero2.State",
+        "Measured attitude and rates of the Quanser Aero 2 (one message per sample)",
+        ("pitch", "rad", "angle", "pitch angle", None, _PITCH),
+        ("yaw", "rad", "angle", "yaw angle", None, _YAW),
+        ("pitch_rate", "rad/s", "rate", "pitch rate", None, _RATE, {"derived_from": "pitch"}),
+        ("yaw_rate", "rad/s", "rate", "yaw rate", None, _RATE, {"derived_from": "yaw"}),
+        required=True,
+    ),
+    _group(
+        "reference",
+        "/aero2/reference",
+        "aero2.Reference",
+        "Attitude reference given to the controller",
+        ("pitch_ref", "rad", "angle", "pitch reference", "pitch", _PITCH),
+        ("yaw_ref", "rad", "angle", "yaw reference", "yaw", _YAW),
+    ),
+    _group(
+        "command",
+        "/aero2/command",
+        "aero2.Command",
+        "Voltages sent to the motor amplifiers",
+        ("voltage0", "V", "voltage", "voltage sent to motor 0 (front/main rotor, pitch)", None, _VOLTAGE),
+        ("voltage1", "V", "voltage", "voltage sent to motor 1 (back/tail rotor, yaw)", None, _VOLTAGE),
+        required=True,
+    ),
+    _group(
+        "motor",
+        "/aero2/motor",
+        "aero2.Motor",
+        "Rotor speeds, motor currents and rotor angles",
+        ("speed0", "rad/s", "rate", "rotor speed, motor 0", None, _SPEED),
+        ("speed1", "rad/s", "rate", "rotor speed, motor 1", None, _SPEED),
+        ("current0", "A", "current", "motor current, motor 0", None, _CURRENT),
+        ("current1", "A", "current", "motor current, motor 1", None, _CURRENT),
+        (
+            "angle0",
+            "rad",
+            "angle",
+            "rotor angle from the motor-0 encoder, wrapped to [0, 2pi)",
+            None,
+            None,
+            {"interpolation": "wrapped"},
+        ),
+        (
+            "angle1",
+            "rad",
+            "angle",
+            "rotor angle from the motor-1 encoder, wrapped to [0, 2pi)",
+            None,
+            None,
+            {"interpolation": "wrapped"},
+        ),
+    ),
+    _group(
+        "imu",
+        "/aero2/imu",
+        "aero2.Imu",
+        "IMU accelerations and angular rates",
+        ("accel_x", "m/s^2", "accel", "IMU acceleration, x", None, _ACCEL),
+        ("accel_y", "m/s^2", "accel", "IMU acceleration, y", None, _ACCEL),
+        ("accel_z", "m/s^2", "accel", "IMU acceleration, z", None, _ACCEL),
+        ("gyro_x", "rad/s", "rate", "IMU angular rate, x", None, _RATE),
+        ("gyro_y", "rad/s", "rate", "IMU angular rate, y", None, _RATE),
+        ("gyro_z", "rad/s", "rate", "IMU angular rate, z", None, _RATE),
+    ),
+    _group(
+        "diagnosis",
+        "/aero2/diagnosis",
+        "aero2.Diagnosis",
+        "Output of the fault estimator",
+        ("gamma0", "1", "any", "estimated loss of effectiveness, motor 0 (0 healthy ... 1 dead)", None, None),
+        ("gamma1", "1", "any", "estimated loss of effectiveness, motor 1 (0 healthy ... 1 dead)", None, None),
+        ("detected", "1", "any", "fault detected flag (0 or 1)", None, None, {"interpolation": "hold"}),
+    ),
 )
 
 #: Every canonical signal, in canonical order.
@@ -235,7 +279,8 @@ _GROUP_BY_NAME = {g.name: g for g in GROUPS}
 #: Canonical signal names, in canonical order.
 CANONICAL_SIGNALS: tuple[str, ...] = tuple(_BY_NAME)
 STATE_SIGNALS, REFERENCE_SIGNALS, COMMAND_SIGNALS, MOTOR_SIGNALS, IMU_SIGNALS, DIAGNOSIS_SIGNALS = (
-    g.names for g in GROUPS)
+    g.names for g in GROUPS
+)
 #: Signals every Run carries (state and command).
 REQUIRED_SIGNALS: tuple[str, ...] = tuple(s.name for s in SIGNALS if s.required)
 #: Required signals that can be derived from others when a foreign log lacks them (the rates).

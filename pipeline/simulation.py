@@ -1,7 +1,7 @@
 """Simulated runs written as logs (``aero2 simulate``): scenario sets, the online estimator, Fig. 7.
 
 :func:`simulate_logs` builds the scenarios (:func:`scenarios`: one custom run or a
-named set, :data:`SCENARIO_SETS`), simulates them with :func:`aero2sim.simulate.simulate`
+named set, :data:`SCENARIO_SETS`), simulates them with :func:`aero2sim.simulation.simulate`
 (optionally with the fault estimator and detector online, :func:`online_diagnosis`),
 splits the result into :class:`~pipeline.run.Run` objects and writes one log per run
 (:func:`pipeline.logs.write_run`). The ``fig7`` set simulates the paper's Fig. 7 run
@@ -19,14 +19,25 @@ import numpy as np
 
 from aero2sim.params import HardwareParams
 from aero2sim.scenarios import Scenario, paper_scenarios, random_scenarios
-from aero2sim.simulate import simulate
+from aero2sim.simulation import simulate
 
 from .errors import InputError
 from .logs import write_run
 from .run import Run, runs_from_simulation
 
-__all__ = ["SCENARIO_SETS", "FIG7_GAMMA", "FIG7_ONSET", "LOG_SUFFIXES", "SimulatedLogs", "check_output",
-           "scenarios", "online_diagnosis", "simulate_logs", "run_estimates", "fig7_figure"]
+__all__ = [
+    "SCENARIO_SETS",
+    "FIG7_GAMMA",
+    "FIG7_ONSET",
+    "LOG_SUFFIXES",
+    "SimulatedLogs",
+    "check_output",
+    "scenarios",
+    "online_diagnosis",
+    "simulate_logs",
+    "run_estimates",
+    "fig7_figure",
+]
 
 #: Named scenario sets: the paper's five propeller conditions, random training runs, the paper's Fig. 7.
 SCENARIO_SETS = ("paper", "random", "fig7")
@@ -70,12 +81,22 @@ class SimulatedLogs:
         duration, sample_rate``."""
         return {
             "written": [str(p) for p in self.written],
-            "runs": [{"file": str(p), "scenario": r.meta.scenario, "seed": r.meta.seed,
-                      "location": r.labels.location, "gamma": list(r.labels.gamma), "blades": list(r.labels.blades),
-                      "max_abs_voltage": float(np.abs(r.array(["voltage0", "voltage1"])).max()),
-                      **run_estimates(r)}
-                     for p, r in zip(self.written, self.runs)],
-            "model": self.model, "controller": self.controller, "duration": self.duration,
+            "runs": [
+                {
+                    "file": str(p),
+                    "scenario": r.meta.scenario,
+                    "seed": r.meta.seed,
+                    "location": r.labels.location,
+                    "gamma": list(r.labels.gamma),
+                    "blades": list(r.labels.blades),
+                    "max_abs_voltage": float(np.abs(r.array(["voltage0", "voltage1"])).max()),
+                    **run_estimates(r),
+                }
+                for p, r in zip(self.written, self.runs)
+            ],
+            "model": self.model,
+            "controller": self.controller,
+            "duration": self.duration,
             "sample_rate": self.sample_rate,
         }
 
@@ -96,10 +117,24 @@ def check_output(out, scenario_set: str | None) -> Path:
     return out
 
 
-def scenarios(scenario_set: str | None = None, *, runs: int = 20, seed: int = 0, duration: float = 60.0,
-              reference: str = "square", variation: float = 0.0, noise: float = 1.0, gust: float = 0.0,
-              gamma=(0.0, 0.0), onset: float = 0.0, profile: str = "abrupt", blades=(0, 0),
-              pattern: str = "spread", break_fraction: float = 0.5, sensor_faults=()) -> list[Scenario]:
+def scenarios(
+    scenario_set: str | None = None,
+    *,
+    runs: int = 20,
+    seed: int = 0,
+    duration: float = 60.0,
+    reference: str = "square",
+    variation: float = 0.0,
+    noise: float = 1.0,
+    gust: float = 0.0,
+    gamma=(0.0, 0.0),
+    onset: float = 0.0,
+    profile: str = "abrupt",
+    blades=(0, 0),
+    pattern: str = "spread",
+    break_fraction: float = 0.5,
+    sensor_faults=(),
+) -> list[Scenario]:
     """The scenarios of one custom run (``scenario_set=None``) or of a named set (:data:`SCENARIO_SETS`).
 
     Parameters
@@ -133,13 +168,24 @@ def scenarios(scenario_set: str | None = None, *, runs: int = 20, seed: int = 0,
         common.pop("variation")
         common.pop("noise")
         return random_scenarios(runs, seed=seed, **common)
-    return [Scenario(gamma=gamma, onset=onset, profile=profile, blades=blades, pattern=pattern,
-                     break_fraction=break_fraction, sensor_faults=list(sensor_faults), seed=seed, name="custom",
-                     **common)]
+    return [
+        Scenario(
+            gamma=gamma,
+            onset=onset,
+            profile=profile,
+            blades=blades,
+            pattern=pattern,
+            break_fraction=break_fraction,
+            sensor_faults=list(sensor_faults),
+            seed=seed,
+            name="custom",
+            **common,
+        )
+    ]
 
 
 def online_diagnosis(model: str, params: HardwareParams | None, baseline=None) -> dict:
-    """Estimator (for the plant model) and online detector, as keywords of :func:`aero2sim.simulate.simulate`.
+    """Estimator (for the plant model) and online detector, as keywords of :func:`aero2sim.simulation.simulate`.
 
     ``baseline`` : (float, float), optional -- healthy window [s] the estimator calibrates its model in;
     the detector decides nothing before it ends (nor before 0.5 s).
@@ -153,11 +199,23 @@ def online_diagnosis(model: str, params: HardwareParams | None, baseline=None) -
     return {"estimator": estimator, "detector": detector}
 
 
-def simulate_logs(out, scenario_set: str | None = None, *, duration: float = 60.0, fmt: str = "mcap",
-                  model: str | None = None,
-                  controller: str | None = None, params: HardwareParams | None = None, saturate: bool = True,
-                  accommodate: bool = False, estimate: bool = False, baseline=None, workers: int = 0,
-                  progress: bool | None = None, **scenario_kw) -> SimulatedLogs:
+def simulate_logs(
+    out,
+    scenario_set: str | None = None,
+    *,
+    duration: float = 60.0,
+    fmt: str = "mcap",
+    model: str | None = None,
+    controller: str | None = None,
+    params: HardwareParams | None = None,
+    saturate: bool = True,
+    accommodate: bool = False,
+    estimate: bool = False,
+    baseline=None,
+    workers: int = 0,
+    progress: bool | None = None,
+    **scenario_kw,
+) -> SimulatedLogs:
     """Simulate one run (``out`` a log file) or a named scenario set (``out`` a directory) and write the logs.
 
     Parameters
@@ -198,11 +256,14 @@ def simulate_logs(out, scenario_set: str | None = None, *, duration: float = 60.
     workers = workers if workers else min(len(scs), os.cpu_count() or 1, 4)
     if progress is None:
         progress = workers == 1 and len(scs) > 1 and sys.stderr.isatty()
-    common = dict(model=model, controller=controller, params=params, saturate=saturate, progress=progress,
-                  workers=workers)
+    common = dict(
+        model=model, controller=controller, params=params, saturate=saturate, progress=progress, workers=workers
+    )
     if fig7:  # the same run without and with accommodation, the estimator and detector online in both
-        results = [simulate(scs, **online_diagnosis(model, params, baseline), accommodate=acc, **common)
-                   for acc in (False, True)]
+        results = [
+            simulate(scs, **online_diagnosis(model, params, baseline), accommodate=acc, **common)
+            for acc in (False, True)
+        ]
         runs = [r for res in results for r in runs_from_simulation(res)]
         scs = [sc.replace(name=f"fig7-{tag}") for tag in ("no-accommodation", "accommodation") for sc in scs]
         res = results[0]
@@ -241,6 +302,7 @@ def run_estimates(run: Run) -> dict:
 def fig7_figure(off: Run, on: Run, path) -> Path:
     """The paper's Fig. 7: both rotors' estimates, pitch and yaw tracking without / with accommodation."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -266,8 +328,11 @@ def fig7_figure(off: Run, on: Run, path) -> Path:
         a.axvline(FIG7_ONSET, color="0.6", lw=0.8)
         a.legend(fontsize=7, loc="upper right")
         a.grid(alpha=0.3)
-    fig.suptitle(f"Fig. 7: fault estimation and accommodation, Gamma = [{FIG7_GAMMA[0]:g}, {FIG7_GAMMA[1]:g}] "
-                 f"at {FIG7_ONSET:g} s ({on.meta.model} model, {on.meta.controller})", fontsize=10)
+    fig.suptitle(
+        f"Fig. 7: fault estimation and accommodation, Gamma = [{FIG7_GAMMA[0]:g}, {FIG7_GAMMA[1]:g}] "
+        f"at {FIG7_ONSET:g} s ({on.meta.model} model, {on.meta.controller})",
+        fontsize=10,
+    )
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

@@ -15,8 +15,19 @@ from aero2sim.plant import HardwarePlant
 from aero2sim.sensors import EncoderTach
 
 #: the "real" rig of the synthetic tests: every fittable body/motor constant moved off the prior
-TRUE = dict(Kpp=0.0042, Kyy=0.0050, Kyp=-0.0026, Kpy=0.0011, Ksp=0.0095, Dp=0.0035, Dy=0.0028,
-            coulomb_pitch=3e-4, coulomb_yaw=2e-4, Jr=2.2e-5, motor_drag=2.0e-7)
+TRUE = dict(
+    Kpp=0.0042,
+    Kyy=0.0050,
+    Kyp=-0.0026,
+    Kpy=0.0011,
+    Ksp=0.0095,
+    Dp=0.0035,
+    Dy=0.0028,
+    coulomb_pitch=3e-4,
+    coulomb_yaw=2e-4,
+    Jr=2.2e-5,
+    motor_drag=2.0e-7,
+)
 LEVELS_P = (0.0, 0.3, -0.2, 0.35, -0.3, 0.1, 0.25, -0.35)
 LEVELS_Y = (0.0, 0.9, -0.6, 1.0, -0.9, 0.4)
 

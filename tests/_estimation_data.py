@@ -13,14 +13,15 @@ import numpy as np
 from aero2sim.estimation import AugmentedKalmanFilter, FaultDetector
 from aero2sim.params import HardwareParams
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import STATE, simulate
+from aero2sim.simulation import STATE, simulate
 
 DT = 1.0 / 500.0
 ONSET = 10.0
 
 #: gamma cases of the hardware mismatch test: each motor alone and both, four sizes, plus healthy runs
-MISMATCH_GAMMAS = np.array([np.array(w) * g for g in (0.1, 0.3, 0.5, 0.7) for w in ((1, 0), (0, 1), (1, 1))]
-                           + [(0.0, 0.0)] * 3)
+MISMATCH_GAMMAS = np.array(
+    [np.array(w) * g for g in (0.1, 0.3, 0.5, 0.7) for w in ((1, 0), (0, 1), (1, 1))] + [(0.0, 0.0)] * 3
+)
 
 
 def voltages(res) -> np.ndarray:
@@ -44,8 +45,13 @@ def logged_gamma(res) -> np.ndarray:
 def fig7_run():
     """Paper Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square wave, paper model, 60 s, estimator online."""
     sc = Scenario(duration=60.0, gamma=(0.7, 0.7), onset=ONSET, name="fig7")
-    return simulate(sc, model="paper", controller="lqr_ff", estimator=AugmentedKalmanFilter.for_model("paper"),
-                    detector=FaultDetector())
+    return simulate(
+        sc,
+        model="paper",
+        controller="lqr_ff",
+        estimator=AugmentedKalmanFilter.for_model("paper"),
+        detector=FaultDetector(),
+    )
 
 
 @functools.cache
@@ -55,8 +61,10 @@ def mismatch_runs():
     The estimator has the *nominal* hardware constants (HardwareParams()) and the first
     10 s (healthy) as its baseline window; it and the detector run online in the loop.
     """
-    scs = [Scenario(duration=40.0, seed=i, variation=0.1, gamma=tuple(g), onset=ONSET, name="mismatch")
-           for i, g in enumerate(MISMATCH_GAMMAS)]
+    scs = [
+        Scenario(duration=40.0, seed=i, variation=0.1, gamma=tuple(g), onset=ONSET, name="mismatch")
+        for i, g in enumerate(MISMATCH_GAMMAS)
+    ]
     est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
     return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
 

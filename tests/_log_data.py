@@ -24,13 +24,31 @@ def truth(n: int, fs: float = FS, jitter: float = 0.0, seed: int = 0):
     return t, {"pitch": pitch, "yaw": yaw, "voltage0": 5.0 + pitch, "voltage1": -3.0 + yaw}
 
 
-NO_SUMMARY = dict(index_types=IndexType.NONE, repeat_channels=False, repeat_schemas=False,
-                  use_statistics=False, use_summary_offsets=False)
+NO_SUMMARY = dict(
+    index_types=IndexType.NONE,
+    repeat_channels=False,
+    repeat_schemas=False,
+    use_statistics=False,
+    use_summary_offsets=False,
+)
 
 
-def write_json_mcap(out, n: int = 1000, *, compression=CompressionType.ZSTD, chunked: bool = True,
-                    summary: bool = True, shuffle: bool = False, renamed: bool = False, schema: bool = True,
-                    chunk_size: int = 1 << 20, jitter: float = 0.0, cmd_every: int = 1, gap=None, seed: int = 0):
+def write_json_mcap(
+    out,
+    n: int = 1000,
+    *,
+    compression=CompressionType.ZSTD,
+    chunked: bool = True,
+    summary: bool = True,
+    shuffle: bool = False,
+    renamed: bool = False,
+    schema: bool = True,
+    chunk_size: int = 1 << 20,
+    jitter: float = 0.0,
+    cmd_every: int = 1,
+    gap=None,
+    seed: int = 0,
+):
     """A foreign JSON MCAP: /att (attitude) and /cmd (voltages), one message per sample.
 
     ``renamed``: nested and renamed fields (pitch in degrees at euler.p_deg, the
@@ -116,12 +134,24 @@ def write_ros2(path, n: int = 500):
         for i in range(n):
             ns = T0_NS + int(round(t[i] * 1e9))
             stamp = {"sec": ns // 10**9, "nanosec": ns % 10**9}
-            w.write_message("/joint_states", js, {
-                "header": {"stamp": stamp, "frame_id": "aero2"}, "name": ["yaw", "pitch"],
-                "position": [sig["yaw"][i], sig["pitch"][i]], "velocity": [0.1, rate[i]], "effort": []},
-                log_time=ns)
-            w.write_message("/motor_voltage", ma, {"layout": {"dim": [], "data_offset": 0},
-                                                   "data": [sig["voltage0"][i], sig["voltage1"][i]]}, log_time=ns)
+            w.write_message(
+                "/joint_states",
+                js,
+                {
+                    "header": {"stamp": stamp, "frame_id": "aero2"},
+                    "name": ["yaw", "pitch"],
+                    "position": [sig["yaw"][i], sig["pitch"][i]],
+                    "velocity": [0.1, rate[i]],
+                    "effort": [],
+                },
+                log_time=ns,
+            )
+            w.write_message(
+                "/motor_voltage",
+                ma,
+                {"layout": {"dim": [], "data_offset": 0}, "data": [sig["voltage0"][i], sig["voltage1"][i]]},
+                log_time=ns,
+            )
         w.finish()
     return t, sig, rate
 

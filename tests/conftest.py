@@ -25,8 +25,10 @@ def _find_real_dir() -> Path | None:
 
 #: Folder of the real Aero 2 logs, or None where absent.
 REAL_DIR = _find_real_dir()
-_WHY = ("the real Aero 2 logs are not here (they sit in ../shared/real beside the project, or set "
-        "AERO2_REAL_LOGS); this test runs only where they are")
+_WHY = (
+    "the real Aero 2 logs are not here (they sit in ../shared/real beside the project, or set "
+    "AERO2_REAL_LOGS); this test runs only where they are"
+)
 
 
 def _real_log(name: str) -> Path:
@@ -46,4 +48,10 @@ def real_logs() -> Path:
     """The folder of real Aero 2 logs; skips (with the reason) where it is absent."""
     if REAL_DIR is None:
         pytest.skip(_WHY)
+    return REAL_DIR
+
+
+@pytest.fixture(scope="session")
+def real_dir_or_none() -> Path | None:
+    """The folder of real Aero 2 logs, or None (for tests that run either way)."""
     return REAL_DIR

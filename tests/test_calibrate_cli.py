@@ -8,21 +8,29 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from _calibration_data import TRUE, pd_log
 
 from aero2sim.params import HardwareParams
 from pipeline.cli import main
-from pipeline.rigfile import read_params
 from pipeline.logs import write_run
+from pipeline.rigfile import read_params
 from pipeline.run import Run, RunMeta
-from _calibration_data import TRUE, pd_log
 
 
 def _write_pd_log(path, seed, duration=14.0, flip_pitch=False):
     true = HardwareParams().replace(**TRUE)
     t, Y, U, _ = pd_log(true, duration=duration, seed=seed)
-    df = pd.DataFrame({"pitch": -Y[:, 0] if flip_pitch else Y[:, 0], "yaw": Y[:, 1],
-                       "pitch_rate": Y[:, 2], "yaw_rate": Y[:, 3], "voltage0": U[:, 0], "voltage1": U[:, 1]},
-                      index=pd.Index(t, name="time"))
+    df = pd.DataFrame(
+        {
+            "pitch": -Y[:, 0] if flip_pitch else Y[:, 0],
+            "yaw": Y[:, 1],
+            "pitch_rate": Y[:, 2],
+            "yaw_rate": Y[:, 3],
+            "voltage0": U[:, 0],
+            "voltage1": U[:, 1],
+        },
+        index=pd.Index(t, name="time"),
+    )
     write_run(Run(df, RunMeta(sample_rate=500.0, source="simulation")), path)
     return path
 
@@ -81,18 +89,21 @@ def test_validate_prints_fits_for_another_log(calibrated, capsys):
     assert res["scored"].startswith("held-out part only")
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["calibrate", "LOG"], "--out FILE is required"),
-    (["calibrate", "LOG", "--out", "x.txt"], "must end in .yaml"),
-    (["calibrate", "LOG", "--out", "x.yaml", "--holdout", "1.5"], "--holdout must be in"),
-    (["calibrate", "--validate", "LOG"], "needs --params"),
-    (["calibrate", "LOG", "--out", "x.yaml", "--free", "Jp"], "unknown parameter"),
-    (["calibrate", "LOG", "--out", "x.yaml", "--signs", "2,1"], "--signs must be"),
-    (["calibrate", "nope.csv", "--out", "x.yaml"], "no such file"),
-    (["calibrate"], "at least one LOG"),
-    (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "soon"], "--long-horizon must be auto"),
-    (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "0.5"], "longer than --horizon"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["calibrate", "LOG"], "--out FILE is required"),
+        (["calibrate", "LOG", "--out", "x.txt"], "must end in .yaml"),
+        (["calibrate", "LOG", "--out", "x.yaml", "--holdout", "1.5"], "--holdout must be in"),
+        (["calibrate", "--validate", "LOG"], "needs --params"),
+        (["calibrate", "LOG", "--out", "x.yaml", "--free", "Jp"], "unknown parameter"),
+        (["calibrate", "LOG", "--out", "x.yaml", "--signs", "2,1"], "--signs must be"),
+        (["calibrate", "nope.csv", "--out", "x.yaml"], "no such file"),
+        (["calibrate"], "at least one LOG"),
+        (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "soon"], "--long-horizon must be auto"),
+        (["calibrate", "LOG", "--out", "x.yaml", "--long-horizon", "0.5"], "longer than --horizon"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(short_log, tmp_path, capsys, argv, msg):
     log = str(short_log)
     argv = [log if a == "LOG" else (str(tmp_path / a) if a.endswith((".yaml", ".txt")) else a) for a in argv]
@@ -103,8 +114,17 @@ def test_bad_input_exits_2_with_one_line(short_log, tmp_path, capsys, argv, msg)
 
 def test_too_short_log_is_a_clear_error(tmp_path, capsys):
     t = np.arange(0, 1.0, 0.002)
-    df = pd.DataFrame({"pitch": 0.1 * np.sin(t), "yaw": 0 * t, "pitch_rate": 0 * t, "yaw_rate": 0 * t,
-                       "voltage0": 5 + 0 * t, "voltage1": 0 * t}, index=pd.Index(t, name="time"))
+    df = pd.DataFrame(
+        {
+            "pitch": 0.1 * np.sin(t),
+            "yaw": 0 * t,
+            "pitch_rate": 0 * t,
+            "yaw_rate": 0 * t,
+            "voltage0": 5 + 0 * t,
+            "voltage1": 0 * t,
+        },
+        index=pd.Index(t, name="time"),
+    )
     p = tmp_path / "short.csv"
     write_run(Run(df, RunMeta(sample_rate=500.0)), p)
     assert main(["calibrate", str(p), "--out", str(tmp_path / "r.yaml")]) == 2

@@ -70,8 +70,10 @@ def test_presliding_stiffness_searched_and_reported(cal):
         f = res.fitted["presliding_pitch"]
         assert 0.0 < f["value"] <= 0.2 and f["rel_stderr"] <= 1.0
     else:
-        assert "poorly determined" in res.kept_prior["presliding_pitch"] or \
-            "stiff end" in res.kept_prior["presliding_pitch"]
+        assert (
+            "poorly determined" in res.kept_prior["presliding_pitch"]
+            or "stiff end" in res.kept_prior["presliding_pitch"]
+        )
         assert cal.params.presliding_pitch == 0.0
 
 

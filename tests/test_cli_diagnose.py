@@ -9,11 +9,10 @@ import pytest
 
 from aero2sim.control import LQRController
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import simulate
+from aero2sim.simulation import simulate
 from pipeline.cli import main
 from pipeline.logs import read_run, write_run
 from pipeline.run import Run, runs_from_simulation
-
 
 
 def _json(capsys) -> dict:
@@ -30,8 +29,27 @@ def _one_error_line(capsys) -> str:
 def fault_log(tmp_path_factory):
     """Hardware plant, +-10 % variation, gamma1 = 0.6 abrupt at 12 s, written by ``aero2 simulate``."""
     out = tmp_path_factory.mktemp("diag") / "fault.mcap"
-    assert main(["-q", "simulate", "--out", str(out), "--duration", "30", "--seed", "5", "--variation", "0.1",
-                 "--gamma", "0,0.6", "--onset", "12"]) == 0
+    assert (
+        main(
+            [
+                "-q",
+                "simulate",
+                "--out",
+                str(out),
+                "--duration",
+                "30",
+                "--seed",
+                "5",
+                "--variation",
+                "0.1",
+                "--gamma",
+                "0,0.6",
+                "--onset",
+                "12",
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -78,14 +96,17 @@ class _PD(LQRController):
 
 
 def test_healthy_saturating_pd_log_with_state_and_voltages_only_is_not_flagged(tmp_path, capsys):
-    res = simulate([Scenario(duration=60.0, seed=s, variation=0.1, name="pd") for s in (0, 1)], model="hardware",
-                   controller=_PD())
+    res = simulate(
+        [Scenario(duration=60.0, seed=s, variation=0.1, name="pd") for s in (0, 1)], model="hardware", controller=_PD()
+    )
     for r in runs_from_simulation(res):
         sat = (np.abs(r.array(["voltage0", "voltage1"])) >= 24.0 - 1e-9).mean(0)
         assert np.all(sat > 0.1)  # +-24 V for a good part of every step
         keep = ["pitch", "yaw", "pitch_rate", "yaw_rate", "voltage0", "voltage1"]
-        path = write_run(Run(r.data[keep].copy(), r.meta.__class__(sample_rate=500.0, source="lab")),
-                         tmp_path / f"pd{r.meta.seed}.csv")
+        path = write_run(
+            Run(r.data[keep].copy(), r.meta.__class__(sample_rate=500.0, source="lab")),
+            tmp_path / f"pd{r.meta.seed}.csv",
+        )
         capsys.readouterr()
         assert main(["diagnose", str(path), "--json"]) == 0
         out = _json(capsys)
@@ -106,12 +127,15 @@ def test_real_open_loop_logs_are_not_flagged(name, capsys, real_log):
     assert any("not driven" in w for w in out["warnings"])
 
 
-@pytest.mark.parametrize("name, content, msg", [
-    ("missing.mcap", None, "no such file"),
-    ("empty.mcap", b"", "empty"),
-    ("junk.mcap", b"\x89MCAP0\r\n" + bytes(range(256)) * 4, ""),
-    ("nostate.csv", b"time,voltage0,voltage1\n0,1,2\n0.002,1,2\n", "pitch"),
-])
+@pytest.mark.parametrize(
+    "name, content, msg",
+    [
+        ("missing.mcap", None, "no such file"),
+        ("empty.mcap", b"", "empty"),
+        ("junk.mcap", b"\x89MCAP0\r\n" + bytes(range(256)) * 4, ""),
+        ("nostate.csv", b"time,voltage0,voltage1\n0,1,2\n0.002,1,2\n", "pitch"),
+    ],
+)
 def test_diagnose_bad_log_exits_2_with_one_line(tmp_path, capsys, name, content, msg):
     path = tmp_path / name
     if content is not None:
@@ -148,8 +172,7 @@ def test_simulate_fig7_writes_two_runs_and_the_figure(tmp_path, capsys):
     d = tmp_path / "fig7"
     assert main(["simulate", "--scenario", "fig7", "--out", str(d), "--duration", "20", "--json"]) == 0
     summary = _json(capsys)
-    assert sorted(p.name for p in d.iterdir()) == ["fig7-accommodation.mcap", "fig7-no-accommodation.mcap",
-                                                   "fig7.png"]
+    assert sorted(p.name for p in d.iterdir()) == ["fig7-accommodation.mcap", "fig7-no-accommodation.mcap", "fig7.png"]
     assert summary["model"] == "paper" and summary["controller"] == "lqr_ff"
     assert (d / "fig7.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for item in summary["runs"]:
@@ -170,8 +193,26 @@ def test_simulate_fig7_writes_two_runs_and_the_figure(tmp_path, capsys):
 
 def test_simulate_estimate_on_the_hardware_model_logs_estimates_and_decision(tmp_path):
     out = tmp_path / "est.mcap"
-    assert main(["-q", "simulate", "--out", str(out), "--duration", "14", "--estimate", "--gamma", "0.5,0",
-                 "--onset", "5", "--baseline", "0,5"]) == 0
+    assert (
+        main(
+            [
+                "-q",
+                "simulate",
+                "--out",
+                str(out),
+                "--duration",
+                "14",
+                "--estimate",
+                "--gamma",
+                "0.5,0",
+                "--onset",
+                "5",
+                "--baseline",
+                "0,5",
+            ]
+        )
+        == 0
+    )
     run = read_run(out)
     assert run.has("gamma0", "gamma1", "detected")
     late = run.t >= 8.0

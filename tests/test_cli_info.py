@@ -27,8 +27,15 @@ def make_run(n: int = 500) -> Run:
     rng = np.random.default_rng(7)
     data = pd.DataFrame(rng.uniform(-1, 1, (n, len(cols))), index=pd.Index(t, name="time"), columns=list(cols))
     data.loc[data.index[10], "accel_y"] = np.nan
-    meta = RunMeta(sample_rate=250.0, source="simulation", seed=11, scenario="one-blade",
-                   controller="lqr-ff", model="hardware", extra={"noise": float("nan")})
+    meta = RunMeta(
+        sample_rate=250.0,
+        source="simulation",
+        seed=11,
+        scenario="one-blade",
+        controller="lqr-ff",
+        model="hardware",
+        extra={"noise": float("nan")},
+    )
     labels = FaultLabels(blades=(0, 2), gamma=(0.0, 0.3), onset=1.25)
     return Run(data, meta, labels)
 
@@ -83,12 +90,15 @@ def test_info_reports_truncation_warning(tmp_path, capsys):
     assert "warnings\n  - " in out and "truncated" in out
 
 
-@pytest.mark.parametrize("content, match", [
-    (b"", "is empty"),
-    (bytes(range(256)) * 8, "not a recognised log format"),
-    (b"\x89MCAP0\r\n\x00\x01", "truncated or damaged"),
-    (b"time,theta\n0,1\n", "lacks required column"),
-])
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        (b"", "is empty"),
+        (bytes(range(256)) * 8, "not a recognised log format"),
+        (b"\x89MCAP0\r\n\x00\x01", "truncated or damaged"),
+        (b"time,theta\n0,1\n", "lacks required column"),
+    ],
+)
 def test_info_bad_file_is_exit_2_with_one_line(tmp_path, capsys, content, match):
     p = tmp_path / "bad.log"
     p.write_bytes(content)
@@ -109,7 +119,7 @@ def test_info_missing_file_and_help(tmp_path, capsys):
 def test_info_with_a_mapping_reads_a_foreign_csv(tmp_path, capsys):
     t = np.arange(100) / 500
     p = tmp_path / "rig.csv"
-    cols = "t,theta,psi,vp,vy\n" + "".join(f"{a},{0.1*a},{0.2*a},{1.0},{-1.0}\n" for a in t)
+    cols = "t,theta,psi,vp,vy\n" + "".join(f"{a},{0.1 * a},{0.2 * a},{1.0},{-1.0}\n" for a in t)
     p.write_text(cols)
     rc = cli.main(["info", str(p), "--json", "--map", "t=time,theta=pitch,psi=yaw,vp=voltage0,vy=voltage1"])
     out = capsys.readouterr()
@@ -139,7 +149,24 @@ def test_summary_is_a_typed_object_with_the_json_form(tmp_path):
     assert s.signals["imu"].status == "partial" and s.signals["imu"].present == ["accel_x", "accel_y"]
     assert s.ranges["accel_y"].nan == 1 and s.ranges["pitch"].unit == "rad"
     d = s.to_dict()
-    assert list(d) == ["file", "format", "source", "samples", "sample_rate_hz", "duration_s", "start_s", "signals",
-                       "other_signals", "labels", "metadata", "ranges", "warnings"]
-    assert d["ranges"]["accel_y"] == {"min": s.ranges["accel_y"].min, "max": s.ranges["accel_y"].max,
-                                      "unit": "m/s^2", "nan": 1}
+    assert list(d) == [
+        "file",
+        "format",
+        "source",
+        "samples",
+        "sample_rate_hz",
+        "duration_s",
+        "start_s",
+        "signals",
+        "other_signals",
+        "labels",
+        "metadata",
+        "ranges",
+        "warnings",
+    ]
+    assert d["ranges"]["accel_y"] == {
+        "min": s.ranges["accel_y"].min,
+        "max": s.ranges["accel_y"].max,
+        "unit": "m/s^2",
+        "nan": 1,
+    }

@@ -10,8 +10,24 @@ from pipeline.logs import read_run
 
 def test_simulate_one_run_to_mcap(tmp_path, capsys):
     out = tmp_path / "run.mcap"
-    rc = main(["simulate", "--out", str(out), "--duration", "3", "--seed", "7", "--gamma", "0.3,0",
-               "--onset", "1", "--blades", "1,0", "--json"])
+    rc = main(
+        [
+            "simulate",
+            "--out",
+            str(out),
+            "--duration",
+            "3",
+            "--seed",
+            "7",
+            "--gamma",
+            "0.3,0",
+            "--onset",
+            "1",
+            "--blades",
+            "1,0",
+            "--json",
+        ]
+    )
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["written"] == [str(out)]
@@ -33,8 +49,26 @@ def test_simulate_paper_scenario_set(tmp_path, capsys):
 
 def test_simulate_random_set_as_parquet(tmp_path):
     d = tmp_path / "train"
-    assert main(["simulate", "--scenario", "random", "--runs", "3", "--out", str(d), "--duration", "1",
-                 "--format", "parquet", "--seed", "4"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "random",
+                "--runs",
+                "3",
+                "--out",
+                str(d),
+                "--duration",
+                "1",
+                "--format",
+                "parquet",
+                "--seed",
+                "4",
+            ]
+        )
+        == 0
+    )
     files = sorted(d.iterdir())
     assert [f.suffix for f in files] == [".parquet"] * 3
     runs = [read_run(f) for f in files]
@@ -48,12 +82,15 @@ def test_simulate_paper_model_csv(tmp_path):
     assert run.meta.model == "paper" and not run.has("accel_x")
 
 
-@pytest.mark.parametrize("argv,msg", [
-    (["--out", "x.txt"], "--out must end in"),
-    (["--out", "x.mcap", "--gamma", "2,0"], "gamma must lie in"),
-    (["--out", "d.mcap", "--scenario", "paper"], "must be a directory"),
-    (["--out", "x.mcap", "--params", "missing.yaml"], "missing.yaml"),
-])
+@pytest.mark.parametrize(
+    "argv,msg",
+    [
+        (["--out", "x.txt"], "--out must end in"),
+        (["--out", "x.mcap", "--gamma", "2,0"], "gamma must lie in"),
+        (["--out", "d.mcap", "--scenario", "paper"], "must be a directory"),
+        (["--out", "x.mcap", "--params", "missing.yaml"], "missing.yaml"),
+    ],
+)
 def test_simulate_bad_input_exit_2(tmp_path, monkeypatch, capsys, argv, msg):
     monkeypatch.chdir(tmp_path)
     assert main(["simulate", *argv, "--duration", "1"]) == 2

@@ -9,7 +9,7 @@ from aero2sim.control import LQRController, equilibrium, lqr_gain
 from aero2sim.errors import ParameterError
 from aero2sim.params import LQR_Q, LQR_R, PUBLISHED_A, PUBLISHED_B
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import simulate
+from aero2sim.simulation import simulate
 
 K_FACTS = np.array([[103.04, -29.13, 87.18, -21.34], [38.10, 81.56, 26.36, 50.39]])
 
@@ -71,8 +71,9 @@ def test_saturation_and_anti_windup():
 
 def test_integrator_removes_constant_input_bias():
     """An LQI loop on the linear model with a 10 % weaker actuator still reaches the reference."""
-    sc = Scenario(duration=40, reference="square", pitch_half=100, yaw_half=100, pitch_amp=0.2, yaw_amp=0.3,
-                  gamma=(0.1, 0.1))
+    sc = Scenario(
+        duration=40, reference="square", pitch_half=100, yaw_half=100, pitch_amp=0.2, yaw_amp=0.3, gamma=(0.1, 0.1)
+    )
     r = simulate(sc, model="paper", controller="lqi")
     assert r.signal("pitch")[0, -1] == pytest.approx(0.2, abs=2e-4)
     assert r.signal("yaw")[0, -1] == pytest.approx(0.3, abs=2e-4)
@@ -97,7 +98,7 @@ def test_pd_controller_is_the_identified_lab_law():
     pd = PDController(v_max=None)
     pd.reset(1)
     ref = np.array([[0.1, -0.2]])
-    u = np.array([pd.step(ref, np.c_[ang[k:k + 1], np.zeros((1, 2))])[0] for k in range(t.size)])
+    u = np.array([pd.step(ref, np.c_[ang[k : k + 1], np.zeros((1, 2))])[0] for k in range(t.size)])
     for j in range(2):
         num, den, _ = cont2discrete(([QUANSER_PD["wc"][j], 0], [1, QUANSER_PD["wc"][j]]), dt, method="bilinear")
         deriv = lfilter(num.ravel(), den, ang[:, j] - ang[0, j])
@@ -113,11 +114,13 @@ def test_simulated_pd_loop_sticks_on_yaw_during_a_hold():
     stop short of the friction-free equilibrium, as Quanser's real PD log shows."""
     from aero2sim.params import HardwareParams
     from aero2sim.scenarios import Scenario
-    from aero2sim.simulate import simulate
+    from aero2sim.simulation import simulate
 
     stuck = HardwareParams(static_yaw=0.008, coulomb_yaw=0.005)
-    res = [simulate(Scenario(duration=10.0, reference="square", seed=1), controller="pd", params=p)
-           for p in (HardwareParams(), stuck)]
+    res = [
+        simulate(Scenario(duration=10.0, reference="square", seed=1), controller="pd", params=p)
+        for p in (HardwareParams(), stuck)
+    ]
     hold = slice(3000, 5000)  # 6-10 s: both axes hold their first reference
     err = [float(np.mean(r.signal("yaw_ref")[0, hold] - r.signal("yaw")[0, hold])) for r in res]
     at_rest = [float(np.mean(r.truth["states"][0, hold, 3] == 0.0)) for r in res]

@@ -1,6 +1,6 @@
 """Tests of aero2sim.estimation.detection: the CUSUM / threshold decision on gamma_hat.
 
-The closed-loop requirements are tested on :func:`aero2sim.simulate.simulate` with the
+The closed-loop requirements are tested on :func:`aero2sim.simulation.simulate` with the
 estimator and the detector running online in the loop; the runs are the cached ones of
 ``_estimation_data.py`` (shared with ``test_estimator.py``).
 """
@@ -31,7 +31,7 @@ from aero2sim.estimation import (
     diagnose,
 )
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import simulate
+from aero2sim.simulation import simulate
 
 
 # ----------------------------------------------------------------------------- closed loop
@@ -54,8 +54,7 @@ def healthy_runs(n: int = 50):
 
     The estimator (nominal constants, first 10 s as baseline) and the detector run online.
     """
-    scs = [Scenario(duration=60.0, reference="steps", seed=1000 + i, variation=0.1, name="healthy")
-           for i in range(n)]
+    scs = [Scenario(duration=60.0, reference="steps", seed=1000 + i, variation=0.1, name="healthy") for i in range(n)]
     est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
     return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
 
@@ -113,8 +112,9 @@ def test_cusum_delay_is_h_over_excess():
     assert np.isnan(det.detection_time[1])
 
 
-@pytest.mark.parametrize("height, width, trips", [(0.35, 0.05, False), (0.35, 0.2, True), (0.9, 0.01, False),
-                                                  (0.24, 10.0, False)])
+@pytest.mark.parametrize(
+    "height, width, trips", [(0.35, 0.05, False), (0.35, 0.2, True), (0.9, 0.01, False), (0.24, 10.0, False)]
+)
 def test_cusum_spike_must_be_large_and_long(height, width, trips):
     t = np.arange(int(4 / DT)) * DT
     g = np.zeros((t.size, 2))
@@ -128,7 +128,7 @@ def test_cusum_hysteresis_clears_and_detection_latches():
     g[(t >= 1.0) & (t < 3.0), 0] = 0.7
     det = FaultDetector(nu=0.25, nu_off=0.1, h=0.01).run(g, t)
     assert det.active[int(2.0 / DT), 0] and not det.active[-1, 0]
-    k_off = np.argmax(~det.active[int(2.0 / DT):, 0]) + int(2.0 / DT)
+    k_off = np.argmax(~det.active[int(2.0 / DT) :, 0]) + int(2.0 / DT)
     assert_allclose(t[k_off] - 3.0, 0.01 / 0.1, atol=2 * DT)
     assert det.detected[0] and det.detection_time[0] < 1.1  # latched
 
@@ -174,13 +174,16 @@ def test_online_equals_offline_and_batches():
     assert isinstance(off, Detection) and off.detected.shape == (3, 2)
 
 
-@pytest.mark.parametrize("kw, match", [
-    ({"rule": "glr"}, "rule must be one of"),
-    ({"nu": 0.1, "nu_off": 0.2}, "nu_off"),
-    ({"h": 0.0}, "h must"),
-    ({"on": 0.1, "off": 0.2}, "off must"),
-    ({"dt": -1.0}, "dt"),
-])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"rule": "glr"}, "rule must be one of"),
+        ({"nu": 0.1, "nu_off": 0.2}, "nu_off"),
+        ({"h": 0.0}, "h must"),
+        ({"on": 0.1, "off": 0.2}, "off must"),
+        ({"dt": -1.0}, "dt"),
+    ],
+)
 def test_constructor_errors_name_the_argument(kw, match):
     with pytest.raises(ParameterError, match=match):
         FaultDetector(**kw)

@@ -1,6 +1,6 @@
 """Tests of aero2sim.estimation: the fault filter (paper eq. 12-18) and accommodation (eq. 19).
 
-The requirements of issue 3 are tested in closed loop on :func:`aero2sim.simulate.simulate`
+The requirements of issue 3 are tested in closed loop on :func:`aero2sim.simulation.simulate`
 (the paper model for Fig. 7, the hardware plant with +-10 % parameter variation for the
 rest), with the estimator stepping online in the loop as the simulator calls it. The unit
 tests of the filter's algebra use exact open-loop records of the paper model.
@@ -40,7 +40,7 @@ from aero2sim.motor import DCMotor
 from aero2sim.params import PUBLISHED_A, PUBLISHED_B, HardwareParams
 from aero2sim.plant import HardwarePlant
 from aero2sim.scenarios import Scenario
-from aero2sim.simulate import simulate
+from aero2sim.simulation import simulate
 from pipeline.features import step_metrics, summarise_steps
 
 RES = HardwareParams().encoder_resolution  # pitch / yaw encoder steps [rad]
@@ -135,8 +135,10 @@ def test_actuator_online_equals_offline_and_sensitivities_match_finite_differenc
     p = HardwareParams()
     rng = np.random.default_rng(0)
     T = 2500
-    V = np.stack([6 * np.sign(np.sin(np.arange(T) * DT * 2)) + rng.normal(0, 3, T),
-                  np.where(np.arange(T) < 1000, 24.0, -10.0)], -1)[None]
+    V = np.stack(
+        [6 * np.sign(np.sin(np.arange(T) * DT * 2)) + rng.normal(0, 3, T), np.where(np.arange(T) < 1000, 24.0, -10.0)],
+        -1,
+    )[None]
     act = ActuatorModel.hardware(p)
     g, a, dg, da = act.apply_with_sensitivities(V, DT)
     om, s = np.zeros((1, 2)), np.zeros((1, 2, 2))
@@ -148,8 +150,9 @@ def test_actuator_online_equals_offline_and_sensitivities_match_finite_differenc
     eps = 1e-6
     for j, name in enumerate(ActuatorModel.SENSITIVITY_PARAMETERS):
         motor = DCMotor.from_params(p.replace(**{name: getattr(p, name) * (1 + eps)}))
-        g2, a2 = ActuatorModel(v_max=act.v_max, thrust_coefficient=act.thrust_coefficient, reaction=act.reaction,
-                               motor=motor).apply(V, DT)
+        g2, a2 = ActuatorModel(
+            v_max=act.v_max, thrust_coefficient=act.thrust_coefficient, reaction=act.reaction, motor=motor
+        ).apply(V, DT)
         assert_allclose((g2 - g) / eps, dg[..., j], atol=1e-3 * np.abs(dg[..., j]).max())
         assert_allclose((a2[..., 1] - a[..., 1]) / eps, da[..., 0, j], atol=1e-3 * np.abs(da).max())
 
@@ -171,15 +174,19 @@ def _short_hardware_run():
     return simulate(sc, model="hardware")
 
 
-@pytest.mark.parametrize("make", [
-    lambda: AugmentedKalmanFilter(),
-    lambda: AugmentedKalmanFilter(baseline=(0.0, 1.5)),
-    lambda: AugmentedKalmanFilter(disturbance=True),
-    lambda: AugmentedKalmanFilter(pitch_stop=0.2, excitation_knee=3.0),
-    lambda: AugmentedKalmanFilter.for_model("hardware"),
-    lambda: AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, 1.5)),
-    lambda: AugmentedKalmanFilter.for_model("hardware", gate_saturation=True),
-], ids=["paper", "baseline", "disturbance", "knee+stop", "hardware", "hardware+baseline", "hardware+gate"])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: AugmentedKalmanFilter(),
+        lambda: AugmentedKalmanFilter(baseline=(0.0, 1.5)),
+        lambda: AugmentedKalmanFilter(disturbance=True),
+        lambda: AugmentedKalmanFilter(pitch_stop=0.2, excitation_knee=3.0),
+        lambda: AugmentedKalmanFilter.for_model("hardware"),
+        lambda: AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, 1.5)),
+        lambda: AugmentedKalmanFilter.for_model("hardware", gate_saturation=True),
+    ],
+    ids=["paper", "baseline", "disturbance", "knee+stop", "hardware", "hardware+baseline", "hardware+gate"],
+)
 def test_step_by_step_equals_offline_run(make):
     u, y = logs(_short_hardware_run())
     T = u.shape[1]
@@ -199,8 +206,11 @@ def test_step_by_step_equals_offline_run(make):
     assert_allclose(f.innovation_[0], res.innovation[0, -1], atol=1e-9)
 
 
-@pytest.mark.parametrize("kw", [{"baseline": (0.0, 1.5)}, {"baseline": (0.0, 1.5), "calibrate": "gain"},
-                                {"disturbance": True}, {}], ids=["model", "gain", "disturbance", "plain"])
+@pytest.mark.parametrize(
+    "kw",
+    [{"baseline": (0.0, 1.5)}, {"baseline": (0.0, 1.5), "calibrate": "gain"}, {"disturbance": True}, {}],
+    ids=["model", "gain", "disturbance", "plain"],
+)
 def test_one_pass_gives_the_estimate_against_the_model(kw):
     """``run(against_model=True)``: the filter without its slow stage, bit for bit, from the same pass."""
     u, y = logs(_short_hardware_run())
@@ -370,12 +380,15 @@ def test_accommodation_in_thrust_space_restores_the_thrust():
     assert_allclose(accommodate(u, g, actuator=ActuatorModel()), accommodate(u, g))  # linear: eq. 19
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda: accommodate(np.zeros((1, 2)), np.zeros((1, 2)), gamma_cap=1.0), "gamma_cap"),
-    (lambda: accommodate(np.zeros((1, 3)), np.zeros((1, 2))), "u must have shape"),
-    (lambda: accommodate(np.zeros((2, 2)), np.zeros((3, 2))), "gamma_hat"),
-    (lambda: accommodate(np.zeros((1, 2)), np.zeros((1, 2)), v_max=0), "v_max"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: accommodate(np.zeros((1, 2)), np.zeros((1, 2)), gamma_cap=1.0), "gamma_cap"),
+        (lambda: accommodate(np.zeros((1, 3)), np.zeros((1, 2))), "u must have shape"),
+        (lambda: accommodate(np.zeros((2, 2)), np.zeros((3, 2))), "gamma_hat"),
+        (lambda: accommodate(np.zeros((1, 2)), np.zeros((1, 2)), v_max=0), "v_max"),
+    ],
+)
 def test_accommodation_errors_name_the_argument(call, match):
     with pytest.raises(ParameterError, match=match):
         call()
@@ -384,8 +397,9 @@ def test_accommodation_errors_name_the_argument(call, match):
 def _step_summary(res, i, axis, t_from):
     other = "yaw" if axis == "pitch" else "pitch"
     v = "voltage0" if axis == "pitch" else "voltage1"
-    rec = step_metrics(res.t, res.signal(axis)[i], res.signal(f"{axis}_ref")[i], res.signal(f"{other}_ref")[i],
-                       res.signal(v)[i])
+    rec = step_metrics(
+        res.t, res.signal(axis)[i], res.signal(f"{axis}_ref")[i], res.signal(f"{other}_ref")[i], res.signal(v)[i]
+    )
     return summarise_steps([r for r in rec if r["t0"] >= t_from])
 
 
@@ -394,8 +408,10 @@ def accommodation_runs():
     """Hardware plant: healthy, gamma0 = 0.5, gamma1 = 0.5 at 10 s; +-5 / +-10 deg square wave; 45 s."""
     kw = dict(duration=45.0, seed=1, onset=ONSET, pitch_amp=float(np.deg2rad(5.0)), yaw_amp=float(np.deg2rad(10.0)))
     scs = [Scenario(**kw), Scenario(gamma=(0.5, 0.0), **kw), Scenario(gamma=(0.0, 0.5), **kw)]
-    return {acc: simulate(scs, model="hardware", estimator=AugmentedKalmanFilter.for_model("hardware"),
-                          accommodate=acc) for acc in (False, True)}
+    return {
+        acc: simulate(scs, model="hardware", estimator=AugmentedKalmanFilter.for_model("hardware"), accommodate=acc)
+        for acc in (False, True)
+    }
 
 
 @pytest.mark.slow
@@ -428,23 +444,26 @@ def test_accommodation_restores_rise_time_and_overshoot_on_the_hardware_plant():
 
 
 # ----------------------------------------------------------------------------- argument checks
-@pytest.mark.parametrize("kw, match", [
-    ({"method": "ekf"}, "method must be one of"),
-    ({"A": np.zeros((3, 3))}, "A must have shape"),
-    ({"B": np.zeros((4, 3))}, "B must have shape"),
-    ({"dt": 0.0}, "dt"),
-    ({"accel_noise": -1.0}, "accel_noise"),
-    ({"gamma_memory": 0.0}, "gamma_memory"),
-    ({"baseline": (5.0, 1.0)}, "baseline"),
-    ({"calibrate": "all"}, "calibrate must be one of"),
-    ({"angle_noise": (1e-3, 1e-3, 1e-3)}, "angle_noise"),
-    ({"actuator": "hardware"}, "actuator"),
-    ({"method": "augmented", "baseline": (0.0, 5.0)}, "calibrate='gain'"),
-    ({"spring": "cubic"}, "spring must be one of"),
-    ({"coulomb": -1.0}, "coulomb"),
-    ({"use_rates": False, "rate_noise": 0.1}, "rate_noise"),
-    ({"tach_cutoff": 0.0}, "tach_cutoff"),
-])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"method": "ekf"}, "method must be one of"),
+        ({"A": np.zeros((3, 3))}, "A must have shape"),
+        ({"B": np.zeros((4, 3))}, "B must have shape"),
+        ({"dt": 0.0}, "dt"),
+        ({"accel_noise": -1.0}, "accel_noise"),
+        ({"gamma_memory": 0.0}, "gamma_memory"),
+        ({"baseline": (5.0, 1.0)}, "baseline"),
+        ({"calibrate": "all"}, "calibrate must be one of"),
+        ({"angle_noise": (1e-3, 1e-3, 1e-3)}, "angle_noise"),
+        ({"actuator": "hardware"}, "actuator"),
+        ({"method": "augmented", "baseline": (0.0, 5.0)}, "calibrate='gain'"),
+        ({"spring": "cubic"}, "spring must be one of"),
+        ({"coulomb": -1.0}, "coulomb"),
+        ({"use_rates": False, "rate_noise": 0.1}, "rate_noise"),
+        ({"tach_cutoff": 0.0}, "tach_cutoff"),
+    ],
+)
 def test_constructor_errors_name_the_argument(kw, match):
     with pytest.raises(ParameterError, match=match):
         AugmentedKalmanFilter(**kw)

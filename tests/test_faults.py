@@ -9,8 +9,7 @@ from aero2sim.faults import SensorFault, blade_break_effects, broken_blade_indic
 from aero2sim.params import HardwareParams
 
 
-@pytest.mark.parametrize("n,expected", [(1, [0]), (2, [0, 4]), (4, [0, 2, 4, 6]), (3, [0, 3, 5]),
-                                        (8, list(range(8)))])
+@pytest.mark.parametrize("n,expected", [(1, [0]), (2, [0, 4]), (4, [0, 2, 4, 6]), (3, [0, 3, 5]), (8, list(range(8)))])
 def test_spread_pattern(n, expected):
     assert broken_blade_indices(n, "spread").tolist() == expected
 
@@ -110,12 +109,14 @@ def test_all_blades_broken_keeps_the_rotor_inertia_positive_and_the_run_finite(p
 
     from aero2sim.params import MOTOR_ARMATURE_INERTIA
     from aero2sim.scenarios import Scenario
-    from aero2sim.simulate import simulate
+    from aero2sim.simulation import simulate
 
     p = HardwareParams()
     e = blade_break_effects(range(8), 0.98, p)
     assert p.Jr - e.inertia_removed >= MOTOR_ARMATURE_INERTIA * (1 - 1e-9)
-    sc = [Scenario(duration=2.0, blades=(8, 7), break_fraction=0.98, pattern=pattern, seed=1),
-          Scenario(duration=2.0, blades=(0, 8), break_fraction=1.0, pattern=pattern, seed=2)]
+    sc = [
+        Scenario(duration=2.0, blades=(8, 7), break_fraction=0.98, pattern=pattern, seed=1),
+        Scenario(duration=2.0, blades=(0, 8), break_fraction=1.0, pattern=pattern, seed=2),
+    ]
     res = simulate([dc_replace(s, reference="square") for s in sc])
     assert np.isfinite(np.asarray(res.signals)).all()

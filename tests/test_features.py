@@ -2,20 +2,27 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pandas as pd
 import pytest
 
 from aero2sim.scenarios import paper_scenarios
-from aero2sim.simulate import simulate
+from aero2sim.simulation import simulate
 from pipeline.cli import main
 from pipeline.errors import InputError
-from pipeline.features import (LABEL_COLUMNS, FeatureExtractor, feature_names, feature_table, label_table,
-                               peak_frequency, run_features, step_metrics, summarise_steps)
+from pipeline.features import (
+    LABEL_COLUMNS,
+    FeatureExtractor,
+    feature_names,
+    feature_table,
+    label_table,
+    peak_frequency,
+    run_features,
+    step_metrics,
+    summarise_steps,
+)
 from pipeline.logs import write_run
 from pipeline.run import Run, runs_from_simulation
-
 
 
 @pytest.fixture(scope="module")
@@ -71,11 +78,17 @@ def test_extractor_follows_the_scikit_learn_contract(paper_runs):
     assert clone(ext).get_params() == ext.get_params()
     assert ext.set_params(skip=1.0).skip == 1.0
     y = label_table(runs)["label_location"]
-    pipe = make_pipeline(FeatureExtractor(estimator=False), SimpleImputer(keep_empty_features=True),
-                         DecisionTreeClassifier(random_state=0))
+    pipe = make_pipeline(
+        FeatureExtractor(estimator=False),
+        SimpleImputer(keep_empty_features=True),
+        DecisionTreeClassifier(random_state=0),
+    )
     assert list(pipe.fit(runs, y).predict(runs)) == list(y)  # a tree memorises its five training runs
-    for kw, msg in (({"model": "toy"}, "model must be one of"), ({"skip": -1.0}, "skip must be a number >= 0"),
-                    ({"steady_window": 0.0}, "steady_window must be a number > 0")):
+    for kw, msg in (
+        ({"model": "toy"}, "model must be one of"),
+        ({"skip": -1.0}, "skip must be a number >= 0"),
+        ({"steady_window": 0.0}, "steady_window must be a number > 0"),
+    ):
         with pytest.raises(InputError, match=msg):
             FeatureExtractor(**kw).fit(runs)
     with pytest.raises(InputError, match="item 1 is a str"):
@@ -100,8 +113,13 @@ def test_faults_move_the_features_they_should(table):
 def test_time_response_features_are_the_step_metrics(paper_runs, table):
     run = paper_runs[0][0]
     d = run.data
-    rec = step_metrics(run.t, d["pitch"].to_numpy(), d["pitch_ref"].to_numpy(), other_ref=d["yaw_ref"].to_numpy(),
-                       voltage=d["voltage0"].to_numpy())
+    rec = step_metrics(
+        run.t,
+        d["pitch"].to_numpy(),
+        d["pitch_ref"].to_numpy(),
+        other_ref=d["yaw_ref"].to_numpy(),
+        voltage=d["voltage0"].to_numpy(),
+    )
     s = summarise_steps(rec)
     for k in ("rise_time", "overshoot", "sse", "sd", "voltage_sd"):
         assert table.loc["healthy", f"pitch_{k}"] == pytest.approx(s[k])
@@ -156,15 +174,23 @@ def test_cli_writes_the_table_of_a_directory(paper_runs, tmp_path, capsys):
     assert pd.read_csv(csv, index_col=0).shape == (1, df.shape[1])
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["features", "nope.mcap", "--out", "OUT.parquet"], "no such file or directory"),
-    (["features", "EMPTY", "--out", "OUT.parquet"], "no logs"),
-    (["features", "BAD", "--out", "OUT.parquet"], "bad.mcap"),
-    (["features", "EMPTY", "--out", "OUT.txt"], "--out must end in"),
-    pytest.param(["features", "MIXED", "--out", "OUT.parquet", "--workers", "2"], "bad.mcap", marks=pytest.mark.slow),
-    pytest.param(["features", "MIXED", "--out", "OUT.parquet", "--workers", "-1"], "--workers must be >= 0",
-                 marks=pytest.mark.slow),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["features", "nope.mcap", "--out", "OUT.parquet"], "no such file or directory"),
+        (["features", "EMPTY", "--out", "OUT.parquet"], "no logs"),
+        (["features", "BAD", "--out", "OUT.parquet"], "bad.mcap"),
+        (["features", "EMPTY", "--out", "OUT.txt"], "--out must end in"),
+        pytest.param(
+            ["features", "MIXED", "--out", "OUT.parquet", "--workers", "2"], "bad.mcap", marks=pytest.mark.slow
+        ),
+        pytest.param(
+            ["features", "MIXED", "--out", "OUT.parquet", "--workers", "-1"],
+            "--workers must be >= 0",
+            marks=pytest.mark.slow,
+        ),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(paper_runs, tmp_path, capsys, argv, msg):
     (tmp_path / "empty").mkdir()
     bad = tmp_path / "bad"
@@ -174,8 +200,13 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(paper_runs, tmp_path
     mixed.mkdir()
     (mixed / "bad.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
     write_run(paper_runs[0][0], mixed / "good.mcap")
-    sub = {"EMPTY": str(tmp_path / "empty"), "BAD": str(bad), "MIXED": str(mixed),
-           "OUT.parquet": str(tmp_path / "out.parquet"), "OUT.txt": str(tmp_path / "out.txt")}
+    sub = {
+        "EMPTY": str(tmp_path / "empty"),
+        "BAD": str(bad),
+        "MIXED": str(mixed),
+        "OUT.parquet": str(tmp_path / "out.parquet"),
+        "OUT.txt": str(tmp_path / "out.txt"),
+    }
     assert main([sub.get(a, a) for a in argv]) == 2
     err = capsys.readouterr().err.strip()
     assert msg in err and len(err.splitlines()) == 1, err

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
+from aero2sim.errors import ParameterError
 from aero2sim.friction import STICK_SPEED, stick_slip
 from aero2sim.params import HardwareParams
 from aero2sim.plant import HardwarePlant
-from aero2sim.errors import ParameterError
 
 
 def test_stick_slip_law():

@@ -11,13 +11,14 @@ import io
 import signal
 import struct
 import tempfile
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import scipy.io as sio
+from _log_data import RENAMED_MAP, mcap_bytes, pd_2dof, write_ros2
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.writer import CompressionType
@@ -26,30 +27,37 @@ from pipeline.errors import PipelineError
 from pipeline.logs import read_run, write_csv, write_mcap
 from pipeline.run import Run, RunMeta
 
-from _log_data import RENAMED_MAP, mcap_bytes, pd_2dof, write_ros2
-
 WATCHDOG_S = 20
 
 
-@lru_cache(maxsize=None)
+@cache
 def _dir() -> Path:
     return Path(tempfile.mkdtemp(prefix="aero2-fuzz-"))
 
 
 def _small_run(n: int = 150) -> Run:
     t = np.arange(n) / 500.0
-    cols = {"pitch": 0.1 * np.sin(t), "yaw": 0.05 * t, "pitch_rate": 0.1 * np.cos(t), "yaw_rate": np.full(n, 0.05),
-            "voltage0": np.full(n, 4.0), "voltage1": np.full(n, -1.0), "speed0": np.full(n, 60.0)}
+    cols = {
+        "pitch": 0.1 * np.sin(t),
+        "yaw": 0.05 * t,
+        "pitch_rate": 0.1 * np.cos(t),
+        "yaw_rate": np.full(n, 0.05),
+        "voltage0": np.full(n, 4.0),
+        "voltage1": np.full(n, -1.0),
+        "speed0": np.full(n, 60.0),
+    }
     return Run(pd.DataFrame(cols, index=pd.Index(t, name="time")), RunMeta(sample_rate=500.0, source="simulation"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def seeds() -> dict[str, tuple[bytes, str | None]]:
     """name -> (valid file bytes, mapping to read it with)."""
     out: dict[str, tuple[bytes, str | None]] = {
         "json-zstd-chunks": (mcap_bytes(n=120, chunk_size=2048), None),
-        "json-lz4-renamed": (mcap_bytes(n=100, compression=CompressionType.LZ4, renamed=True, chunk_size=2048),
-                             RENAMED_MAP),
+        "json-lz4-renamed": (
+            mcap_bytes(n=100, compression=CompressionType.LZ4, renamed=True, chunk_size=2048),
+            RENAMED_MAP,
+        ),
         "json-unchunked-nosummary": (mcap_bytes(n=100, chunked=False, summary=False, shuffle=True), None),
     }
     p = _dir() / "seed_ros2.mcap"
@@ -69,15 +77,28 @@ def seeds() -> dict[str, tuple[bytes, str | None]]:
     buf = io.StringIO()
     write_csv(_small_run(), buf)
     out["csv-native"] = (buf.getvalue().encode(), None)
-    foreign = pd.DataFrame({"ms": np.arange(100) * 2.0, "th": np.linspace(0, 10, 100), "ps": np.zeros(100),
-                            "u0": np.ones(100), "u1": np.ones(100)})
-    out["csv-foreign"] = (foreign.to_csv(index=False).encode(), "ms[ms]=time,th=pitch[deg],ps=yaw,u0=voltage0,u1=voltage1")
+    foreign = pd.DataFrame(
+        {
+            "ms": np.arange(100) * 2.0,
+            "th": np.linspace(0, 10, 100),
+            "ps": np.zeros(100),
+            "u0": np.ones(100),
+            "u1": np.ones(100),
+        }
+    )
+    out["csv-foreign"] = (
+        foreign.to_csv(index=False).encode(),
+        "ms[ms]=time,th=pitch[deg],ps=yaw,u0=voltage0,u1=voltage1",
+    )
     return out
 
 
 OPS = ("flip", "delete", "insert", "truncate", "u32")
-mutations = st.lists(st.tuples(st.sampled_from(OPS), st.integers(0, 2**31 - 1), st.binary(min_size=1, max_size=12)),
-                     min_size=1, max_size=6)
+mutations = st.lists(
+    st.tuples(st.sampled_from(OPS), st.integers(0, 2**31 - 1), st.binary(min_size=1, max_size=12)),
+    min_size=1,
+    max_size=6,
+)
 
 
 def mutate(raw: bytes, ops) -> bytes:
@@ -89,13 +110,13 @@ def mutate(raw: bytes, ops) -> bytes:
         if op == "flip":
             b[i] ^= data[0] or 0x40
         elif op == "delete":
-            del b[i: i + len(data) * (1 + data[0] % 64)]
+            del b[i : i + len(data) * (1 + data[0] % 64)]
         elif op == "insert":
             b[i:i] = data
         elif op == "truncate":
             del b[i:]
         else:  # a size or count field gone wrong: plant a large 32-bit value
-            b[i: i + 4] = struct.pack("<I", int.from_bytes(data[:4].ljust(4, b"\xff"), "little") | 0x1000)
+            b[i : i + 4] = struct.pack("<I", int.from_bytes(data[:4].ljust(4, b"\xff"), "little") | 0x1000)
     return bytes(b)
 
 
@@ -135,8 +156,13 @@ def check(name: str, ops, reader=read_run) -> None:
     assert isinstance(run, Run)  # a native reader may return what survived, however little
 
 
-FUZZ = settings(max_examples=500, deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FUZZ = settings(
+    max_examples=500,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 
 def test_seeds_read_cleanly():
@@ -185,7 +211,7 @@ def test_native_reader_refuses_a_huge_record_length(tmp_path):
     i = 8  # walk the records (opcode u8, length u64) after the magic to the first chunk (opcode 0x06)
     while raw[i] != 0x06:
         i += 9 + struct.unpack_from("<Q", raw, i + 1)[0]
-    raw[i + 1: i + 9] = struct.pack("<Q", 1 << 40)
+    raw[i + 1 : i + 9] = struct.pack("<Q", 1 << 40)
     p = tmp_path / "huge.mcap"
     p.write_bytes(bytes(raw))
     with pytest.raises(PipelineError):
@@ -193,4 +219,3 @@ def test_native_reader_refuses_a_huge_record_length(tmp_path):
     p.write_bytes(bytes(raw[: len(raw) // 2]))  # no summary either
     with pytest.raises(PipelineError):
         read_run(p)
-

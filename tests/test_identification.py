@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from _calibration_data import TRUE, pd_log, segment
+
 from aero2sim import identification as ident
 from aero2sim.errors import ParameterError
 from aero2sim.friction import dahl_states
 from aero2sim.params import HardwareParams
 from aero2sim.plant import HardwarePlant
+
 
 @pytest.fixture(scope="module")
 def pd_calibrator():
@@ -25,8 +26,9 @@ def pd_calibrator():
     seg = segment(Y, U)
     n = seg.n
     train, test = seg.slice(0, n // 2), seg.slice(n // 2, n)
-    cal = ident.Calibrator(HardwareParams(), free=list(TRUE) + ["km", "Rm", "presliding_pitch", "presliding_yaw"],
-                           fit_offsets=False).fit([train])
+    cal = ident.Calibrator(
+        HardwareParams(), free=list(TRUE) + ["km", "Rm", "presliding_pitch", "presliding_yaw"], fit_offsets=False
+    ).fit([train])
     return true, U, train, test, cal
 
 
@@ -143,14 +145,20 @@ def test_decimated_segment_keeps_the_voltage_impulse_and_applies_onset_and_offse
 def test_long_windows_identify_presliding_on_the_aero2_encoder():
     """The rig of the test below, but with the Aero 2's own 2880-count encoder: the short windows alone
     bias sigma to about half the truth; the long windows (one period, 100 Hz) bring it within 10 %."""
-    true = HardwareParams(residual_imbalance=0.0).replace(Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4,
-                                                          presliding_pitch=0.01)
+    true = HardwareParams(residual_imbalance=0.0).replace(
+        Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4, presliding_pitch=0.01
+    )
     X, V = _dahl_log(true)
     r = 2 * np.pi / true.pitch_counts
     X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
     seg = segment(X, V)
-    res = ident.Calibrator(HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
-                           fit_offsets=False).fit([seg]).result_
+    res = (
+        ident.Calibrator(
+            HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"], fit_offsets=False
+        )
+        .fit([seg])
+        .result_
+    )
     assert len(res.stages) == 2, res.notes
     s = res.fitted["presliding_pitch"]
     assert "s windows at 100 Hz" in s["method"]
@@ -213,14 +221,20 @@ def test_presliding_stiffness_recovered_within_its_standard_error():
     causal estimates with per-window corrections). With the Aero 2's own 2880 counts (the zone is
     9 counts) the same log gives sigma at about half the truth (docs/calibration.md, limitations).
     """
-    true = HardwareParams(residual_imbalance=0.0).replace(Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4,
-                                                          presliding_pitch=0.01)
+    true = HardwareParams(residual_imbalance=0.0).replace(
+        Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4, presliding_pitch=0.01
+    )
     X, V = _dahl_log(true)
     r = 2 * np.pi / (16 * true.pitch_counts)
     X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
     seg = segment(X, V)
-    res = ident.Calibrator(HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"],
-                           fit_offsets=False).fit([seg]).result_
+    res = (
+        ident.Calibrator(
+            HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"], fit_offsets=False
+        )
+        .fit([seg])
+        .result_
+    )
     f = res.fitted
     assert "presliding_pitch" in f, res.kept_prior
     s = f["presliding_pitch"]
@@ -281,8 +295,13 @@ def test_unexcited_yaw_keeps_prior_and_says_why():
     X[:, 1] = 0.0  # yaw locked
     X[:, 3] = 0.0
     seg = ident.Segment(X[:, :2], X[:, 2:], V, dt)
-    res = ident.Calibrator(HardwareParams(), free=["Ksp", "Dp", "Kpp", "Dy", "Kyy", "Kyp"], fit_offsets=False,
-                           fit_rates=False).fit([seg]).result_
+    res = (
+        ident.Calibrator(
+            HardwareParams(), free=["Ksp", "Dp", "Kpp", "Dy", "Kyy", "Kyp"], fit_offsets=False, fit_rates=False
+        )
+        .fit([seg])
+        .result_
+    )
     for n in ("Dy", "Kyy", "Kyp"):
         assert "yaw never moved" in res.kept_prior[n]
         assert getattr(res.params, n) == getattr(HardwareParams(), n)

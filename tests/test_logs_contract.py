@@ -6,19 +6,20 @@ import numpy as np
 import pandas as pd
 import pytest
 import scipy.io as sio
+from _log_data import mcap_bytes, pd_2dof, write_ros2
 
 from pipeline.logs import read_run, write_run
 from pipeline.run import Run, RunMeta
 from pipeline.signals import REQUIRED_SIGNALS, canonical_order
 
-from _log_data import mcap_bytes, pd_2dof, write_ros2
-
 
 def _native(path):
     n = 300
     t = np.arange(n) / 500.0
-    data = pd.DataFrame({c: np.sin(t + i) for i, c in enumerate(REQUIRED_SIGNALS + ("speed0", "pitch_ref"))},
-                        index=pd.Index(t, name="time"))
+    data = pd.DataFrame(
+        {c: np.sin(t + i) for i, c in enumerate(REQUIRED_SIGNALS + ("speed0", "pitch_ref"))},
+        index=pd.Index(t, name="time"),
+    )
     write_run(Run(data, RunMeta(sample_rate=500.0, source="simulation")), path)
 
 

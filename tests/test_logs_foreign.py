@@ -8,6 +8,7 @@ import tracemalloc
 import numpy as np
 import pandas as pd
 import pytest
+from _log_data import FS, RENAMED_MAP, T0_NS, mcap_bytes, truth, write_json_mcap, write_ros2
 from mcap.writer import CompressionType, Writer
 
 from pipeline.errors import InputError, LogFormatError, MissingSignalError, PipelineError
@@ -15,9 +16,6 @@ from pipeline.logs import read_run, write_mcap
 from pipeline.logs.foreign_mcap import read_foreign_mcap
 from pipeline.logs.resample import derive_rate, estimate_rate, find_gaps, interpolate, merge_streams
 from pipeline.run import FaultLabels, Run, RunMeta
-
-from _log_data import FS, RENAMED_MAP, T0_NS, mcap_bytes, truth, write_json_mcap, write_ros2
-
 
 VARIANTS = {
     "zstd-chunked": dict(),
@@ -82,7 +80,8 @@ def test_yaml_mapping_for_mcap(tmp_path):
         "  yaw: /att.euler.y\n"
         "  voltage0: /cmd.v.0\n"
         "  voltage1: {source: /cmd.v.1}\n"
-        "time: log_time\n")
+        "time: log_time\n"
+    )
     run = read_foreign_mcap(path, str(ymap))
     np.testing.assert_allclose(run.data["pitch"].to_numpy(), sig["pitch"], atol=1e-12)
 
@@ -127,9 +126,13 @@ def test_gap_is_reported(tmp_path):
 @pytest.mark.parametrize("variant", ["unchunked", "small-chunks", "lz4-small-chunks", "no-summary", "big-chunk"])
 @pytest.mark.parametrize("frac", [0.25, 0.5, 0.9])
 def test_cut_files_give_prefix_or_pipeline_error(tmp_path, variant, frac):
-    kw = {"unchunked": dict(chunked=False), "small-chunks": dict(chunk_size=8192),
-          "lz4-small-chunks": dict(compression=CompressionType.LZ4, chunk_size=8192),
-          "no-summary": dict(summary=False, chunk_size=8192), "big-chunk": dict()}[variant]
+    kw = {
+        "unchunked": dict(chunked=False),
+        "small-chunks": dict(chunk_size=8192),
+        "lz4-small-chunks": dict(compression=CompressionType.LZ4, chunk_size=8192),
+        "no-summary": dict(summary=False, chunk_size=8192),
+        "big-chunk": dict(),
+    }[variant]
     raw = mcap_bytes(n=2000, **kw)
     path = tmp_path / "cut.mcap"
     path.write_bytes(raw[: int(len(raw) * frac)])
@@ -165,22 +168,33 @@ def test_ros2_cdr_with_preset_autodetected(tmp_path, caplog):
 def test_ros2_header_stamp_as_time(tmp_path):
     path = tmp_path / "ros2.mcap"
     write_ros2(path, n=100)
-    run = read_foreign_mcap(path, "/joint_states.position@pitch=pitch,/joint_states.position@yaw=yaw,"
-                                  "/motor_voltage.data.0=voltage0,/motor_voltage.data.1=voltage1,publish_time=time")
+    run = read_foreign_mcap(
+        path,
+        "/joint_states.position@pitch=pitch,/joint_states.position@yaw=yaw,"
+        "/motor_voltage.data.0=voltage0,/motor_voltage.data.1=voltage1,publish_time=time",
+    )
     assert len(run.data) == 100
     with pytest.raises(LogFormatError, match=r"time source 'header.stamp' is not usable .* /motor_voltage"):
-        read_foreign_mcap(path, "/joint_states.position@pitch=pitch,/joint_states.position@yaw=yaw,"
-                                "/motor_voltage.data.0=voltage0,/motor_voltage.data.1=voltage1,header.stamp=time")
+        read_foreign_mcap(
+            path,
+            "/joint_states.position@pitch=pitch,/joint_states.position@yaw=yaw,"
+            "/motor_voltage.data.0=voltage0,/motor_voltage.data.1=voltage1,header.stamp=time",
+        )
 
 
 def test_native_file_through_foreign_reader_round_trips(tmp_path):
     n = 700
     t = 0.25 + np.arange(n) / FS
     rng = np.random.default_rng(3)
-    cols = {c: rng.standard_normal(n) * 0.3 for c in ("pitch", "yaw", "pitch_rate", "yaw_rate", "pitch_ref",
-                                                       "yaw_ref", "voltage0", "voltage1")}
-    run = Run(pd.DataFrame(cols, index=pd.Index(t, name="time")), RunMeta(sample_rate=FS, source="simulation"),
-              FaultLabels(blades=(1, 0), gamma=(0.2, 0.0)))
+    cols = {
+        c: rng.standard_normal(n) * 0.3
+        for c in ("pitch", "yaw", "pitch_rate", "yaw_rate", "pitch_ref", "yaw_ref", "voltage0", "voltage1")
+    }
+    run = Run(
+        pd.DataFrame(cols, index=pd.Index(t, name="time")),
+        RunMeta(sample_rate=FS, source="simulation"),
+        FaultLabels(blades=(1, 0), gamma=(0.2, 0.0)),
+    )
     path = tmp_path / "native.mcap"
     write_mcap(run, path)
     got = read_foreign_mcap(path)  # canonical field names; reference topic -> *_ref
@@ -188,8 +202,11 @@ def test_native_file_through_foreign_reader_round_trips(tmp_path):
         np.testing.assert_array_equal(got.data[c].to_numpy(), cols[c])
     assert got.labels == run.labels and got.meta.source == "simulation"
     # a mapping on a native file sends it to the foreign reader too
-    got2 = read_run(path, mapping="/aero2/state.pitch=pitch,/aero2/state.yaw=yaw,/aero2/command.voltage0=voltage0,"
-                                  "/aero2/command.voltage1=voltage1")
+    got2 = read_run(
+        path,
+        mapping="/aero2/state.pitch=pitch,/aero2/state.yaw=yaw,/aero2/command.voltage0=voltage0,"
+        "/aero2/command.voltage1=voltage1",
+    )
     np.testing.assert_array_equal(got2.data["pitch"].to_numpy(), cols["pitch"])
     assert "pitch_ref" not in got2.data
 
@@ -315,8 +332,9 @@ def test_merge_refuses_absurd_grids():
     with pytest.raises(InputError, match="damaged time stamps"):
         merge_streams({"a": (t, {"pitch": np.zeros(4)})})
     with pytest.raises(InputError, match="do not overlap"):
-        merge_streams({"a": (np.array([0.0, 1.0]), {"pitch": np.zeros(2)}),
-                       "b": (np.array([2.0, 3.0]), {"yaw": np.zeros(2)})})
+        merge_streams(
+            {"a": (np.array([0.0, 1.0]), {"pitch": np.zeros(2)}), "b": (np.array([2.0, 3.0]), {"yaw": np.zeros(2)})}
+        )
 
 
 def test_derive_rate_matches_the_analytic_derivative():

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import scipy.io as sio
+from _log_data import FS, pd_2dof
 
 from pipeline.cli import main
 from pipeline.errors import InputError, LogFormatError, MissingSignalError
@@ -17,8 +18,6 @@ from pipeline.logs import read_run
 from pipeline.logs.mat import read_mat
 from pipeline.logs.validate import validate_run
 from pipeline.run import FaultLabels, Run, RunMeta
-
-from _log_data import FS, pd_2dof
 
 
 def save(path, variables, compress=True):
@@ -180,11 +179,19 @@ def test_validate_nonfinite_values():
     assert "speed0" not in run.data and any("dropped speed0" in w for w in run.warnings)
 
 
-@pytest.mark.parametrize("signal, value, hint", [
-    ("pitch", 57.3, r"\[deg\]"), ("pitch", 1440.0, r"\[counts:2880\]"), ("yaw", 720.0, r"\[deg\]"),
-    ("voltage0", 12000.0, r"\[mV\]"), ("current0", 450.0, r"\[mA\]"), ("speed0", 3000.0, r"\[rpm\]"),
-    ("pitch_rate", 120.0, r"\[deg/s\]"), ("voltage1", 1e9, "check the mapping"),
-])
+@pytest.mark.parametrize(
+    "signal, value, hint",
+    [
+        ("pitch", 57.3, r"\[deg\]"),
+        ("pitch", 1440.0, r"\[counts:2880\]"),
+        ("yaw", 720.0, r"\[deg\]"),
+        ("voltage0", 12000.0, r"\[mV\]"),
+        ("current0", 450.0, r"\[mA\]"),
+        ("speed0", 3000.0, r"\[rpm\]"),
+        ("pitch_rate", 120.0, r"\[deg/s\]"),
+        ("voltage1", 1e9, "check the mapping"),
+    ],
+)
 def test_validate_absurd_units(signal, value, hint):
     n = 1000
     col = np.zeros(n)
@@ -207,8 +214,7 @@ def test_ingest_cli_mat_to_mcap(tmp_path, capsys):
     X = pd_2dof(1500)
     src = save(tmp_path / "pd.mat", {"DataPDControl": X})
     out = tmp_path / "run.mcap"
-    rc = main(["ingest", str(src), "--out", str(out), "--labels", "blades=1,0,gamma=0.25,0,onset=1.5",
-               "--json"])
+    rc = main(["ingest", str(src), "--out", str(out), "--labels", "blades=1,0,gamma=0.25,0,onset=1.5", "--json"])
     cap = capsys.readouterr()
     assert rc == 0, cap.err
     summary = json.loads(cap.out)
@@ -219,22 +225,35 @@ def test_ingest_cli_mat_to_mcap(tmp_path, capsys):
     assert back.labels == FaultLabels(blades=(1, 0), gamma=(0.25, 0.0), onset=1.5)
     assert any("derived" in w for w in back.meta.extra["ingest_warnings"])
     # explicit preset, JSON labels, human-readable line
-    rc = main(["ingest", str(src), "--out", str(tmp_path / "b.mcap"), "--map", "quanser-pd-2dof",
-               "--labels", '{"blades": [0, 2], "gamma": [0, 0.5]}'])
+    rc = main(
+        [
+            "ingest",
+            str(src),
+            "--out",
+            str(tmp_path / "b.mcap"),
+            "--map",
+            "quanser-pd-2dof",
+            "--labels",
+            '{"blades": [0, 2], "gamma": [0, 0.5]}',
+        ]
+    )
     cap = capsys.readouterr()
     assert rc == 0 and cap.out.startswith(f"wrote {tmp_path / 'b.mcap'}: 1500 samples x 8 signals at 500 Hz")
     assert read_run(tmp_path / "b.mcap").labels.location == "motor1"
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["--map", "quanser-pd-2dfo"], "did you mean 'quanser-pd-2dof'"),
-    (["--labels", "blades=1"], "blades needs two values"),
-    (["--labels", "colour=red"], "unknown key 'colour'"),
-    (["--labels", "blades=9,0"], "blades must be 0-8"),
-    (["--labels", "{bad json"], "not valid JSON"),
-    (["--map", "data:t,pitch,pitch"], "pitch is mapped twice"),
-    (["--out", "o.txt"], "cannot tell the output format"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["--map", "quanser-pd-2dfo"], "did you mean 'quanser-pd-2dof'"),
+        (["--labels", "blades=1"], "blades needs two values"),
+        (["--labels", "colour=red"], "unknown key 'colour'"),
+        (["--labels", "blades=9,0"], "blades must be 0-8"),
+        (["--labels", "{bad json"], "not valid JSON"),
+        (["--map", "data:t,pitch,pitch"], "pitch is mapped twice"),
+        (["--out", "o.txt"], "cannot tell the output format"),
+    ],
+)
 def test_ingest_cli_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, msg):
     src = save(tmp_path / "pd.mat", {"data": pd_2dof(200)})
     out = tmp_path / "o.mcap"

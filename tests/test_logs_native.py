@@ -16,9 +16,20 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from pipeline.errors import InputError, LogFormatError, MissingSignalError, PipelineError
-from pipeline.logs import (NotNativeMcapError, detect_format, read_csv, read_mcap, read_parquet, read_run,
-                           write_csv, write_mcap, write_parquet, write_run)
-from pipeline.logs import dispatch, mcap_reader
+from pipeline.logs import (
+    NotNativeMcapError,
+    detect_format,
+    dispatch,
+    mcap_reader,
+    read_csv,
+    read_mcap,
+    read_parquet,
+    read_run,
+    write_csv,
+    write_mcap,
+    write_parquet,
+    write_run,
+)
 from pipeline.run import FaultLabels, Run, RunMeta
 from pipeline.signals import CANONICAL_SIGNALS, COMMAND_SIGNALS, MOTOR_SIGNALS, STATE_SIGNALS
 
@@ -30,16 +41,29 @@ def make_run(n: int = 600, columns=CANONICAL_SIGNALS, seed: int = 0, awkward: bo
     values = rng.standard_normal((n, len(columns))) * 10.0 ** rng.integers(-8, 8, (n, len(columns)))
     if awkward and n >= 60:
         for j in range(len(columns)):
-            values[j: j + len(AWKWARD), j] = AWKWARD
+            values[j : j + len(AWKWARD), j] = AWKWARD
         values[50, 1] = np.nan
         values[51, 2] = np.inf
         values[52, 3] = -np.inf
     t = np.arange(n) / 500.0 + 0.25  # t = k/500 + 0.25 is not k*2e-3 exactly: tests exact times
     data = pd.DataFrame(values, index=pd.Index(t, name="time"), columns=list(columns))
-    meta = RunMeta(sample_rate=500.0, source="simulation", seed=42, scenario="blade-break",
-                   controller="lqr", model="paper", extra={"noise": 0.01, "variant": [1, 2]})
-    labels = FaultLabels(blades=(1, 0), break_fraction=(0.5, 0.0), gamma=(0.12, 0.0), onset=2.0,
-                         pattern="spread", sensor_fault={"signal": "pitch", "kind": "bias", "value": 0.02})
+    meta = RunMeta(
+        sample_rate=500.0,
+        source="simulation",
+        seed=42,
+        scenario="blade-break",
+        controller="lqr",
+        model="paper",
+        extra={"noise": 0.01, "variant": [1, 2]},
+    )
+    labels = FaultLabels(
+        blades=(1, 0),
+        break_fraction=(0.5, 0.0),
+        gamma=(0.12, 0.0),
+        onset=2.0,
+        pattern="spread",
+        sensor_fault={"signal": "pitch", "kind": "bias", "value": 0.02},
+    )
     return Run(data, meta, labels)
 
 
@@ -171,7 +195,7 @@ def test_schemas_and_messages_are_foxglove_plottable(tmp_path):
         assert chunks and all(c.compression == "zstd" for c in chunks)
         msgs = list(reader.iter_messages())
     assert len(msgs) == 20 * 6
-    for _, ch, m in msgs:
+    for _, _ch, m in msgs:
         obj = json.loads(m.data)
         assert m.log_time == m.publish_time == int(round(obj["t"] * 1e9))
     meta = {m.name: m.metadata for m in make_reader(open(p, "rb")).iter_metadata()}
@@ -216,8 +240,15 @@ def test_topic_filter_errors(tmp_path):
 
 def test_missing_required_topic_is_named(tmp_path):
     p = tmp_path / "state_only.mcap"
-    write_raw(p, {"/aero2/state": [(i * 2_000_000, {"t": i / 500, "pitch": 0.0, "yaw": 0.0,
-                                                   "pitch_rate": 0.0, "yaw_rate": 0.0}) for i in range(5)]})
+    write_raw(
+        p,
+        {
+            "/aero2/state": [
+                (i * 2_000_000, {"t": i / 500, "pitch": 0.0, "yaw": 0.0, "pitch_rate": 0.0, "yaw_rate": 0.0})
+                for i in range(5)
+            ]
+        },
+    )
     with pytest.raises(MissingSignalError, match="lacks required topic.*/aero2/command"):
         read_mcap(p)
 
@@ -243,8 +274,10 @@ def test_read_run_sends_foreign_or_mapped_mcap_to_the_foreign_reader(tmp_path, m
 
 def test_topics_joined_on_log_time_with_nan_for_gaps(tmp_path):
     ns = [i * 2_000_000 for i in range(10)]
-    state = [(lt, {"t": lt / 1e9, "pitch": 1.0 * i, "yaw": 2.0, "pitch_rate": 3.0, "yaw_rate": 4.0})
-             for i, lt in enumerate(ns)]
+    state = [
+        (lt, {"t": lt / 1e9, "pitch": 1.0 * i, "yaw": 2.0, "pitch_rate": 3.0, "yaw_rate": 4.0})
+        for i, lt in enumerate(ns)
+    ]
     command = [(lt, {"t": lt / 1e9, "voltage0": 5.0, "voltage1": 6.0}) for lt in ns if lt not in (ns[3], ns[7])]
     p = tmp_path / "gaps.mcap"
     write_raw(p, {"/aero2/command": command[::-1], "/aero2/state": state}, metadata=make_run(5).metadata_record())
@@ -275,16 +308,27 @@ def test_left_out_field_and_null_read_as_nan_and_missing_metadata_warns(tmp_path
 def test_non_json_message_is_a_log_format_error(tmp_path):
     ns = [0, 1_000_000]
     p = tmp_path / "bad.mcap"
-    write_raw(p, {"/aero2/state": [(lt, b"{not json") for lt in ns],
-                  "/aero2/command": [(lt, {"voltage0": 1, "voltage1": 2}) for lt in ns]})
+    write_raw(
+        p,
+        {
+            "/aero2/state": [(lt, b"{not json") for lt in ns],
+            "/aero2/command": [(lt, {"voltage0": 1, "voltage1": 2}) for lt in ns],
+        },
+    )
     with pytest.raises(LogFormatError, match="/aero2/state is not valid JSON"):
         read_mcap(p)
 
 
 # --------------------------------------------------------------------------- damaged files
-@pytest.mark.parametrize("data, match", [(b"", "is empty"), (b"PK\x03\x04 not an mcap", "not an MCAP file"),
-                                         (b"\x89MCAP0\r\n", "truncated or damaged"),
-                                         (b"\x89MCAP0\r\n\x89MCAP0\r\n", "truncated or damaged")])
+@pytest.mark.parametrize(
+    "data, match",
+    [
+        (b"", "is empty"),
+        (b"PK\x03\x04 not an mcap", "not an MCAP file"),
+        (b"\x89MCAP0\r\n", "truncated or damaged"),
+        (b"\x89MCAP0\r\n\x89MCAP0\r\n", "truncated or damaged"),
+    ],
+)
 def test_not_mcap_or_empty_is_a_log_format_error(tmp_path, data, match):
     p = tmp_path / "x.mcap"
     p.write_bytes(data)
@@ -411,12 +455,15 @@ def test_csv_with_foreign_columns_lists_missing_and_unknown(tmp_path):
     assert "pitch, yaw, pitch_rate, yaw_rate, voltage0, voltage1" in msg and "theta, psi, Vp, Vy" in msg
 
 
-@pytest.mark.parametrize("text, match", [
-    ("pitch,yaw\n1,2\n", "no 'time' column"),
-    ("time,pitch,yaw,pitch_rate,yaw_rate,voltage0,voltage1\n0,a,0,0,0,0,0\n", "pitch are not numeric"),
-    ("time,pitch,yaw,pitch_rate,yaw_rate,voltage0,voltage1\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n", "must increase"),
-    ('time,"a\n', "not a readable CSV"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("pitch,yaw\n1,2\n", "no 'time' column"),
+        ("time,pitch,yaw,pitch_rate,yaw_rate,voltage0,voltage1\n0,a,0,0,0,0,0\n", "pitch are not numeric"),
+        ("time,pitch,yaw,pitch_rate,yaw_rate,voltage0,voltage1\n0,0,0,0,0,0,0\n0,0,0,0,0,0,0\n", "must increase"),
+        ('time,"a\n', "not a readable CSV"),
+    ],
+)
 def test_bad_csv_is_a_log_format_error(tmp_path, text, match):
     p = tmp_path / "bad.csv"
     p.write_text(text)
@@ -475,8 +522,9 @@ def test_mat_and_hdf5_content_go_to_the_mat_reader(tmp_path, monkeypatch):
 def test_csv_with_mapping_goes_through_apply_mapping_table(tmp_path):
     t = np.arange(200) * 0.002
     p = tmp_path / "lab.csv"
-    pd.DataFrame({"t": t, "theta": 0.1 * np.sin(t), "psi": 0.2 * np.sin(t),
-                  "Vp": np.cos(t), "Vy": np.cos(2 * t)}).to_csv(p, index=False)
+    pd.DataFrame(
+        {"t": t, "theta": 0.1 * np.sin(t), "psi": 0.2 * np.sin(t), "Vp": np.cos(t), "Vy": np.cos(2 * t)}
+    ).to_csv(p, index=False)
     r = read_run(p, mapping="theta=pitch,psi=yaw,Vp=voltage0,Vy=voltage1")
     np.testing.assert_allclose(r.data["voltage1"].to_numpy(), np.cos(2 * t))
     assert r.has(*STATE_SIGNALS, *COMMAND_SIGNALS)
@@ -485,17 +533,24 @@ def test_csv_with_mapping_goes_through_apply_mapping_table(tmp_path):
 
 # --------------------------------------------------------------------------- property: any float64 survives
 @settings(max_examples=40, deadline=None)
-@given(arrays(np.float64, (7, 6), elements=st.floats(allow_nan=True, allow_infinity=True, width=64)),
-       st.lists(st.floats(0, 1e6, allow_nan=False), min_size=7, max_size=7, unique=True))
+@given(
+    arrays(np.float64, (7, 6), elements=st.floats(allow_nan=True, allow_infinity=True, width=64)),
+    st.lists(st.floats(0, 1e6, allow_nan=False), min_size=7, max_size=7, unique=True),
+)
 def test_any_float64_round_trips_in_every_format(values, times):
     t = np.sort(np.array(times))
     if (np.diff(np.rint(t * 1e9)) <= 0).any():
         return  # closer than 1 ns: rejected by the MCAP writer (tested above)
-    run = Run(pd.DataFrame(values, index=pd.Index(t, name="time"), columns=list(STATE_SIGNALS + COMMAND_SIGNALS)),
-              RunMeta(sample_rate=500.0))
+    run = Run(
+        pd.DataFrame(values, index=pd.Index(t, name="time"), columns=list(STATE_SIGNALS + COMMAND_SIGNALS)),
+        RunMeta(sample_rate=500.0),
+    )
     nan = np.isnan(values)
-    for write, read, buf in ((write_mcap, read_mcap, io.BytesIO()), (write_csv, read_csv, io.StringIO()),
-                             (write_parquet, read_parquet, io.BytesIO())):
+    for write, read, buf in (
+        (write_mcap, read_mcap, io.BytesIO()),
+        (write_csv, read_csv, io.StringIO()),
+        (write_parquet, read_parquet, io.BytesIO()),
+    ):
         write(run, buf)
         buf.seek(0)
         back = read(buf)

@@ -31,8 +31,9 @@ def test_rows_string():
 
 
 def test_fields_string_units_either_side_and_topics():
-    m = parse_mapping("/imu.linear_acceleration.x=accel_x, /enc.p[counts:2880]=pitch, /a.b.yaw_deg=yaw[deg],"
-                      "stamp[ms]=time")
+    m = parse_mapping(
+        "/imu.linear_acceleration.x=accel_x, /enc.p[counts:2880]=pitch, /a.b.yaw_deg=yaw[deg],stamp[ms]=time"
+    )
     assert m.layout == "fields"
     by_name = {s.canonical: s for s in m.signals}
     assert by_name["pitch"].scale == pytest.approx(2 * math.pi / 2880)
@@ -46,31 +47,46 @@ def test_fields_string_units_either_side_and_topics():
     assert m2.topics(["/rig.v2/state"])["/rig.v2/state"][0][1] == "pitch"
 
 
-@pytest.mark.parametrize("unit, canonical, factor", [
-    ("deg", "pitch", math.pi / 180), ("rad", "yaw", 1.0), ("counts:4096", "yaw", 2 * math.pi / 4096),
-    ("counts:2048", "speed0", 2 * math.pi / 2048), ("rpm", "speed1", 2 * math.pi / 60), ("deg/s", "gyro_z", math.pi / 180),
-    ("mV", "voltage0", 1e-3), ("mA", "current1", 1e-3), ("g", "accel_z", 9.80665), ("ms", "time", 1e-3),
-    ("scale:0.5", "gamma0", 0.5), ("DEG", "pitch", math.pi / 180), (None, "pitch", 1.0),
-])
+@pytest.mark.parametrize(
+    "unit, canonical, factor",
+    [
+        ("deg", "pitch", math.pi / 180),
+        ("rad", "yaw", 1.0),
+        ("counts:4096", "yaw", 2 * math.pi / 4096),
+        ("counts:2048", "speed0", 2 * math.pi / 2048),
+        ("rpm", "speed1", 2 * math.pi / 60),
+        ("deg/s", "gyro_z", math.pi / 180),
+        ("mV", "voltage0", 1e-3),
+        ("mA", "current1", 1e-3),
+        ("g", "accel_z", 9.80665),
+        ("ms", "time", 1e-3),
+        ("scale:0.5", "gamma0", 0.5),
+        ("DEG", "pitch", math.pi / 180),
+        (None, "pitch", 1.0),
+    ],
+)
 def test_units(unit, canonical, factor):
     assert parse_unit(unit, canonical) == pytest.approx(factor)
 
 
-@pytest.mark.parametrize("spec, msg", [
-    ("quanser-pd-2dfo", "unknown mapping preset 'quanser-pd-2dfo'; did you mean 'quanser-pd-2dof'"),
-    ("a=pitchh", "'pitchh' is not a canonical signal name; did you mean 'pitch'"),
-    ("a=pitch[V]", "unit 'V' is a unit of voltage but pitch is measured as angle"),
-    ("a=speed0[deg]", "units for rate: rad/s, deg/s, rpm"),
-    ("a=pitch[furlong]", "unknown unit 'furlong'"),
-    ("a=pitch[counts:-5]", "counts per revolution must be > 0"),
-    ("a[deg]=pitch[deg]", "give the unit once"),
-    ("a=pitch,b=pitch", "pitch is mapped twice"),
-    ("V:t,pitch,time", "two time rows"),
-    ("a=", "expected source=signal"),
-    ("   ", "empty mapping"),
-    ("missing.yaml", "mapping file missing.yaml not found"),
-    ("9bad var:t,pitch", "is not a MAT variable name"),
-])
+@pytest.mark.parametrize(
+    "spec, msg",
+    [
+        ("quanser-pd-2dfo", "unknown mapping preset 'quanser-pd-2dfo'; did you mean 'quanser-pd-2dof'"),
+        ("a=pitchh", "'pitchh' is not a canonical signal name; did you mean 'pitch'"),
+        ("a=pitch[V]", "unit 'V' is a unit of voltage but pitch is measured as angle"),
+        ("a=speed0[deg]", "units for rate: rad/s, deg/s, rpm"),
+        ("a=pitch[furlong]", "unknown unit 'furlong'"),
+        ("a=pitch[counts:-5]", "counts per revolution must be > 0"),
+        ("a[deg]=pitch[deg]", "give the unit once"),
+        ("a=pitch,b=pitch", "pitch is mapped twice"),
+        ("V:t,pitch,time", "two time rows"),
+        ("a=", "expected source=signal"),
+        ("   ", "empty mapping"),
+        ("missing.yaml", "mapping file missing.yaml not found"),
+        ("9bad var:t,pitch", "is not a MAT variable name"),
+    ],
+)
 def test_parse_errors(spec, msg):
     with pytest.raises(InputError, match=msg.replace("(", r"\(").replace("[", r"\[")):
         parse_mapping(spec)
@@ -78,8 +94,10 @@ def test_parse_errors(spec, msg):
 
 def test_yaml_file_and_dict(tmp_path):
     y = tmp_path / "m.yaml"
-    y.write_text("name: my-rig\nsignals:\n  pitch: {source: enc_p, unit: 'counts:2880'}\n  yaw: enc_y[counts:4096]\n"
-                 "  voltage0: u0\n  voltage1: u1\ntime: {source: ts, unit: us}\nwarnings: [yaw encoder slips]\n")
+    y.write_text(
+        "name: my-rig\nsignals:\n  pitch: {source: enc_p, unit: 'counts:2880'}\n  yaw: enc_y[counts:4096]\n"
+        "  voltage0: u0\n  voltage1: u1\ntime: {source: ts, unit: us}\nwarnings: [yaw encoder slips]\n"
+    )
     m = parse_mapping(y)
     assert m.origin == str(y) and m.time.scale == 1e-6 and m.warnings == ("yaw encoder slips",)
     assert parse_mapping(str(y)).signals == m.signals
@@ -103,8 +121,18 @@ def test_presets():
     assert pd2.canonical == ("voltage0", "pitch_ref", "pitch", "voltage1", "yaw_ref", "yaw")
     assert [s.source for s in pd2.signals][:2] == ["Vp", "pitch_ref"]
     ol = presets["quanser-open-loop-11"]
-    assert ol.canonical == ("voltage0", "voltage1", "current0", "current1", "pitch", "yaw", "accel_x", "accel_z",
-                            "speed0", "speed1")
+    assert ol.canonical == (
+        "voltage0",
+        "voltage1",
+        "current0",
+        "current1",
+        "pitch",
+        "yaw",
+        "accel_x",
+        "accel_z",
+        "speed0",
+        "speed1",
+    )
     assert any("m1_voltage" in w and "unreliable" in w for w in ol.warnings)
     assert detect_rows_preset(7) is pd2 and detect_rows_preset(11) is ol and detect_rows_preset(5) is None
     assert detect_topics_preset(["/joint_states", "/motor_voltage", "/tf"]).name == "ros2-aero2"
@@ -126,8 +154,16 @@ def test_presets_are_documented():
 # ----------------------------------------------------------------------------- tables
 def table(n=500):
     t = np.arange(n) / 250.0
-    return t, pd.DataFrame({"stamp_ms": t * 1000, "theta_deg": np.degrees(0.1 * np.sin(t)), "psi": 0.2 * t,
-                            "u_front": np.full(n, 3.0), "u_back": np.full(n, -2.0), "note": ["x"] * n})
+    return t, pd.DataFrame(
+        {
+            "stamp_ms": t * 1000,
+            "theta_deg": np.degrees(0.1 * np.sin(t)),
+            "psi": 0.2 * t,
+            "u_front": np.full(n, 3.0),
+            "u_back": np.full(n, -2.0),
+            "note": ["x"] * n,
+        }
+    )
 
 
 def test_apply_mapping_table_fields():
@@ -175,8 +211,10 @@ def test_project_csv_round_trip_through_a_mapping(tmp_path):
     n = 400
     t = np.arange(n) / 500.0
     rng = np.random.default_rng(7)
-    cols = {c: rng.standard_normal(n) * 0.2 for c in ("pitch", "yaw", "pitch_rate", "yaw_rate", "voltage0",
-                                                       "voltage1", "speed0")}
+    cols = {
+        c: rng.standard_normal(n) * 0.2
+        for c in ("pitch", "yaw", "pitch_rate", "yaw_rate", "voltage0", "voltage1", "speed0")
+    }
     run = Run(pd.DataFrame(cols, index=pd.Index(t, name="time")), RunMeta(sample_rate=500.0, source="simulation"))
     write_mcap(run, tmp_path / "run.mcap")
     p = tmp_path / "run.csv"

@@ -56,8 +56,9 @@ def test_thrust_matches_paper_gain_at_operating_voltage():
     p = HardwareParams(residual_imbalance=0.0, coulomb_pitch=0.0, coulomb_yaw=0.0)
     pl = HardwarePlant([p])
     om = np.array([[p.omega_op, 0.0]])
-    dw, _ = pl.derivatives(np.zeros((1, 2)), np.zeros((1, 2)), om, np.zeros((1, 2)),
-                           np.array([[p.v_op, 0.0]]), np.zeros((1, 2)))
+    dw, _ = pl.derivatives(
+        np.zeros((1, 2)), np.zeros((1, 2)), om, np.zeros((1, 2)), np.array([[p.v_op, 0.0]]), np.zeros((1, 2))
+    )
     assert dw[0, 0] * p.Jp == pytest.approx(p.Kpp * p.Dt * p.v_op, rel=1e-9)
     assert dw[0, 1] * p.Jy == pytest.approx(p.Kyp * p.Dt * p.v_op, rel=1e-9)
 
@@ -134,7 +135,7 @@ def _ring_down(p, x0, steps=20000):
 
 
 def _frequency(q, dt=0.002):
-    q = q - q[q.size // 2:].mean()  # about the centre it settles to
+    q = q - q[q.size // 2 :].mean()  # about the centre it settles to
     c = np.flatnonzero((q[:-1] > 0) & (q[1:] <= 0))
     return 2 * np.pi / (np.mean(np.diff(c)) * dt) if c.size > 2 else np.nan
 

@@ -5,7 +5,6 @@ Skipped when the files are absent (they are not part of the repository).
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
@@ -15,16 +14,27 @@ from pipeline.logs import read_run
 
 @pytest.fixture(scope="module")
 def runs(real_logs):
-    return {name: read_run(real_logs / f"{name}.mat")
-            for name in ("NO_WEIGHTS_4V", "WEIGHT_11_74_4V", "SATURATION_ANGLE")}
+    return {
+        name: read_run(real_logs / f"{name}.mat") for name in ("NO_WEIGHTS_4V", "WEIGHT_11_74_4V", "SATURATION_ANGLE")
+    }
 
 
 def test_preset_autodetected_and_signals(runs):
     for name, run in runs.items():
         assert run.meta.extra["mapping"]["origin"] == "preset quanser-open-loop-11", name
         assert run.meta.sample_rate == 500.0
-        assert set(run.signals) >= {"pitch", "yaw", "pitch_rate", "yaw_rate", "voltage0", "voltage1", "speed0",
-                                    "current0", "accel_x", "accel_z"}
+        assert set(run.signals) >= {
+            "pitch",
+            "yaw",
+            "pitch_rate",
+            "yaw_rate",
+            "voltage0",
+            "voltage1",
+            "speed0",
+            "current0",
+            "accel_x",
+            "accel_z",
+        }
         assert any("m1_voltage" in w and "unreliable" in w for w in run.warnings)
         assert any("pitch_rate was not logged" in w for w in run.warnings)
         assert any("motor 1 does not respond" in w for w in run.warnings)

@@ -18,8 +18,9 @@ from pipeline.report import CONDITIONS, PAPER_TABLES, compare, render_report
 @pytest.fixture()
 def table():
     rng = np.random.default_rng(0)
-    df = pd.DataFrame(rng.uniform(0.1, 2.0, (len(CONDITIONS), len(feature_names()))), index=CONDITIONS,
-                      columns=feature_names())
+    df = pd.DataFrame(
+        rng.uniform(0.1, 2.0, (len(CONDITIONS), len(feature_names()))), index=CONDITIONS, columns=feature_names()
+    )
     df.loc["1-blade", "pitch_sd"] = math.radians(0.07)  # exactly the paper's 0.07 deg
     df.loc["8-blade", "yaw_rise_time"] = np.nan
     return df

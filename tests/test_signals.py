@@ -10,14 +10,26 @@ import pandas as pd
 import pytest
 from mcap.reader import make_reader
 
-from aero2sim import simulate as sim
+from aero2sim import simulation as sim
 from pipeline.errors import InputError
 from pipeline.logs import write_mcap
 from pipeline.logs.units import UNITS
 from pipeline.run import Run, RunMeta
-from pipeline.signals import (CANONICAL_SIGNALS, COMMAND_SIGNALS, DERIVED_SIGNALS, GROUPS, LIMITS,
-                              LOG_REQUIRED_SIGNALS, REQUIRED_SIGNALS, SIGNALS, STATE_SIGNALS, canonical_order,
-                              group, limited_by, signal)
+from pipeline.signals import (
+    CANONICAL_SIGNALS,
+    COMMAND_SIGNALS,
+    DERIVED_SIGNALS,
+    GROUPS,
+    LIMITS,
+    LOG_REQUIRED_SIGNALS,
+    REQUIRED_SIGNALS,
+    SIGNALS,
+    STATE_SIGNALS,
+    canonical_order,
+    group,
+    limited_by,
+    signal,
+)
 
 #: sha256 of each native topic's JSON Schema with every field present, as written before the schema
 #: moved to pipeline.signals: logs written then must read the same, and Foxglove layouts keep working.
@@ -33,13 +45,15 @@ SCHEMA_SHA256 = {
 
 def test_native_mcap_schemas_are_unchanged():
     n = 5
-    data = pd.DataFrame(np.zeros((n, len(CANONICAL_SIGNALS))), index=pd.Index(np.arange(n) / 500.0, name="time"),
-                        columns=list(CANONICAL_SIGNALS))
+    data = pd.DataFrame(
+        np.zeros((n, len(CANONICAL_SIGNALS))),
+        index=pd.Index(np.arange(n) / 500.0, name="time"),
+        columns=list(CANONICAL_SIGNALS),
+    )
     buf = io.BytesIO()
     write_mcap(Run(data, RunMeta(sample_rate=500.0)), buf)
     summary = make_reader(io.BytesIO(buf.getvalue())).get_summary()
-    got = {ch.topic: hashlib.sha256(summary.schemas[ch.schema_id].data).hexdigest()
-           for ch in summary.channels.values()}
+    got = {ch.topic: hashlib.sha256(summary.schemas[ch.schema_id].data).hexdigest() for ch in summary.channels.values()}
     assert got == SCHEMA_SHA256
 
 

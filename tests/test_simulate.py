@@ -7,15 +7,14 @@ from numpy.testing import assert_array_equal
 from aero2sim.errors import ParameterError
 from aero2sim.faults import SensorFault
 from aero2sim.scenarios import Scenario, paper_scenarios, random_scenarios
-from aero2sim.simulate import LOGGED_HARDWARE, LOGGED_PAPER, simulate
+from aero2sim.simulation import LOGGED_HARDWARE, LOGGED_PAPER, simulate
 from pipeline.features import order_amplitude, step_metrics, summarise_steps
 
 
 def _summary(r, i, axis):
     other = "yaw" if axis == "pitch" else "pitch"
     v = "voltage0" if axis == "pitch" else "voltage1"
-    rec = step_metrics(r.t, r.signal(axis)[i], r.signal(f"{axis}_ref")[i], r.signal(f"{other}_ref")[i],
-                       r.signal(v)[i])
+    rec = step_metrics(r.t, r.signal(axis)[i], r.signal(f"{axis}_ref")[i], r.signal(f"{other}_ref")[i], r.signal(v)[i])
     return summarise_steps(rec)
 
 
@@ -59,8 +58,9 @@ def test_one_blade_break_makes_a_1p_line_symmetric_breaks_do_not():
     r = simulate(scs)
     amp = {}
     for i, sc in enumerate(scs):
-        amp[sc.name] = np.mean([order_amplitude(r.signal("angle0")[i], r.signal(s)[i], fs=500)
-                                for s in ("accel_x", "accel_y")])
+        amp[sc.name] = np.mean(
+            [order_amplitude(r.signal("angle0")[i], r.signal(s)[i], fs=500) for s in ("accel_x", "accel_y")]
+        )
     assert amp["1-blade"] > 4 * amp["healthy"]
     assert amp["1-blade"] > 4 * amp["4-blade"]
     assert amp["1-blade"] > 2.5 * amp["8-blade"]
@@ -86,8 +86,11 @@ def test_a_run_does_not_depend_on_its_batch():
 
 
 def test_sensor_faults_in_and_out_of_the_loop():
-    sc = Scenario(duration=15, seed=1, sensor_faults=[SensorFault("pitch", "bias", 0.05, 3.0),
-                                                    SensorFault("accel_z", "stuck", 0.0, 2.0)])
+    sc = Scenario(
+        duration=15,
+        seed=1,
+        sensor_faults=[SensorFault("pitch", "bias", 0.05, 3.0), SensorFault("accel_z", "stuck", 0.0, 2.0)],
+    )
     r = simulate(sc)
     ok = simulate(sc.replace(sensor_faults=[]))
     # the controller regulates the biased measurement: the true pitch moves away by the bias

@@ -96,7 +96,7 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
             Ls = tm.prior + np.cumsum(Mw, axis=1)
             th_s = np.empty((n, T, p))
             th_s[:, :last] = np.linalg.solve(Ls, np.cumsum(bw, axis=1)[..., None])[..., 0]
-            th_s[:, last:] = th_s[:, last - 1:last]
+            th_s[:, last:] = th_s[:, last - 1 : last]
         else:
             M = np.matmul(SUt, Ur) * wv[..., None]
             b = np.matmul(SUt, rr[..., None])[..., 0] * wv
@@ -116,13 +116,22 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
     innov = r - mv(U, theta_prev)
     xhat = xf + mv(V, theta)
     c = 1.0 - th_s[..., :2] if d.baseline is not None else None
-    out = {"gamma_hat": np.clip(gam, 0.0, 1.0),
-           "gamma_raw": theta[..., :2],
-           "gamma_std": np.sqrt(np.clip(np.diagonal(cov, axis1=-2, axis2=-1), 0.0, f.gamma_prior_std**2)),
-           "state_hat": xhat, "innovation": innov, "weight": w, "extras": th_s[..., 2:],
-           "baseline": None if c is None else c[:, -1], "gamma_model": None}
+    out = {
+        "gamma_hat": np.clip(gam, 0.0, 1.0),
+        "gamma_raw": theta[..., :2],
+        "gamma_std": np.sqrt(np.clip(np.diagonal(cov, axis1=-2, axis2=-1), 0.0, f.gamma_prior_std**2)),
+        "state_hat": xhat,
+        "innovation": innov,
+        "weight": w,
+        "extras": th_s[..., 2:],
+        "baseline": None if c is None else c[:, -1],
+        "gamma_model": None,
+    }
     if against_model:
         # without a slow stage the filter is the plain one: gamma_raw is already against the model
-        out["gamma_model"] = out["gamma_raw"] if h_model is None else \
-            _fast_stage(d, *_plain_information(d, d.modal.solve(h_model), rr, wv))[0]
+        out["gamma_model"] = (
+            out["gamma_raw"]
+            if h_model is None
+            else _fast_stage(d, *_plain_information(d, d.modal.solve(h_model), rr, wv))[0]
+        )
     return out

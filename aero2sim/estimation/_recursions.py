@@ -12,8 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-__all__ = ["lmul", "quad", "tvec", "mv", "tv_filter", "affine_scan2", "affine_scan_hs", "forget", "inv2",
-           "holdoff"]
+__all__ = ["lmul", "quad", "tvec", "mv", "tv_filter", "affine_scan2", "affine_scan_hs", "forget", "inv2", "holdoff"]
 
 
 def lmul(Mat: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -27,7 +26,7 @@ def quad(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     out = np.empty(A.shape[:-2] + (p, q))
     for i in range(p):
         for j in range(q):
-            out[..., i, j] = tvec(A[..., i:i + 1], B[..., j])[..., 0]
+            out[..., i, j] = tvec(A[..., i : i + 1], B[..., j])[..., 0]
     return out
 
 
@@ -35,7 +34,7 @@ def tvec(A: np.ndarray, r: np.ndarray) -> np.ndarray:
     """``A^T r`` for stacked (..., m, p) and (..., m) -> (..., p)."""
     out = A[..., 0, :] * r[..., 0:1]
     for i in range(1, A.shape[-2]):
-        out += A[..., i, :] * r[..., i:i + 1]
+        out += A[..., i, :] * r[..., i : i + 1]
     return out
 
 
@@ -45,7 +44,7 @@ def mv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
         return np.zeros(A.shape[:-1])
     out = A[..., :, 0] * v[..., 0:1]
     for j in range(1, A.shape[-1]):
-        out += A[..., :, j] * v[..., j:j + 1]
+        out += A[..., :, j] * v[..., j : j + 1]
     return out
 
 
@@ -62,8 +61,8 @@ def tv_filter(a: np.ndarray, x: np.ndarray, z0) -> np.ndarray:
     out = np.empty(x.shape)
     z = np.broadcast_to(np.asarray(z0, float), (x.shape[0],) + x.shape[2:]).copy()
     for s in range(0, T, B):
-        L = np.cumsum(la[:, s:s + B], axis=1)
-        out[:, s:s + B] = np.exp(L) * (z[:, None] + np.cumsum(x[:, s:s + B] * np.exp(-L), axis=1))
+        L = np.cumsum(la[:, s : s + B], axis=1)
+        out[:, s : s + B] = np.exp(L) * (z[:, None] + np.cumsum(x[:, s : s + B] * np.exp(-L), axis=1))
         z = out[:, min(s + B, T) - 1]
     return out
 
@@ -93,8 +92,12 @@ def affine_scan2(A: np.ndarray, c: np.ndarray, block: int = 64) -> np.ndarray:
     q0, q1 = cc[:, :, 0, 0].copy(), cc[:, :, 0, 1].copy()
     for j in range(1, L):
         b00, b01, b10, b11 = a[:, :, j, 0, 0], a[:, :, j, 0, 1], a[:, :, j, 1, 0], a[:, :, j, 1, 1]
-        p00, p01, p10, p11 = (b00 * p00 + b01 * p10, b00 * p01 + b01 * p11,
-                              b10 * p00 + b11 * p10, b10 * p01 + b11 * p11)
+        p00, p01, p10, p11 = (
+            b00 * p00 + b01 * p10,
+            b00 * p01 + b01 * p11,
+            b10 * p00 + b11 * p10,
+            b10 * p01 + b11 * p11,
+        )
         q0, q1 = b00 * q0 + b01 * q1 + cc[:, :, j, 0], b10 * q0 + b11 * q1 + cc[:, :, j, 1]
         P[:, :, j, 0, 0], P[:, :, j, 0, 1], P[:, :, j, 1, 0], P[:, :, j, 1, 1] = p00, p01, p10, p11
         q[:, :, j, 0], q[:, :, j, 1] = q0, q1
@@ -160,4 +163,3 @@ def holdoff(raw: np.ndarray, n_hold: int) -> np.ndarray:
     idx = np.where(raw, np.arange(T)[None, :], -(10**12))
     last = np.maximum.accumulate(idx, axis=1)
     return ((np.arange(T)[None, :] - last) > n_hold).astype(float)
-

@@ -38,8 +38,9 @@ EXTRA_TERMS = {
 MOTOR_TERMS = {"km0": (0, 0), "km1": (1, 0), "Jr0": (0, 1), "Jr1": (1, 1)}
 
 
-def extra_names(*, model_calibration: bool, disturbance: bool, baseline: bool, has_motor: bool,
-                has_reaction: bool) -> tuple[str, ...]:
+def extra_names(
+    *, model_calibration: bool, disturbance: bool, baseline: bool, has_motor: bool, has_reaction: bool
+) -> tuple[str, ...]:
     """Names of the slow stage's extra parameters (after gamma0, gamma1).
 
     ``model_calibration``: a baseline window with ``calibrate="model"`` on the two-stage
@@ -96,8 +97,19 @@ class ParameterTerms:
     needs_sensitivities: bool
 
     @classmethod
-    def build(cls, names, A, B, Bd, Dd, *, relative: bool, gamma_prior_std: float, calibration_prior: float,
-              offset_prior: float) -> ParameterTerms:
+    def build(
+        cls,
+        names,
+        A,
+        B,
+        Bd,
+        Dd,
+        *,
+        relative: bool,
+        gamma_prior_std: float,
+        calibration_prior: float,
+        offset_prior: float,
+    ) -> ParameterTerms:
         """The terms of parameters ``names`` on the model ``A`` (4, 4), ``B`` (4, 2) discretised to
         ``Bd`` (4, 2), ``Dd`` (4, 2), with the prior SDs of the filter's constructor."""
         p = 2 + len(names)
@@ -117,12 +129,17 @@ class ParameterTerms:
                 terms.append((shadow, Bd[:, i], f"dg{i}{q}"))
                 rotor_parts[i].append((j, shadow))
                 shadow += 1
-                prior.append(calibration_prior ** -2)
+                prior.append(calibration_prior**-2)
                 continue
             axis, sg = EXTRA_TERMS[name]
             terms.append((j, Dd[:, axis], sg))
-            nominal = {"b_pitch_u1": B[2, 1], "b_yaw_u0": B[3, 0], "a_pitch_angle": A[2, 0],
-                       "a_pitch_rate": A[2, 2], "a_yaw_rate": A[3, 3]}.get(name)
+            nominal = {
+                "b_pitch_u1": B[2, 1],
+                "b_yaw_u0": B[3, 0],
+                "a_pitch_angle": A[2, 0],
+                "a_pitch_rate": A[2, 2],
+                "a_yaw_rate": A[3, 3],
+            }.get(name)
             if name.startswith("d_"):
                 sd = offset_prior
             elif name.startswith("react_"):  # relative already
@@ -135,11 +152,17 @@ class ParameterTerms:
         # relative mode (a baseline window): the fault scales each rotor's *calibrated* effect, i.e.
         # its column of B (times the window's effectiveness) plus the calibrated corrections driven
         # by that rotor's thrust
-        return cls(names=tuple(names), p=p, n_cols=shadow, terms=tuple(terms),
-                   signals=tuple(dict.fromkeys(t[2] for t in terms)),
-                   rotor_parts=tuple(tuple(r) if relative else () for r in rotor_parts), relative=relative,
-                   prior=np.diag(prior),
-                   needs_sensitivities=any(t[2].startswith("d") and t[2][1] in "ga" for t in terms))
+        return cls(
+            names=tuple(names),
+            p=p,
+            n_cols=shadow,
+            terms=tuple(terms),
+            signals=tuple(dict.fromkeys(t[2] for t in terms)),
+            rotor_parts=tuple(tuple(r) if relative else () for r in rotor_parts),
+            relative=relative,
+            prior=np.diag(prior),
+            needs_sensitivities=any(t[2].startswith("d") and t[2][1] in "ga" for t in terms),
+        )
 
     def regressors(self, g, xf, a, sens=None) -> np.ndarray:
         """Inputs ``sum_terms direction * signal`` (..., 4, n_cols) of the sensitivity recursion.
@@ -196,7 +219,7 @@ class ParameterTerms:
         """Fast gamma and slow parameters as one vector (..., n_cols) on the columns of ``U``:
         ``U @ theta`` is the whole modelled effect (shadow columns included)."""
         tot = np.zeros(th_s.shape[:-1] + (self.n_cols,))
-        tot[..., :self.p] = self.slow_effective(th_s)
+        tot[..., : self.p] = self.slow_effective(th_s)
         if not self.relative:
             tot[..., :2] = gam
             return tot

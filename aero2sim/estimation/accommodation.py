@@ -36,7 +36,7 @@ from ..errors import ParameterError
 
 __all__ = ["ACCOMMODATION_SPACES", "accommodate"]
 
-#: where :func:`aero2sim.simulate.simulate` divides by ``1 - gamma_hat``: the settled thrust of the
+#: where :func:`aero2sim.simulation.simulate` divides by ``1 - gamma_hat``: the settled thrust of the
 #: estimator's actuator model, or the voltage (eq. 19 as printed)
 ACCOMMODATION_SPACES = ("thrust", "voltage")
 

@@ -75,8 +75,10 @@ class ActuatorModel:
             raise ParameterError(f"reaction must be two gains; got {self.reaction!r}")
         if self.motor is None:
             if self.thrust_coefficient is not None or any(self.reaction):
-                raise ParameterError("thrust_coefficient and reaction act on the rotor speed: they need a motor "
-                                     "(ActuatorModel(motor=DCMotor(...)))")
+                raise ParameterError(
+                    "thrust_coefficient and reaction act on the rotor speed: they need a motor "
+                    "(ActuatorModel(motor=DCMotor(...)))"
+                )
             return
         if not isinstance(self.motor, DCMotor):
             raise ParameterError(f"motor must be a DCMotor or None; got {type(self.motor).__name__}")
@@ -97,8 +99,7 @@ class ActuatorModel:
         """
         p = params or HardwareParams()
         react = (float(np.sign(p.Kyp) * p.Jr / p.Jy), float(np.sign(p.Kpy) * p.Jr / p.Jp))
-        return cls(v_max=p.v_max, thrust_coefficient=p.thrust_coefficient, reaction=react,
-                   motor=DCMotor.from_params(p))
+        return cls(v_max=p.v_max, thrust_coefficient=p.thrust_coefficient, reaction=react, motor=DCMotor.from_params(p))
 
     @property
     def is_linear(self) -> bool:
@@ -169,8 +170,7 @@ class ActuatorModel:
             return np.clip(g, -self.v_max, self.v_max)
         v, gt = self._steady_table
         if not np.all(np.diff(gt) > 0):
-            raise ParameterError("the actuator's steady thrust is not increasing in the voltage; "
-                                 "it cannot be inverted")
+            raise ParameterError("the actuator's steady thrust is not increasing in the voltage; it cannot be inverted")
         return np.interp(g, gt, v)
 
     # -- the motor's rotor speeds and their sensitivities to km and Jr
@@ -219,8 +219,9 @@ class ActuatorModel:
         dphi = (1.0 + h * d2 * (1.0 + hh * d1))[..., None]  # (runs, T, 2, 1)
         drive = h * (p2 + d2[..., None] * hh * p1)
         n, T = v.shape[:2]
-        sens = tv_filter(np.broadcast_to(dphi, drive.shape).reshape(n, T, 4), drive.reshape(n, T, 4),
-                         np.zeros((n, 4))).reshape(n, T, 2, 2)  # s_{k+1}
+        sens = tv_filter(
+            np.broadcast_to(dphi, drive.shape).reshape(n, T, 4), drive.reshape(n, T, 4), np.zeros((n, 4))
+        ).reshape(n, T, 2, 2)  # s_{k+1}
         s_k = np.concatenate([np.zeros((n, 1, 2, 2)), sens[:, :-1]], 1)
         s_mid = s_k + hh * (d1[..., None] * s_k + p1)
         dg = self._thrust_slope(om_mid)[..., None] * s_mid

@@ -35,8 +35,9 @@ def discretise(A, B, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return Ad, BD[:, :2], BD[:, 2:]
 
 
-def measurement_noise(counts=(_DEFAULT.pitch_counts, _DEFAULT.yaw_counts), tach_cutoff: float = 50.0,
-                      dt: float = 1.0 / CONTROL_RATE) -> tuple[np.ndarray, np.ndarray]:
+def measurement_noise(
+    counts=(_DEFAULT.pitch_counts, _DEFAULT.yaw_counts), tach_cutoff: float = 50.0, dt: float = 1.0 / CONTROL_RATE
+) -> tuple[np.ndarray, np.ndarray]:
     """Standard deviations of encoder angles and software-tachometer rates.
 
     An encoder of ``n`` counts/rev quantises with step ``q = 2 pi / n``: error
@@ -137,26 +138,58 @@ class FilterDesign:
         F = Ad @ IK
         mu, W = np.linalg.eig(F)
         if np.any(np.abs(mu) >= 1.0) or np.linalg.cond(W) > 1e8:
-            raise ParameterError("accel_noise/angle_noise/rate_noise give a first-stage filter that is "
-                                 "unstable or not diagonalisable; change them")
+            raise ParameterError(
+                "accel_noise/angle_noise/rate_noise give a first-stage filter that is "
+                "unstable or not diagonalisable; change them"
+            )
         modal = ModalForm.from_eig(mu, W, np.linalg.inv(W))
         two_stage = f.method == "two-stage"
         slow = two_stage and (f.baseline is not None or f.disturbance)
-        names = extra_names(model_calibration=f.baseline is not None and f.calibrate == "model" and two_stage,
-                            disturbance=f.disturbance, baseline=f.baseline is not None,
-                            has_motor=f.actuator.motor is not None, has_reaction=f.actuator.has_reaction)
-        terms = ParameterTerms.build(names, f.A, f.B, Bd, Dd, relative=slow and f.baseline is not None,
-                                     gamma_prior_std=f.gamma_prior_std, calibration_prior=f.calibration_prior,
-                                     offset_prior=f.offset_prior)
+        names = extra_names(
+            model_calibration=f.baseline is not None and f.calibrate == "model" and two_stage,
+            disturbance=f.disturbance,
+            baseline=f.baseline is not None,
+            has_motor=f.actuator.motor is not None,
+            has_reaction=f.actuator.has_reaction,
+        )
+        terms = ParameterTerms.build(
+            names,
+            f.A,
+            f.B,
+            Bd,
+            Dd,
+            relative=slow and f.baseline is not None,
+            gamma_prior_std=f.gamma_prior_std,
+            calibration_prior=f.calibration_prior,
+            offset_prior=f.offset_prior,
+        )
         # information of a steady sample at excitation_knee volts, per motor
         Uss = np.linalg.solve(np.eye(4) - F, -Bd * f.excitation_knee)
-        return cls(dt=dt, Ad=Ad, Bd=Bd, Dd=Dd, Q=Q, R=R, Kx=Kx, Sinv=Sinv, IK=IK, F=F, modal=modal, terms=terms,
-                   slow=slow, lam_d=1.0 - dt / f.disturbance_memory, hold_n=int(round(f.holdoff / dt)),
-                   info_ref=np.einsum("ip,ij,jp->p", Uss, Sinv, Uss),
-                   baseline=f.baseline, gamma_memory=f.gamma_memory,
-                   spring_gain=float(f.A[2, 0]) if f.spring == "sin" else None,
-                   coulomb=f.coulomb, coulomb_speed=f.coulomb_speed, pitch_stop=f.pitch_stop,
-                   saturation_gate=0.98 * f.actuator.v_max if f.gate_saturation else None)
+        return cls(
+            dt=dt,
+            Ad=Ad,
+            Bd=Bd,
+            Dd=Dd,
+            Q=Q,
+            R=R,
+            Kx=Kx,
+            Sinv=Sinv,
+            IK=IK,
+            F=F,
+            modal=modal,
+            terms=terms,
+            slow=slow,
+            lam_d=1.0 - dt / f.disturbance_memory,
+            hold_n=int(round(f.holdoff / dt)),
+            info_ref=np.einsum("ip,ij,jp->p", Uss, Sinv, Uss),
+            baseline=f.baseline,
+            gamma_memory=f.gamma_memory,
+            spring_gain=float(f.A[2, 0]) if f.spring == "sin" else None,
+            coulomb=f.coulomb,
+            coulomb_speed=f.coulomb_speed,
+            pitch_stop=f.pitch_stop,
+            saturation_gate=0.98 * f.actuator.v_max if f.gate_saturation else None,
+        )
 
     # ------------------------------------------------------------------ per-sample rules
     def known_accel(self, a: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -80,8 +80,7 @@ class Detection:
         out = {}
         for m in range(2):
             tm = float(self.detection_time[run, m])
-            out[f"motor{m}"] = {"detected": bool(self.detected[run, m]),
-                                "detection_time": None if np.isnan(tm) else tm}
+            out[f"motor{m}"] = {"detected": bool(self.detected[run, m]), "detection_time": None if np.isnan(tm) else tm}
         return out
 
 
@@ -116,9 +115,20 @@ class FaultDetector:
         start-up) [s]. Default 0.5.
     """
 
-    def __init__(self, rule: str = "cusum", *, nu: float = 0.25, nu_off: float = 0.1, h: float = 0.01,
-                 on: float = 0.25, off: float = 0.15, min_duration: float = 0.15,
-                 dt: float = 1.0 / CONTROL_RATE, t0: float = 0.0, ignore_before: float = 0.5):
+    def __init__(
+        self,
+        rule: str = "cusum",
+        *,
+        nu: float = 0.25,
+        nu_off: float = 0.1,
+        h: float = 0.01,
+        on: float = 0.25,
+        off: float = 0.15,
+        min_duration: float = 0.15,
+        dt: float = 1.0 / CONTROL_RATE,
+        t0: float = 0.0,
+        ignore_before: float = 0.5,
+    ):
         self.rule = check_option("rule", rule, RULES)
         self.nu = float(check_range("nu", nu, 0.0, 1.0))
         self.nu_off = float(check_range("nu_off", nu_off, 0.0, 1.0))
@@ -293,11 +303,11 @@ class FaultDetector:
                     k = pos + int(hit[0])  # rise
                     if np.isnan(first[r, m]):
                         first[r, m] = t[k]
-                    L = _lindley(dn[k + 1:])
+                    L = _lindley(dn[k + 1 :])
                     fall = np.nonzero(L >= self.h)[0]
                     f = T if fall.size == 0 else k + 1 + int(fall[0])
                     active[r, k:f, m] = True
-                    stat[r, pos:f, m] = S[:f - pos]
+                    stat[r, pos:f, m] = S[: f - pos]
                     if f < T:
                         stat[r, f, m] = 0.0  # reset on clearing
                     pos = f + 1

@@ -71,8 +71,12 @@ class Diagnosis:
         out = {}
         for m in range(2):
             g = self.gamma_hat[run, :, m]
-            out[f"motor{m}"] = {"gamma": float(g[-1]), "gamma_mean": float(g[after].mean()),
-                                "gamma_max": float(g[after].max()), **det[f"motor{m}"]}
+            out[f"motor{m}"] = {
+                "gamma": float(g[-1]),
+                "gamma_mean": float(g[after].mean()),
+                "gamma_max": float(g[after].max()),
+                **det[f"motor{m}"],
+            }
         return out
 
 
@@ -119,8 +123,10 @@ def diagnose(u, y, t=None, *, estimator=None, detector=None, against_model: bool
     if t.shape != (T,):
         raise ParameterError(f"t must have shape ({T},) like the logs' time axis; got {t.shape}")
     if T > 1 and abs(float(np.mean(np.diff(t))) - est.dt) > 1e-6 * est.dt:
-        raise ParameterError(f"the estimator's dt ({est.dt:g} s) does not match the sample period of t "
-                             f"({float(np.mean(np.diff(t))):g} s)")
+        raise ParameterError(
+            f"the estimator's dt ({est.dt:g} s) does not match the sample period of t "
+            f"({float(np.mean(np.diff(t))):g} s)"
+        )
     res = est.run(u, y, against_model=True) if against_model else est.run(u, y)
     warmup = max(det.ignore_before, 1.0)
     weight = res.weight
@@ -128,5 +134,13 @@ def diagnose(u, y, t=None, *, estimator=None, detector=None, against_model: bool
         warmup = max(warmup, float(est.baseline[1]))
         weight = weight * (t - t[0] >= est.baseline[1])[None, :]
     detection = det.run(res.gamma_hat, t, weight=weight)
-    return Diagnosis(t=t, gamma_hat=res.gamma_hat, gamma_raw=res.gamma_raw, weight=res.weight,
-                     detection=detection, warmup=warmup, baseline=res.baseline, gamma_model=res.gamma_model)
+    return Diagnosis(
+        t=t,
+        gamma_hat=res.gamma_hat,
+        gamma_raw=res.gamma_raw,
+        weight=res.weight,
+        detection=detection,
+        warmup=warmup,
+        baseline=res.baseline,
+        gamma_model=res.gamma_model,
+    )

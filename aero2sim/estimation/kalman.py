@@ -37,7 +37,7 @@ the mechanical pitch stop and (optionally) in saturation.
 The filter's fixed algebra (discrete model, gains, terms) is :class:`~.design.FilterDesign`.
 
 Array convention: runs x time x signals, SI units, radians (``aero2sim``).
-Timing convention (as in :func:`aero2sim.simulate.simulate`): ``u[:, k]`` is the
+Timing convention (as in :func:`aero2sim.simulation.simulate`): ``u[:, k]`` is the
 voltage applied over ``[t_k, t_{k+1})``; ``y[:, k]`` is measured at ``t_k``.
 """
 
@@ -62,7 +62,7 @@ __all__ = ["METHODS", "MODELS", "SPRINGS", "CALIBRATIONS", "AugmentedKalmanFilte
 _DEFAULT = HardwareParams()
 
 METHODS = ("two-stage", "augmented")
-#: plant models :meth:`AugmentedKalmanFilter.for_model` knows (as :data:`aero2sim.simulate.MODELS`)
+#: plant models :meth:`AugmentedKalmanFilter.for_model` knows (as :data:`aero2sim.simulation.MODELS`)
 MODELS = LINEAR_MODELS
 SPRINGS = ("linear", "sin")
 CALIBRATIONS = ("model", "gain")
@@ -214,17 +214,37 @@ class AugmentedKalmanFilter:
     model. See ``docs/estimator.md``.
     """
 
-    def __init__(self, A=None, B=None, dt: float = 1.0 / CONTROL_RATE, *, method: str = "two-stage",
-                 accel_noise: float = 0.03, angle_noise=1.5e-3, rate_noise=None,
-                 counts=(_DEFAULT.pitch_counts, _DEFAULT.yaw_counts),
-                 tach_cutoff: float | None = None, use_rates: bool = True, spring: str = "linear",
-                 coulomb=(0.0, 0.0),
-                 coulomb_speed: float = 0.02,  # > friction.COULOMB_SPEED: at a measured, quantised rate
-                 gamma_memory: float = 1.5, gamma_noise: float = 0.02,
-                 gamma_prior_std: float = 1.0, disturbance: bool = False, disturbance_memory: float = 20.0,
-                 actuator: ActuatorModel | None = None, baseline=None, calibrate: str = "model",
-                 pitch_stop: float | None = 1.62, gate_saturation: bool = False, holdoff: float = 0.3,
-                 excitation_knee: float = 0.3, calibration_prior: float = 0.1, offset_prior: float = 0.003):
+    def __init__(
+        self,
+        A=None,
+        B=None,
+        dt: float = 1.0 / CONTROL_RATE,
+        *,
+        method: str = "two-stage",
+        accel_noise: float = 0.03,
+        angle_noise=1.5e-3,
+        rate_noise=None,
+        counts=(_DEFAULT.pitch_counts, _DEFAULT.yaw_counts),
+        tach_cutoff: float | None = None,
+        use_rates: bool = True,
+        spring: str = "linear",
+        coulomb=(0.0, 0.0),
+        coulomb_speed: float = 0.02,  # > friction.COULOMB_SPEED: at a measured, quantised rate
+        gamma_memory: float = 1.5,
+        gamma_noise: float = 0.02,
+        gamma_prior_std: float = 1.0,
+        disturbance: bool = False,
+        disturbance_memory: float = 20.0,
+        actuator: ActuatorModel | None = None,
+        baseline=None,
+        calibrate: str = "model",
+        pitch_stop: float | None = 1.62,
+        gate_saturation: bool = False,
+        holdoff: float = 0.3,
+        excitation_knee: float = 0.3,
+        calibration_prior: float = 0.1,
+        offset_prior: float = 0.003,
+    ):
         self.method = check_option("method", method, METHODS)
         A = PUBLISHED_A if A is None else A
         B = PUBLISHED_B if B is None else B
@@ -234,8 +254,7 @@ class AugmentedKalmanFilter:
         self.accel_noise = float(check_range("accel_noise", accel_noise, 0.0, np.inf, inclusive=False))
         self.gamma_memory = float(check_range("gamma_memory", gamma_memory, 2 * self.dt, np.inf))
         self.gamma_noise = float(check_range("gamma_noise", gamma_noise, 0.0, np.inf))
-        self.gamma_prior_std = float(check_range("gamma_prior_std", gamma_prior_std, 0.0, np.inf,
-                                                 inclusive=False))
+        self.gamma_prior_std = float(check_range("gamma_prior_std", gamma_prior_std, 0.0, np.inf, inclusive=False))
         self.disturbance = bool(disturbance)
         self.disturbance_memory = float(check_range("disturbance_memory", disturbance_memory, self.dt, np.inf))
         if actuator is not None and not isinstance(actuator, ActuatorModel):
@@ -248,20 +267,30 @@ class AugmentedKalmanFilter:
             baseline = (float(b[0]), float(b[1]))
         self.baseline = baseline
         self.calibrate = check_option("calibrate", calibrate, CALIBRATIONS)
-        self.pitch_stop = None if pitch_stop is None else float(
-            check_range("pitch_stop", pitch_stop, 0.0, np.inf, inclusive=False))
+        self.pitch_stop = (
+            None if pitch_stop is None else float(check_range("pitch_stop", pitch_stop, 0.0, np.inf, inclusive=False))
+        )
         self.gate_saturation = bool(gate_saturation)
         self.holdoff = float(check_range("holdoff", holdoff, 0.0, np.inf))
-        self.excitation_knee = float(check_range("excitation_knee", excitation_knee, 0.0, np.inf,
-                                                 inclusive=False))
-        self.calibration_prior = float(check_range("calibration_prior", calibration_prior, 0.0, np.inf,
-                                                   inclusive=False))
+        self.excitation_knee = float(check_range("excitation_knee", excitation_knee, 0.0, np.inf, inclusive=False))
+        self.calibration_prior = float(
+            check_range("calibration_prior", calibration_prior, 0.0, np.inf, inclusive=False)
+        )
         self.offset_prior = float(check_range("offset_prior", offset_prior, 0.0, np.inf, inclusive=False))
         if self.method == "augmented" and baseline is not None and calibrate == "model":
-            raise ParameterError("method='augmented' supports only calibrate='gain' with a baseline window; "
-                                 "use method='two-stage' for calibrate='model'")
-        self.tach_cutoff = float(check_range("tach_cutoff", HardwareParams().tach_cutoff if tach_cutoff is None
-                                             else tach_cutoff, 0.0, np.inf, inclusive=False))
+            raise ParameterError(
+                "method='augmented' supports only calibrate='gain' with a baseline window; "
+                "use method='two-stage' for calibrate='model'"
+            )
+        self.tach_cutoff = float(
+            check_range(
+                "tach_cutoff",
+                HardwareParams().tach_cutoff if tach_cutoff is None else tach_cutoff,
+                0.0,
+                np.inf,
+                inclusive=False,
+            )
+        )
         self.use_rates = bool(use_rates)
         self.spring = check_option("spring", spring, SPRINGS)
         self.coulomb = check_pair("coulomb", coulomb, positive=False)
@@ -277,8 +306,9 @@ class AugmentedKalmanFilter:
         self._st: OnlineState | None = None
 
     @classmethod
-    def for_model(cls, model: str = "paper", params: HardwareParams | None = None,
-                  **overrides) -> AugmentedKalmanFilter:
+    def for_model(
+        cls, model: str = "paper", params: HardwareParams | None = None, **overrides
+    ) -> AugmentedKalmanFilter:
         """The estimator configured for one plant model (what ``aero2 simulate`` / ``diagnose`` use).
 
         Parameters
@@ -310,15 +340,19 @@ class AugmentedKalmanFilter:
         kw: dict = {"A": A, "B": B}
         p = params or HardwareParams()
         if model == "hardware":
-            kw.update(actuator=ActuatorModel.hardware(p), use_rates=False, spring="sin",
-                      coulomb=(p.coulomb_pitch / p.Jp, p.coulomb_yaw / p.Jy),
-                      counts=(p.pitch_counts, p.yaw_counts), tach_cutoff=p.tach_cutoff,
-                      **_HARDWARE_DEFAULTS)
+            kw.update(
+                actuator=ActuatorModel.hardware(p),
+                use_rates=False,
+                spring="sin",
+                coulomb=(p.coulomb_pitch / p.Jp, p.coulomb_yaw / p.Jy),
+                counts=(p.pitch_counts, p.yaw_counts),
+                tach_cutoff=p.tach_cutoff,
+                **_HARDWARE_DEFAULTS,
+            )
         else:
             kw.update(actuator=ActuatorModel(v_max=p.v_max))
         kw.update(overrides)
         return cls(**kw)
-
 
     # ------------------------------------------------------------------ design (FilterDesign)
     @property
@@ -430,10 +464,21 @@ class AugmentedKalmanFilter:
         else:
             p = self.design_.terms.p
             chunk = max(1, min(chunk, int(4e7 // (u.shape[1] * p**2 * 4))))  # bound the (runs, T, p, p) arrays
-            parts = [run_two_stage(self, u[i:i + chunk], y[i:i + chunk], against_model)
-                     for i in range(0, u.shape[0], chunk)]
-        fields_ = ("gamma_hat", "gamma_raw", "gamma_std", "state_hat", "innovation", "weight", "extras",
-                   "baseline", "gamma_model")
+            parts = [
+                run_two_stage(self, u[i : i + chunk], y[i : i + chunk], against_model)
+                for i in range(0, u.shape[0], chunk)
+            ]
+        fields_ = (
+            "gamma_hat",
+            "gamma_raw",
+            "gamma_std",
+            "state_hat",
+            "innovation",
+            "weight",
+            "extras",
+            "baseline",
+            "gamma_model",
+        )
         cat = {f: None if parts[0][f] is None else np.concatenate([q[f] for q in parts], 0) for f in fields_}
         if single:
             cat = {f: None if v is None else v[0] for f, v in cat.items()}
@@ -444,9 +489,18 @@ class AugmentedKalmanFilter:
         saved = self._st
         self.reset(n)
         e = len(self.extra_names_) if self.method == "two-stage" else self.design_.terms.p - 2
-        out = {k: np.empty((n, T) + s) for k, s in (("gamma_hat", (2,)), ("gamma_raw", (2,)), ("gamma_std", (2,)),
-                                                     ("state_hat", (4,)), ("innovation", (4,)), ("weight", ()),
-                                                     ("extras", (e,)))}
+        out = {
+            k: np.empty((n, T) + s)
+            for k, s in (
+                ("gamma_hat", (2,)),
+                ("gamma_raw", (2,)),
+                ("gamma_std", (2,)),
+                ("state_hat", (4,)),
+                ("innovation", (4,)),
+                ("weight", ()),
+                ("extras", (e,)),
+            )
+        }
         u_prev = np.zeros((n, 2))
         try:
             for k in range(T):
@@ -462,6 +516,8 @@ class AugmentedKalmanFilter:
         return out
 
     def __repr__(self) -> str:
-        return (f"AugmentedKalmanFilter(method={self.method!r}, dt={self.dt}, accel_noise={self.accel_noise}, "
-                f"gamma_memory={self.gamma_memory}, disturbance={self.disturbance}, baseline={self.baseline}, "
-                f"calibrate={self.calibrate!r})")
+        return (
+            f"AugmentedKalmanFilter(method={self.method!r}, dt={self.dt}, accel_noise={self.accel_noise}, "
+            f"gamma_memory={self.gamma_memory}, disturbance={self.disturbance}, baseline={self.baseline}, "
+            f"calibrate={self.calibrate!r})"
+        )

@@ -43,11 +43,18 @@ from .equation_error import EquationErrorResult, equation_error
 from .excitation import excitation
 from .motor_speed import estimate_speed
 from .open_loop import measured_natural_frequency, natural_frequency, steady_pitch
-from .prediction import (HORIZONS, HardwareModel, LinearModel, Score, fit_percent, kstep_predictions,
-                         model_by_name, score)
+from .prediction import (
+    HORIZONS,
+    HardwareModel,
+    LinearModel,
+    Score,
+    fit_percent,
+    kstep_predictions,
+    model_by_name,
+    score,
+)
 from .result import CalibrationResult
-from .segments import (PITCH_COUNT, RATE_WINDOWS, Segment, causal_rates, derivatives_sg, guess_onset,
-                       select_rate_window)
+from .segments import PITCH_COUNT, RATE_WINDOWS, Segment, causal_rates, derivatives_sg, guess_onset, select_rate_window
 from .simulation_error import SimulationErrorProblem
 from .specs import FITTABLE, PARAM_SPECS, ParamSpec
 from .window_sim import WindowPrediction, simulate_windows, window_dahl_states

@@ -31,8 +31,14 @@ from ..params import HardwareParams
 from .dahl_start import dahl_start
 from .equation_error import EquationErrorResult, equation_error
 from .excitation import excitation, signal_weights, unexcited
-from .long_window import (LONG_GATE, LONG_MAX_CHANGES, LONG_RATE_WINDOW, oscillation_period,
-                          voltage_change_fraction, window_fit)
+from .long_window import (
+    LONG_GATE,
+    LONG_MAX_CHANGES,
+    LONG_RATE_WINDOW,
+    oscillation_period,
+    voltage_change_fraction,
+    window_fit,
+)
 from .prediction import HardwareModel, Score, score
 from .result import CalibrationResult
 from .segments import Segment, guess_onset
@@ -167,12 +173,33 @@ class Calibrator:
         The calibrated parameters (``result_.params``).
     """
 
-    def __init__(self, prior: HardwareParams | None = None, *, free=None, fit_offsets: bool = True, onset_logs=(),
-                 horizon: float = 1.0, window_step: float | None = None, stride: int = 10, n_sub: int = 1,
-                 burn_in: float = 1.0, block: float = 2.0, max_rel_se: float = 1.0, max_offset_se: float = 0.05,
-                 max_nfev: int = 40, n_boot: int = 0, seed: int = 0, use_speed: bool = True, fit_rates: bool = True,
-                 pitch_limit: float | None = None, long_horizon: float | str | None = "auto", long_dt: float = 0.01,
-                 tr_solver: str = "lsmr", loss: str = "soft_l1", f_scale: float = 0.1):
+    def __init__(
+        self,
+        prior: HardwareParams | None = None,
+        *,
+        free=None,
+        fit_offsets: bool = True,
+        onset_logs=(),
+        horizon: float = 1.0,
+        window_step: float | None = None,
+        stride: int = 10,
+        n_sub: int = 1,
+        burn_in: float = 1.0,
+        block: float = 2.0,
+        max_rel_se: float = 1.0,
+        max_offset_se: float = 0.05,
+        max_nfev: int = 40,
+        n_boot: int = 0,
+        seed: int = 0,
+        use_speed: bool = True,
+        fit_rates: bool = True,
+        pitch_limit: float | None = None,
+        long_horizon: float | str | None = "auto",
+        long_dt: float = 0.01,
+        tr_solver: str = "lsmr",
+        loss: str = "soft_l1",
+        f_scale: float = 0.1,
+    ):
         self.prior = prior
         self.free = free
         self.fit_offsets = fit_offsets
@@ -256,8 +283,17 @@ class Calibrator:
         if H < self.stride:
             raise ParameterError(f"horizon {self.horizon} s is shorter than {self.stride} samples")
         step = int(round((self.window_step if self.window_step is not None else self.horizon) / dt))
-        return _Fit(segments=segments, dt=dt, prior=prior, sim_prior=prior.replace(residual_imbalance=0.0),
-                    exc=exc, names=names, kept=kept, H=H, step=step)
+        return _Fit(
+            segments=segments,
+            dt=dt,
+            prior=prior,
+            sim_prior=prior.replace(residual_imbalance=0.0),
+            exc=exc,
+            names=names,
+            kept=kept,
+            H=H,
+            step=step,
+        )
 
     def _equation_error_stage(self, fit: _Fit) -> EquationErrorResult:
         """Stage 1, and what the simulation error will fit: signal weights, offset and onset logs."""
@@ -273,12 +309,30 @@ class Calibrator:
     def _short_window_stage(self, fit: _Fit, eq: EquationErrorResult) -> StageFit:
         """Stage 2: simulation error over short windows, all parameters."""
         onsets = {g: guess_onset(fit.segments, g) for g in fit.onset_logs}
-        prob = self._problem(fit, fit.segments, fit.weights, fit.names, fit.logs, fit.onset_logs, fit.H, fit.step,
-                             self.use_speed, self.block, self.fit_rates)
+        prob = self._problem(
+            fit,
+            fit.segments,
+            fit.weights,
+            fit.names,
+            fit.logs,
+            fit.onset_logs,
+            fit.H,
+            fit.step,
+            self.use_speed,
+            self.block,
+            self.fit_rates,
+        )
         short = self._solve(fit, prob, fit.sim_prior, {}, onsets, eq_start=eq.params)
         fit.params, fit.offsets, fit.onsets = short.problem.decode(short.x)
-        fit.stages.append({"horizon_s": self.horizon, "dt_s": fit.dt, "windows": short.problem.n_windows,
-                           "nfev": short.nfev, "fitted": list(short.problem.names)})
+        fit.stages.append(
+            {
+                "horizon_s": self.horizon,
+                "dt_s": fit.dt,
+                "windows": short.problem.n_windows,
+                "nfev": short.nfev,
+                "fitted": list(short.problem.names),
+            }
+        )
         fit.owner = {n: short for n in short.problem.names}
         fit.nfev = short.nfev
         return short
@@ -291,21 +345,26 @@ class Calibrator:
         long_horizon = self.long_horizon
         if long_horizon == "auto" and ready and changes <= LONG_MAX_CHANGES:
             long_horizon = round(oscillation_period(fit.segments, fit.exc), 2)
-            fit.notes.append(f"long windows of {long_horizon:g} s: one period of the oscillation in the training "
-                             "data")
+            fit.notes.append(f"long windows of {long_horizon:g} s: one period of the oscillation in the training data")
         fit.long_horizon = long_horizon
         if not (long_horizon and ready):
             return
         if changes > LONG_MAX_CHANGES:
-            fit.notes.append(f"long-window stage skipped: the voltages change in {100 * changes:.0f} % of the samples "
-                             "(feedback control): the short windows see the slow dynamics through the loop, and "
-                             f"averaging the voltages to {self.long_dt:g} s ahead of the motors' current limit would "
-                             "bias the gains")
+            fit.notes.append(
+                f"long-window stage skipped: the voltages change in {100 * changes:.0f} % of the samples "
+                "(feedback control): the short windows see the slow dynamics through the loop, and "
+                f"averaging the voltages to {self.long_dt:g} s ahead of the motors' current limit would "
+                "bias the gains"
+            )
             return
         dt = fit.dt
         f = max(1, int(round(self.long_dt / dt)))
-        segL = [s.decimated(f, onset=fit.onsets.get(s.log), offset=fit.offsets.get(s.log, 0.0),
-                            rate_window=LONG_RATE_WINDOW) for s in fit.segments]
+        segL = [
+            s.decimated(
+                f, onset=fit.onsets.get(s.log), offset=fit.offsets.get(s.log, 0.0), rate_window=LONG_RATE_WINDOW
+            )
+            for s in fit.segments
+        ]
         HL = int(round(long_horizon / (dt * f)))
         stepL = max(HL // 2, 1)
         ok = [s for s in segL if s.n > HL + 1]
@@ -315,12 +374,13 @@ class Calibrator:
             fit.notes.append(f"long-window stage skipped: no segment is longer than {long_horizon:g} s")
             return
         if any(fitL.get(ax) is None or fitL[ax] < LONG_GATE for ax in moved):
-            fit.notes.append(f"long-window stage skipped: with the logged voltages replayed, the short-window fit "
-                             f"predicts the angles {long_horizon:g} s ahead at "
-                             + ", ".join(f"{ax} " + ("n/a" if fitL.get(ax) is None else f"{fitL[ax]:.0f} %")
-                                         for ax in moved)
-                             + f" (< {LONG_GATE:g} %): the log does not determine the slow dynamics without its "
-                             "feedback (closed loop), and the short-window estimates are kept")
+            fit.notes.append(
+                f"long-window stage skipped: with the logged voltages replayed, the short-window fit "
+                f"predicts the angles {long_horizon:g} s ahead at "
+                + ", ".join(f"{ax} " + ("n/a" if fitL.get(ax) is None else f"{fitL[ax]:.0f} %") for ax in moved)
+                + f" (< {LONG_GATE:g} %): the log does not determine the slow dynamics without its "
+                "feedback (closed loop), and the short-window estimates are kept"
+            )
             return
         for n in body:
             fit.kept.pop(n, None)
@@ -335,14 +395,23 @@ class Calibrator:
         fit.owner.update({n: longf for n in longf.problem.names})
         fit.nfev += longf.nfev
         after = window_fit(fit.params, ok, HL, stepL, self.stride, self.burn_in)
-        fit.stages.append({"horizon_s": long_horizon, "dt_s": dt * f, "windows": longf.problem.n_windows,
-                           "nfev": longf.nfev, "fitted": list(longf.problem.names),
-                           "fit_before": {k: round(v, 2) for k, v in fitL.items() if v is not None},
-                           "fit_after": {k: round(v, 2) for k, v in after.items() if v is not None}})
-        fit.notes.append(f"long-window stage: {longf.problem.n_windows} windows of {long_horizon:g} s at "
-                         f"{1 / (dt * f):g} Hz refit {', '.join(longf.problem.names) or 'nothing'}; fit "
-                         f"{long_horizon:g} s ahead (training) "
-                         + ", ".join(f"{ax} {fitL[ax]:.1f} -> {after[ax]:.1f} %" for ax in moved))
+        fit.stages.append(
+            {
+                "horizon_s": long_horizon,
+                "dt_s": dt * f,
+                "windows": longf.problem.n_windows,
+                "nfev": longf.nfev,
+                "fitted": list(longf.problem.names),
+                "fit_before": {k: round(v, 2) for k, v in fitL.items() if v is not None},
+                "fit_after": {k: round(v, 2) for k, v in after.items() if v is not None},
+            }
+        )
+        fit.notes.append(
+            f"long-window stage: {longf.problem.n_windows} windows of {long_horizon:g} s at "
+            f"{1 / (dt * f):g} Hz refit {', '.join(longf.problem.names) or 'nothing'}; fit "
+            f"{long_horizon:g} s ahead (training) "
+            + ", ".join(f"{ax} {fitL[ax]:.1f} -> {after[ax]:.1f} %" for ax in moved)
+        )
 
     def _dahl_start_stage(self, fit: _Fit, prob: SimulationErrorProblem, x0: np.ndarray) -> np.ndarray:
         """Start of each pre-sliding stiffness being fitted (:func:`~aero2sim.identification.dahl_start.dahl_start`)."""
@@ -350,13 +419,15 @@ class Calibrator:
         fit.notes.extend(start.notes)
         return start.x
 
-    def _pruning_stage(self, fit: _Fit, prob: SimulationErrorProblem, x0: np.ndarray,
-                       eq_start: HardwareParams | None) -> StageFit:
+    def _pruning_stage(
+        self, fit: _Fit, prob: SimulationErrorProblem, x0: np.ndarray, eq_start: HardwareParams | None
+    ) -> StageFit:
         """Solve; while the data leave pitch offsets or parameters undetermined, revert them and refit."""
         nfev = 0
         for attempt in range(_PRUNING_ROUNDS + 1):
-            sol = prob.least_squares(x0, max_nfev=self.max_nfev, loss=self.loss, f_scale=self.f_scale,
-                                     tr_solver=self.tr_solver)
+            sol = prob.least_squares(
+                x0, max_nfev=self.max_nfev, loss=self.loss, f_scale=self.f_scale, tr_solver=self.tr_solver
+            )
             nfev += sol.nfev
             x = sol.x
             J, r = robust_weighted(prob.jac_at(x), prob.fun(x), self.loss, self.f_scale)
@@ -374,26 +445,62 @@ class Calibrator:
         return StageFit(prob, x, J, cov, nfev)
 
     # ---------------------------------------------------------------------------------- helpers
-    def _problem(self, fit: _Fit, segs: list[Segment], weights: list, names: list, logs: list, onset_logs: list,
-                 H: int, step: int, use_speed: bool, block: float, fit_rates: bool) -> SimulationErrorProblem:
+    def _problem(
+        self,
+        fit: _Fit,
+        segs: list[Segment],
+        weights: list,
+        names: list,
+        logs: list,
+        onset_logs: list,
+        H: int,
+        step: int,
+        use_speed: bool,
+        block: float,
+        fit_rates: bool,
+    ) -> SimulationErrorProblem:
         """The simulation-error problem over windows of ``H`` samples every ``step`` of ``segs``."""
         dt = segs[0].dt
-        prob = SimulationErrorProblem(segs, fit.sim_prior, names, logs, onset_logs, stride=self.stride,
-                                      n_sub=self.n_sub, horizon=H, window_step=max(step, 1), weights=weights,
-                                      use_speed=use_speed, block=block, burn_in=int(round(self.burn_in / dt)),
-                                      fit_rates=fit_rates)
+        prob = SimulationErrorProblem(
+            segs,
+            fit.sim_prior,
+            names,
+            logs,
+            onset_logs,
+            stride=self.stride,
+            n_sub=self.n_sub,
+            horizon=H,
+            window_step=max(step, 1),
+            weights=weights,
+            use_speed=use_speed,
+            block=block,
+            burn_in=int(round(self.burn_in / dt)),
+            fit_rates=fit_rates,
+        )
         if prob.n_windows == 0:
             raise ParameterError(f"the calibration data are shorter than one {H * dt:g} s window")
         return prob
 
-    def _solve(self, fit: _Fit, prob: SimulationErrorProblem, start: HardwareParams, offsets: dict, onsets: dict,
-               eq_start: HardwareParams | None = None) -> StageFit:
+    def _solve(
+        self,
+        fit: _Fit,
+        prob: SimulationErrorProblem,
+        start: HardwareParams,
+        offsets: dict,
+        onsets: dict,
+        eq_start: HardwareParams | None = None,
+    ) -> StageFit:
         """Simulation-error fit of ``prob`` from ``start`` (or ``eq_start`` where it predicts better),
         pre-sliding stiffness started by grid, then pruned (:meth:`_pruning_stage`)."""
         lo, hi = prob.bounds()
         if prob.n == 0 or not any(w[0] > 0 or w[1] > 0 for w in prob.weights):
-            return StageFit(prob, np.clip(prob.encode(start, offsets, onsets), lo, hi), np.zeros((0, 0)),
-                            np.zeros((prob.n, prob.n)), 0)
+            return StageFit(
+                prob,
+                np.clip(prob.encode(start, offsets, onsets), lo, hi),
+                np.zeros((0, 0)),
+                np.zeros((prob.n, prob.n)),
+                0,
+            )
         x0 = np.clip(prob.encode(start, offsets, onsets), lo, hi)
         if eq_start is not None:  # the equation-error estimates, where they predict better than the start
             x_eq = np.clip(prob.encode(eq_start, offsets, onsets), lo, hi)
@@ -407,20 +514,27 @@ class Calibrator:
     def _revert(self, fit: _Fit, bad: Undetermined) -> None:
         """Say why each undetermined offset is fixed at 0 and each undetermined parameter keeps the prior."""
         for g, se in bad.offsets.items():
-            fit.notes.append(f"pitch offset of {g} not determined by the data (standard error "
-                             f"{se:.3g} rad > {self.max_offset_se:g} rad): fixed at 0")
+            fit.notes.append(
+                f"pitch offset of {g} not determined by the data (standard error "
+                f"{se:.3g} rad > {self.max_offset_se:g} rad): fixed at 0"
+            )
         for n, rel in bad.params:
             if rel is None:
-                fit.kept[n] = ("at the stiff end: the pre-sliding zone C/sigma came out below one encoder count "
-                               f"(or sigma at its bound {PARAM_SPECS[n].hi:g} N m/rad): indistinguishable from "
-                               "plain Coulomb friction, which is kept")
+                fit.kept[n] = (
+                    "at the stiff end: the pre-sliding zone C/sigma came out below one encoder count "
+                    f"(or sigma at its bound {PARAM_SPECS[n].hi:g} N m/rad): indistinguishable from "
+                    "plain Coulomb friction, which is kept"
+                )
             else:
-                fit.kept[n] = (f"poorly determined by these data (relative standard error {100 * rel:.0f} % "
-                               f"> {100 * self.max_rel_se:.0f} %)")
+                fit.kept[n] = (
+                    f"poorly determined by these data (relative standard error {100 * rel:.0f} % "
+                    f"> {100 * self.max_rel_se:.0f} %)"
+                )
 
     @staticmethod
-    def _without(fit: _Fit, prob: SimulationErrorProblem, x: np.ndarray, bad: Undetermined,
-                 eq_start: HardwareParams | None) -> tuple[SimulationErrorProblem, np.ndarray]:
+    def _without(
+        fit: _Fit, prob: SimulationErrorProblem, x: np.ndarray, bad: Undetermined, eq_start: HardwareParams | None
+    ) -> tuple[SimulationErrorProblem, np.ndarray]:
         """``prob`` without what ``bad`` names, and its start: the solution ``x`` with the reverted parameters at
         the prior (and, if an offset was dropped, the body back at the equation-error start)."""
         reverted = dict(bad.params)
@@ -456,11 +570,16 @@ class Calibrator:
             i = pr.names.index(n)
             spec = PARAM_SPECS[n]
             val, sev = vals[i], ses[i]
-            fitted[n] = {"value": val, "stderr": sev, "prior": float(getattr(prior, n)),
-                         "rel_stderr": rel_stderr(spec, val, sev)}
+            fitted[n] = {
+                "value": val,
+                "stderr": sev,
+                "prior": float(getattr(prior, n)),
+                "rel_stderr": rel_stderr(spec, val, sev),
+            }
             if pr is not prob:
-                fitted[n]["method"] = (f"simulation error, {fit.long_horizon:.3g} s windows at "
-                                       f"{1 / pr.segments[0].dt:.0f} Hz")
+                fitted[n]["method"] = (
+                    f"simulation error, {fit.long_horizon:.3g} s windows at {1 / pr.segments[0].dt:.0f} Hz"
+                )
             if boot is not None and n in boot_se and pr is prob:
                 fitted[n]["bootstrap_stderr"] = boot_se[n]
         se = np.sqrt(np.maximum(np.diag(cov), 0)) if cov.size else np.zeros(prob.n)
@@ -470,8 +589,18 @@ class Calibrator:
         for g in sorted({s.log for s in fit.segments}):
             off_out.setdefault(g, {"value": 0.0, "stderr": None})
         kept_out = {n: fit.kept[n] for n in FITTABLE if n in fit.kept and n not in fitted}
-        return CalibrationResult(params=params, prior=prior, fitted=fitted, kept_prior=kept_out, offsets=off_out,
-                                 onsets={g: float(v) for g, v in fit.onsets.items()}, stage1=eq.estimates, cost=cost,
-                                 n_windows=sum(s["windows"] for s in fit.stages), nfev=fit.nfev,
-                                 bootstrap=None if boot is None else {"replicates": self.n_boot}, notes=fit.notes,
-                                 stages=fit.stages)
+        return CalibrationResult(
+            params=params,
+            prior=prior,
+            fitted=fitted,
+            kept_prior=kept_out,
+            offsets=off_out,
+            onsets={g: float(v) for g, v in fit.onsets.items()},
+            stage1=eq.estimates,
+            cost=cost,
+            n_windows=sum(s["windows"] for s in fit.stages),
+            nfev=fit.nfev,
+            bootstrap=None if boot is None else {"replicates": self.n_boot},
+            notes=fit.notes,
+            stages=fit.stages,
+        )

@@ -28,8 +28,15 @@ class DahlStart(NamedTuple):
     notes: list  #: one line per stiffness searched: grid point, costs, end value
 
 
-def dahl_start(prob: SimulationErrorProblem, x0: np.ndarray, loss: str, f_scale: float, n_starts: int = 1,
-               nfev_start: int = 8, max_windows: int = 16) -> DahlStart:
+def dahl_start(
+    prob: SimulationErrorProblem,
+    x0: np.ndarray,
+    loss: str,
+    f_scale: float,
+    n_starts: int = 1,
+    nfev_start: int = 8,
+    max_windows: int = 16,
+) -> DahlStart:
     """Start value of each pre-sliding stiffness being fitted (and its axis' Coulomb torque).
 
     The prior 0 ("off") is not a point of the search (it is the smoothed-Coulomb
@@ -55,7 +62,7 @@ def dahl_start(prob: SimulationErrorProblem, x0: np.ndarray, loss: str, f_scale:
     notes = []
     full, x_full = prob, x0
     prob = full.thinned(max_windows)
-    x0 = np.concatenate([x_full[:full.n_glob], np.zeros(prob.n - prob.n_glob)])
+    x0 = np.concatenate([x_full[: full.n_glob], np.zeros(prob.n - prob.n_glob)])
     lo, hi = prob.bounds()
     for sn, cn in DAHL_PAIRS:
         if sn not in prob.names:
@@ -97,9 +104,12 @@ def dahl_start(prob: SimulationErrorProblem, x0: np.ndarray, loss: str, f_scale:
             ends.append((float(sol.cost), k, sol.x))
         _, k, x0 = min(ends, key=lambda e: e[0])
         p_end, _, _ = prob.decode(x0)
-        notes.append(f"{sn}: started from {grid[k][0]:g} N m/rad, {cn} {grid[k][1]:.3g} N m (best of "
-                     f"{len(picks)} short fits from a grid of {len(grid)}; costs "
-                     + ", ".join(f"{e[0]:.5g}" for e in ends) + f"); at {getattr(p_end, sn):.4g} N m/rad after it"
-                     + (f"; on {prob.n_windows} of the {full.n_windows} windows" if prob is not full else ""))
+        notes.append(
+            f"{sn}: started from {grid[k][0]:g} N m/rad, {cn} {grid[k][1]:.3g} N m (best of "
+            f"{len(picks)} short fits from a grid of {len(grid)}; costs "
+            + ", ".join(f"{e[0]:.5g}" for e in ends)
+            + f"); at {getattr(p_end, sn):.4g} N m/rad after it"
+            + (f"; on {prob.n_windows} of the {full.n_windows} windows" if prob is not full else "")
+        )
     flo, fhi = full.bounds()
-    return DahlStart(np.clip(np.concatenate([x0[:full.n_glob], x_full[full.n_glob:]]), flo, fhi), notes)
+    return DahlStart(np.clip(np.concatenate([x0[: full.n_glob], x_full[full.n_glob :]]), flo, fhi), notes)

@@ -42,8 +42,9 @@ class EquationErrorResult:
     estimates: dict = field(default_factory=dict)
 
 
-def equation_error(segments: list[Segment], prior: HardwareParams, free: set[str], *, exc: dict,
-                   accel_window: float = 0.1) -> EquationErrorResult:
+def equation_error(
+    segments: list[Segment], prior: HardwareParams, free: set[str], *, exc: dict, accel_window: float = 0.1
+) -> EquationErrorResult:
     """Linear least-squares fit of the dynamics, sample by sample (stage 1 of the calibration).
 
     Parameters
@@ -106,7 +107,7 @@ def equation_error(segments: list[Segment], prior: HardwareParams, free: set[str
         info["motor"] = {k: float(getattr(p, k)) for k in upd}
     # --- body: per axis, acceleration on thrust, rate, sat(rate), sin(pitch) ---
     for j, axis in enumerate(("pitch", "yaw")):
-        names = (("Kpp", "Kpy", "Dp", "coulomb_pitch", "Ksp") if j == 0 else ("Kyp", "Kyy", "Dy", "coulomb_yaw"))
+        names = ("Kpp", "Kpy", "Dp", "coulomb_pitch", "Ksp") if j == 0 else ("Kyp", "Kyy", "Dy", "coulomb_yaw")
         if not (set(names) & free) or not exc[axis]:
             continue
         X, y = [], []
@@ -114,7 +115,7 @@ def equation_error(segments: list[Segment], prior: HardwareParams, free: set[str
             om = s.speed_hint
             if om is None:
                 V = np.concatenate([s.V_hist, s.V]) if s.V_hist.size else s.V
-                om = estimate_speed(p, V, s.dt)[s.V_hist.shape[0]:]
+                om = estimate_speed(p, V, s.dt)[s.V_hist.shape[0] :]
             if s.speed is not None:
                 om = np.where(np.isfinite(s.speed), s.speed, om)
             q = derivatives_sg(s.q[:, j], s.dt, accel_window, 3, 0)
@@ -136,8 +137,7 @@ def equation_error(segments: list[Segment], prior: HardwareParams, free: set[str
         hi = [np.inf] * len(lo)
         coef = lsq_linear(X / scale, y, bounds=(lo, hi)).x / scale
         Dt = p.Dt
-        vals = {names[0]: coef[0] * J / Dt, names[1]: coef[1] * J / Dt, names[2]: coef[2] * J,
-                names[3]: coef[3] * J}
+        vals = {names[0]: coef[0] * J / Dt, names[1]: coef[1] * J / Dt, names[2]: coef[2] * J, names[3]: coef[3] * J}
         if j == 0:
             vals["Ksp"] = coef[4] * J
         upd = {k: clip_param(k, v, prior) for k, v in vals.items() if k in free}

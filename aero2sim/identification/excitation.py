@@ -29,8 +29,9 @@ def excitation(segments: list[Segment], angle_min: float = 0.02, volt_min: float
         out[f"m{m}"] = any(np.abs(s.V[:, m]).max() > volt_min for s in segments)
     driven = [m for m in range(2) if out[f"m{m}"]]
     out["speed"] = any(s.has_speed(m) and np.ptp(s.speed[:, m]) > 5.0 for s in segments for m in driven)
-    out["current"] = out["speed"] and any(s.has_current(m) and np.ptp(s.current[:, m]) > 0.02
-                                          for s in segments for m in driven)
+    out["current"] = out["speed"] and any(
+        s.has_current(m) and np.ptp(s.current[:, m]) > 0.02 for s in segments for m in driven
+    )
     out["motor"] = bool(driven)
     return out
 

@@ -18,8 +18,14 @@ from .prediction import fit_percent
 from .segments import Segment, breakaway
 from .window_sim import simulate_windows
 
-__all__ = ["LONG_GATE", "LONG_MAX_CHANGES", "LONG_RATE_WINDOW", "voltage_change_fraction", "oscillation_period",
-           "window_fit"]
+__all__ = [
+    "LONG_GATE",
+    "LONG_MAX_CHANGES",
+    "LONG_RATE_WINDOW",
+    "voltage_change_fraction",
+    "oscillation_period",
+    "window_fit",
+]
 
 #: Minimum fit [%] of the short-window model ``long_horizon`` s ahead for the long-window stage to run
 #: (below 0 the replay is worse than the mean: the logged voltages do not keep the model near the data).
@@ -36,12 +42,14 @@ def voltage_change_fraction(segments: list[Segment]) -> float:
 
     Near 0 for an open-loop experiment (piecewise-constant voltages), near 1 under feedback.
     """
-    return max(float(np.mean(np.any(np.abs(np.diff(s.V, axis=0)) > 1e-3, axis=1))) if s.n > 1 else 0.0
-               for s in segments)
+    return max(
+        float(np.mean(np.any(np.abs(np.diff(s.V, axis=0)) > 1e-3, axis=1))) if s.n > 1 else 0.0 for s in segments
+    )
 
 
-def oscillation_period(segments: list[Segment], exc: dict, lo: float = 3.0, hi: float = 20.0,
-                       default: float = 6.0) -> float:
+def oscillation_period(
+    segments: list[Segment], exc: dict, lo: float = 3.0, hi: float = 20.0, default: float = 6.0
+) -> float:
     """One period [s] of the dominant 0.05-2 Hz oscillation of the longest segment's moved angles.
 
     The long-window stage sees the oscillation's frequency and its amplitude-dependent friction
@@ -52,15 +60,14 @@ def oscillation_period(segments: list[Segment], exc: dict, lo: float = 3.0, hi: 
     for j, ax in enumerate(("pitch", "yaw")):
         if not exc[ax] or s.n * s.dt < 2 * lo:
             continue
-        y = s.q[breakaway(s, j):, j]
+        y = s.q[breakaway(s, j) :, j]
         w = measured_natural_frequency(y, s.dt, fmin=0.05, fmax=2.0, max_rate=100.0)["omega_d"]
         if np.isfinite(w) and w > 0:
             periods.append(2 * np.pi / w)
     return float(np.clip(max(periods), lo, hi)) if periods else default
 
 
-def window_fit(params: HardwareParams, segments: list[Segment], H: int, step: int, stride: int,
-               burn_in: float) -> dict:
+def window_fit(params: HardwareParams, segments: list[Segment], H: int, step: int, stride: int, burn_in: float) -> dict:
     """Fit [%] of the angles over windows of ``H`` samples (every ``stride``-th sample, windows every ``step``),
     pooled; windows before an axis breaks away from rest are left out, as in the fit.
 

@@ -28,8 +28,9 @@ def motor_step(plant: HardwarePlant, om: np.ndarray, V: np.ndarray) -> np.ndarra
     return om
 
 
-def estimate_speed(params: HardwareParams, V: np.ndarray, dt: float, n_sub: int = 2,
-                   om0: np.ndarray | None = None) -> np.ndarray:
+def estimate_speed(
+    params: HardwareParams, V: np.ndarray, dt: float, n_sub: int = 2, om0: np.ndarray | None = None
+) -> np.ndarray:
     """Rotor speeds (T, 2) [rad/s] from the voltages ``V`` (T, 2) [V] by the motor model alone.
 
     Starts at ``om0`` (2,) (default: steady speed of the first voltage); the speed at
@@ -42,5 +43,5 @@ def estimate_speed(params: HardwareParams, V: np.ndarray, dt: float, n_sub: int 
     out = np.empty_like(V)
     for k in range(V.shape[0]):
         out[k] = om[0]
-        om = motor_step(plant, om, V[k:k + 1])
+        om = motor_step(plant, om, V[k : k + 1])
     return out

@@ -32,8 +32,9 @@ def natural_frequency(params: HardwareParams, V: np.ndarray) -> float:
     return float(np.sqrt(max(params.Ksp * np.cos(th), 0.0) / params.Jp))
 
 
-def measured_natural_frequency(y: np.ndarray, dt: float, fmin: float = 0.1, fmax: float = 2.0,
-                               max_rate: float | None = None) -> dict:
+def measured_natural_frequency(
+    y: np.ndarray, dt: float, fmin: float = 0.1, fmax: float = 2.0, max_rate: float | None = None
+) -> dict:
     """Dominant frequency and damping of an oscillation ``y`` (T,) by a damped-sinusoid fit.
 
     Searches ``fmin..fmax`` Hz (default 0.1-2 Hz = 0.63-12.6 rad/s: above slow
@@ -78,5 +79,9 @@ def measured_natural_frequency(y: np.ndarray, dt: float, fmin: float = 0.1, fmax
     _, (c, a, s, w, ph, d) = best
     w = abs(w)
     wn = float(np.hypot(w, s))
-    return {"omega_d": float(w), "omega_n": wn, "zeta": float(s / wn) if wn > 0 else float("nan"),
-            "amplitude": float(abs(a))}
+    return {
+        "omega_d": float(w),
+        "omega_n": wn,
+        "zeta": float(s / wn) if wn > 0 else float("nan"),
+        "amplitude": float(abs(a)),
+    }

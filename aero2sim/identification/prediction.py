@@ -20,8 +20,16 @@ from .motor_speed import estimate_speed
 from .segments import Segment, onset_voltage
 from .window_sim import window_dahl_states
 
-__all__ = ["fit_percent", "HardwareModel", "LinearModel", "model_by_name", "Score", "HORIZONS",
-           "kstep_predictions", "score"]
+__all__ = [
+    "fit_percent",
+    "HardwareModel",
+    "LinearModel",
+    "model_by_name",
+    "Score",
+    "HORIZONS",
+    "kstep_predictions",
+    "score",
+]
 
 
 def fit_percent(y, yhat) -> float:
@@ -53,8 +61,14 @@ class HardwareModel:
 
     name = "calibrated"
 
-    def __init__(self, params: HardwareParams, offset: float = 0.0, n_sub: int = 2, name: str | None = None,
-                 onset: float | None = None):
+    def __init__(
+        self,
+        params: HardwareParams,
+        offset: float = 0.0,
+        n_sub: int = 2,
+        name: str | None = None,
+        onset: float | None = None,
+    ):
         self.params = params.replace(residual_imbalance=0.0)
         self.offset = float(offset)
         self.n_sub = n_sub
@@ -72,7 +86,7 @@ class HardwareModel:
         om_hint = seg.speed_hint
         if om_hint is None:
             V = np.concatenate([seg.V_hist, seg.V]) if seg.V_hist.size else seg.V
-            om_hint = estimate_speed(self.params, V, seg.dt, self.n_sub)[seg.V_hist.shape[0]:]
+            om_hint = estimate_speed(self.params, V, seg.dt, self.n_sub)[seg.V_hist.shape[0] :]
         s2 = replace(seg, speed_hint=om_hint)
         plant = HardwarePlant([self.params] * len(starts), dt=seg.dt, n_sub=self.n_sub)
         q0 = seg.q[starts].copy()
@@ -165,8 +179,12 @@ class Score:
 
     def to_dict(self) -> dict:
         """Model, horizons, start count and ``fit_<horizon>`` entries (JSON-ready)."""
-        return {"model": self.model, "horizons_s": self.horizons, "n_starts": self.n_starts,
-                **{f"fit_{k}": v for k, v in self.fits.items()}}
+        return {
+            "model": self.model,
+            "horizons_s": self.horizons,
+            "n_starts": self.n_starts,
+            **{f"fit_{k}": v for k, v in self.fits.items()},
+        }
 
 
 #: Prediction horizons of :func:`score` [s] (None: one sample).
@@ -185,8 +203,7 @@ def _moved(y: np.ndarray, tol: float = 0.02) -> bool:
     return bool(np.ptp(y) > tol)
 
 
-def score(model, segments: list[Segment], *, start_step: float = 0.05, horizons=None,
-          free_run: bool = True) -> Score:
+def score(model, segments: list[Segment], *, start_step: float = 0.05, horizons=None, free_run: bool = True) -> Score:
     """k-step-ahead and free-run fit of ``model`` on ``segments``.
 
     For each horizon h (one sample, 0.1, 0.5, 1 s by default): from the measured
@@ -217,8 +234,10 @@ def score(model, segments: list[Segment], *, start_step: float = 0.05, horizons=
             fits[k] = {"pitch": None, "yaw": None}
             continue
         Y, Yh = np.concatenate(ys[k]), np.concatenate(yh[k])
-        fits[k] = {ax: (_nan_none(fit_percent(Y[:, j], Yh[:, j])) if _moved(Y[:, j]) else None)
-                   for j, ax in enumerate(("pitch", "yaw"))}
+        fits[k] = {
+            ax: (_nan_none(fit_percent(Y[:, j], Yh[:, j])) if _moved(Y[:, j]) else None)
+            for j, ax in enumerate(("pitch", "yaw"))
+        }
     runs = []
     if free_run:
         Y, Yh = [], []
@@ -230,10 +249,18 @@ def score(model, segments: list[Segment], *, start_step: float = 0.05, horizons=
             Y.append(seg.q)
             Yh.append(runs[-1])
         Y, Yh = np.concatenate(Y), np.concatenate(Yh)
-        fits["free_run"] = {ax: (_nan_none(fit_percent(Y[:, j], Yh[:, j])) if _moved(Y[:, j]) else None)
-                            for j, ax in enumerate(("pitch", "yaw"))}
-    return Score(model=getattr(model, "name", "model"), fits=fits,
-                 horizons={k: hs[k] * dt for k in hs}, free_run=runs, n_starts=n_starts, traces=traces)
+        fits["free_run"] = {
+            ax: (_nan_none(fit_percent(Y[:, j], Yh[:, j])) if _moved(Y[:, j]) else None)
+            for j, ax in enumerate(("pitch", "yaw"))
+        }
+    return Score(
+        model=getattr(model, "name", "model"),
+        fits=fits,
+        horizons={k: hs[k] * dt for k in hs},
+        free_run=runs,
+        n_starts=n_starts,
+        traces=traces,
+    )
 
 
 def _nan_none(v: float):

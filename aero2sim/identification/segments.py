@@ -89,8 +89,9 @@ class Segment:
                 raise ParameterError(f"Segment.{name} holds NaN or inf")
             setattr(self, name, a)
         if not (self.q.shape == self.w.shape == self.V.shape):
-            raise ParameterError(f"Segment arrays differ in shape: q {self.q.shape}, w {self.w.shape}, "
-                                 f"V {self.V.shape}")
+            raise ParameterError(
+                f"Segment arrays differ in shape: q {self.q.shape}, w {self.w.shape}, V {self.V.shape}"
+            )
         for name in ("speed", "current", "speed_hint"):
             a = getattr(self, name)
             if a is not None:
@@ -123,16 +124,28 @@ class Segment:
         """Motor ``m``'s current is logged (finite throughout)."""
         return self.current is not None and bool(np.isfinite(self.current[:, m]).all())
 
-    def slice(self, a: int, b: int) -> "Segment":
+    def slice(self, a: int, b: int) -> Segment:
         """Samples ``a:b`` as a new segment (voltage history carried along)."""
         cut = lambda x: None if x is None else x[a:b]  # noqa: E731
         hist = np.concatenate([self.V_hist, self.V[:a]]) if a > 0 else self.V_hist
         qh = np.concatenate([self.q_hist, self.q[:a]]) if a > 0 else self.q_hist
-        return Segment(self.q[a:b], self.w[a:b], self.V[a:b], self.dt, self.log, cut(self.speed),
-                       cut(self.current), self.t0 + a * self.dt, cut(self.speed_hint), hist, qh)
+        return Segment(
+            self.q[a:b],
+            self.w[a:b],
+            self.V[a:b],
+            self.dt,
+            self.log,
+            cut(self.speed),
+            cut(self.current),
+            self.t0 + a * self.dt,
+            cut(self.speed_hint),
+            hist,
+            qh,
+        )
 
-    def decimated(self, f: int, onset: float | None = None, offset: float = 0.0,
-                  rate_window: float | None = None) -> "Segment":
+    def decimated(
+        self, f: int, onset: float | None = None, offset: float = 0.0, rate_window: float | None = None
+    ) -> Segment:
         """Every ``f``-th sample, voltages averaged over each block of ``f`` (their impulse kept).
 
         ``onset`` [s]: a fitted switch-on applied to the voltages first; ``offset``
@@ -146,13 +159,24 @@ class Segment:
             return self
         T = (self.n // f) * f
         pick = lambda x: None if x is None else x[:T:f]  # noqa: E731
-        mean = lambda x: x[:(x.shape[0] // f) * f].reshape(-1, f, 2).mean(1) if x.size else x  # noqa: E731
+        mean = lambda x: x[: (x.shape[0] // f) * f].reshape(-1, f, 2).mean(1) if x.size else x  # noqa: E731
         # sample k of the result holds from t_k to t_k + f dt: its voltage is the mean over that block
         q = self.q[:T:f] + np.array([offset, 0.0])
         qh = self.q_hist + np.array([offset, 0.0]) if self.q_hist.size else self.q_hist
         w = self.w if rate_window is None else derivatives_sg(self.q, self.dt, rate_window, 2, 1)
-        out = Segment(q, w[:T:f], mean(V[:T]), self.dt * f, self.log, pick(self.speed), pick(self.current),
-                      self.t0, pick(self.speed_hint), mean(self.V_hist), qh)
+        out = Segment(
+            q,
+            w[:T:f],
+            mean(V[:T]),
+            self.dt * f,
+            self.log,
+            pick(self.speed),
+            pick(self.current),
+            self.t0,
+            pick(self.speed_hint),
+            mean(self.V_hist),
+            qh,
+        )
         return out
 
     def path(self, j: int) -> np.ndarray:
@@ -186,7 +210,7 @@ def causal_rates(q: np.ndarray, dt: float, window: float, order: int = 2) -> np.
     pad = np.repeat(q[:1], wl - 1, axis=0)
     x = np.concatenate([pad, q], 0)
     r = lfilter(c[::-1], [1.0], x, axis=0)
-    return r[wl - 1:]
+    return r[wl - 1 :]
 
 
 #: Candidate windows of :func:`select_rate_window` [s].

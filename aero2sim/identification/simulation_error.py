@@ -16,8 +16,18 @@ from scipy.optimize import least_squares
 
 from ..errors import ParameterError
 from .segments import breakaway
-from .specs import (DAHL_PAIRS, OFFSET_SPEC, ONSET_SPEC, PARAM_SPECS, RATE_SPEC, ZSS_SPEC, from_search,
-                    search_bounds, stderr_value, to_search)
+from .specs import (
+    DAHL_PAIRS,
+    OFFSET_SPEC,
+    ONSET_SPEC,
+    PARAM_SPECS,
+    RATE_SPEC,
+    ZSS_SPEC,
+    from_search,
+    search_bounds,
+    stderr_value,
+    to_search,
+)
 from .window_sim import simulate_windows, window_dahl_states
 
 __all__ = ["SimulationErrorProblem", "LOSSES", "robust_cost", "robust_weighted"]
@@ -64,11 +74,36 @@ class SimulationErrorProblem:
         Residual layout per segment (windows, samples, signals), set by :meth:`residuals_batch`.
     """
 
-    def __init__(self, segments, prior, names, logs, onset_logs, *, horizon, stride, n_sub, burn_in,
-                 window_step, weights, use_speed, block=4.0, fit_rates=True):
+    def __init__(
+        self,
+        segments,
+        prior,
+        names,
+        logs,
+        onset_logs,
+        *,
+        horizon,
+        stride,
+        n_sub,
+        burn_in,
+        window_step,
+        weights,
+        use_speed,
+        block=4.0,
+        fit_rates=True,
+    ):
         self._args = (segments, prior, names, logs, onset_logs)
-        self._kw = dict(horizon=horizon, stride=stride, n_sub=n_sub, burn_in=burn_in, window_step=window_step,
-                        weights=weights, use_speed=use_speed, block=block, fit_rates=fit_rates)
+        self._kw = dict(
+            horizon=horizon,
+            stride=stride,
+            n_sub=n_sub,
+            burn_in=burn_in,
+            window_step=window_step,
+            weights=weights,
+            use_speed=use_speed,
+            block=block,
+            fit_rates=fit_rates,
+        )
         self.segments, self.prior, self.names = segments, prior, list(names)
         self.logs, self.onset_logs = list(logs), list(onset_logs)
         self.H, self.stride, self.n_sub, self.burn_in = horizon, stride, n_sub, burn_in
@@ -86,11 +121,16 @@ class SimulationErrorProblem:
         # axes whose initial rate is a nuisance parameter (those fitted at all)
         self.rate_axes = [j for j in range(2) if fit_rates and any(w[j] > 0 for w in weights)]
         self.n_glob = len(self.names) + len(self.logs) + len(self.onset_logs)
-        self.specs = [PARAM_SPECS[n] for n in self.names] + [OFFSET_SPEC] * len(self.logs) + \
-            [ONSET_SPEC] * len(self.onset_logs) + [RATE_SPEC] * (self.n_windows * len(self.rate_axes))
+        self.specs = (
+            [PARAM_SPECS[n] for n in self.names]
+            + [OFFSET_SPEC] * len(self.logs)
+            + [ONSET_SPEC] * len(self.onset_logs)
+            + [RATE_SPEC] * (self.n_windows * len(self.rate_axes))
+        )
         # Coulomb torque of an axis whose pre-sliding stiffness is fitted: searched as the zone C / sigma
-        self.coupled = {self.names.index(cn): self.names.index(sn) for sn, cn in DAHL_PAIRS
-                        if sn in self.names and cn in self.names}
+        self.coupled = {
+            self.names.index(cn): self.names.index(sn) for sn, cn in DAHL_PAIRS if sn in self.names and cn in self.names
+        }
         for i in self.coupled:
             self.specs[i] = ZSS_SPEC
         self.base = [getattr(prior, n) for n in self.names] + [0.0] * (len(self.specs) - len(self.names))
@@ -129,26 +169,29 @@ class SimulationErrorProblem:
     def decode(self, x):
         """``(params, offsets, onsets)`` of search vector ``x``: HardwareParams, log -> rad, log -> s."""
         k = len(self.names)
-        vals = [from_search(sp, xi, b) for sp, xi, b in zip(self.specs[:self.n_glob], x[:self.n_glob], self.base)]
+        vals = [from_search(sp, xi, b) for sp, xi, b in zip(self.specs[: self.n_glob], x[: self.n_glob], self.base)]
         for i, si in self.coupled.items():  # C = sigma * z_ss
             vals[i] = vals[si] * vals[i]
         params = self.prior.replace(**dict(zip(self.names, vals[:k])))
-        offsets = dict(zip(self.logs, vals[k:k + len(self.logs)]))
-        onsets = dict(zip(self.onset_logs, vals[k + len(self.logs):]))
+        offsets = dict(zip(self.logs, vals[k : k + len(self.logs)]))
+        onsets = dict(zip(self.onset_logs, vals[k + len(self.logs) :]))
         return params, offsets, onsets
 
     def rates(self, x) -> np.ndarray:
         """Initial-rate corrections (n_windows, 2) [rad/s]."""
         out = np.zeros((self.n_windows, 2))
         if self.rate_axes:
-            out[:, self.rate_axes] = 0.01 * np.asarray(x[self.n_glob:]).reshape(self.n_windows, -1)
+            out[:, self.rate_axes] = 0.01 * np.asarray(x[self.n_glob :]).reshape(self.n_windows, -1)
         return out
 
     def encode(self, params, offsets=None, onsets=None, rates=None):
         """Search vector (n,) of parameters, offsets and onsets (dicts by log) and window rates (n_windows, 2)."""
         offsets, onsets = offsets or {}, onsets or {}
-        vals = [getattr(params, n) for n in self.names] + [offsets.get(g, 0.0) for g in self.logs] + \
-            [onsets.get(g, 0.0) for g in self.onset_logs]
+        vals = (
+            [getattr(params, n) for n in self.names]
+            + [offsets.get(g, 0.0) for g in self.logs]
+            + [onsets.get(g, 0.0) for g in self.onset_logs]
+        )
         for i, si in self.coupled.items():
             sig = max(vals[si], PARAM_SPECS[self.names[si]].lo)
             vals[i] = max(vals[i], 1e-12) / sig
@@ -194,8 +237,19 @@ class SimulationErrorProblem:
             if len(self._zcache) > 4096:
                 self._zcache = {}
             z0 = window_dahl_states(cands, s, st, self._zcache)
-            Qp, Op, Ip = simulate_windows(cands, offs, s, st, self.H, self.stride, self.n_sub, self.burn_in, onset,
-                                     dw0=R0[:, w0:w0 + st.size], z0=z0)
+            Qp, Op, Ip = simulate_windows(
+                cands,
+                offs,
+                s,
+                st,
+                self.H,
+                self.stride,
+                self.n_sub,
+                self.burn_in,
+                onset,
+                dw0=R0[:, w0 : w0 + st.size],
+                z0=z0,
+            )
             idx = st[:, None] + self.stride * np.arange(1, self.H // self.stride + 1)[None, :]  # (W, K)
             parts = []
             for j in range(2):
@@ -230,9 +284,20 @@ class SimulationErrorProblem:
         Tolerances ``xtol = ftol = 1e-6``, unit ``x_scale``; returns its ``OptimizeResult``.
         """
         lo, hi = self.bounds()
-        return least_squares(self.fun, x0, jac=self.jac, bounds=(lo, hi), method="trf", x_scale=1.0,
-                             max_nfev=max_nfev, xtol=1e-6, ftol=1e-6, tr_solver=tr_solver, loss=loss,
-                             f_scale=f_scale)
+        return least_squares(
+            self.fun,
+            x0,
+            jac=self.jac,
+            bounds=(lo, hi),
+            method="trf",
+            x_scale=1.0,
+            max_nfev=max_nfev,
+            xtol=1e-6,
+            ftol=1e-6,
+            tr_solver=tr_solver,
+            loss=loss,
+            f_scale=f_scale,
+        )
 
     def jac_at(self, x):
         """Jacobian at ``x`` (reused if it was the last one computed)."""
@@ -253,7 +318,7 @@ class SimulationErrorProblem:
             X.append(xi)
         hr = 1e-3  # rad/s
         extra = np.zeros((len(X) + len(self.rate_axes), 2))
-        for k, j in enumerate(self.rate_axes):
+        for j in self.rate_axes:
             X.append(x.copy())
             extra[len(X) - 1, j] = hr
         R = self.residuals_batch(np.array(X), extra)
@@ -264,7 +329,7 @@ class SimulationErrorProblem:
             J[:, i] = (R[1 + i] - f0) / steps[i]
         wid = self.window_ids
         na = len(self.rate_axes)
-        for k, j in enumerate(self.rate_axes):
+        for k in range(na):
             d = (R[1 + self.n_glob + k] - f0) / hr * 0.01  # per search unit (0.01 rad/s)
             cols = self.n_glob + wid * na + k
             J[np.arange(f0.size), cols] = d

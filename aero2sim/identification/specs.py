@@ -75,8 +75,19 @@ PARAM_SPECS: dict[str, ParamSpec] = {
 #: Parameters :class:`~aero2sim.identification.Calibrator` may fit (all others keep the prior).
 FITTABLE = tuple(PARAM_SPECS)
 #: Parameters of the body (pitch and yaw dynamics), refit by the long-window stage.
-BODY = ("Kpp", "Kyy", "Kpy", "Kyp", "Ksp", "Dp", "Dy", "coulomb_pitch", "coulomb_yaw", "presliding_pitch",
-        "presliding_yaw")
+BODY = (
+    "Kpp",
+    "Kyy",
+    "Kpy",
+    "Kyp",
+    "Ksp",
+    "Dp",
+    "Dy",
+    "coulomb_pitch",
+    "coulomb_yaw",
+    "presliding_pitch",
+    "presliding_yaw",
+)
 #: Dahl pre-sliding stiffness and Coulomb friction of each axis (pitch, yaw)
 DAHL_PAIRS = (("presliding_pitch", "coulomb_pitch"), ("presliding_yaw", "coulomb_yaw"))
 #: Search spec of the per-log pitch offset [rad].

@@ -85,9 +85,9 @@ def autocorrelation_factor(r: np.ndarray, shapes: list) -> float:
     c = None
     i = 0
     for W, K, S in shapes:
-        x = r[i:i + W * K * S].reshape(W, K, S)
+        x = r[i : i + W * K * S].reshape(W, K, S)
         i += W * K * S
-        ck = np.array([np.sum(x[:, k:] * x[:, :K - k]) for k in range(K)])
+        ck = np.array([np.sum(x[:, k:] * x[:, : K - k]) for k in range(K)])
         c = ck if c is None else c + ck  # one horizon per problem: every window has K samples
     if c is None or c[0] <= 0:
         return 1.0
@@ -96,8 +96,9 @@ def autocorrelation_factor(r: np.ndarray, shapes: list) -> float:
     return float(max(1.0, 1.0 + 2.0 * np.sum((1.0 - np.arange(1, K) / K) * rho)))
 
 
-def block_bootstrap(prob: SimulationErrorProblem, x: np.ndarray, n_boot: int, seed: int, block: float,
-                    dt: float) -> np.ndarray:
+def block_bootstrap(
+    prob: SimulationErrorProblem, x: np.ndarray, n_boot: int, seed: int, block: float, dt: float
+) -> np.ndarray:
     """Block-bootstrap replicates (n_boot, n) of the search vector: resample window blocks, one Gauss-Newton
     refit each.
 
@@ -154,8 +155,9 @@ class Undetermined:
         return bool(self.offsets or self.params)
 
 
-def undetermined(prob: SimulationErrorProblem, x: np.ndarray, cov: np.ndarray, max_rel_se: float,
-                 max_offset_se: float) -> Undetermined:
+def undetermined(
+    prob: SimulationErrorProblem, x: np.ndarray, cov: np.ndarray, max_rel_se: float, max_offset_se: float
+) -> Undetermined:
     """The identifiability rule: which pitch offsets and parameters the data do not determine at ``x``.
 
     1. Pitch offsets first: one whose standard error exceeds ``max_offset_se`` [rad] trades off
@@ -183,8 +185,11 @@ def undetermined(prob: SimulationErrorProblem, x: np.ndarray, cov: np.ndarray, m
         if spec.transform == "logabs" and zone_unresolved(prob, x, n):
             out.params.append((n, None))  # at the stiff end: no pre-sliding zone seen
         elif not np.isfinite(rel) or rel > max_rel_se:
-            if spec.transform != "logabs" and np.isfinite(sev) and \
-                    abs(val - getattr(prob.prior, n)) > PRIOR_REJECT_Z * sev:
+            if (
+                spec.transform != "logabs"
+                and np.isfinite(sev)
+                and abs(val - getattr(prob.prior, n)) > PRIOR_REJECT_Z * sev
+            ):
                 continue  # weak, but the data reject the prior: the estimate is kept
             out.params.append((n, rel))
     return out

@@ -31,9 +31,19 @@ class WindowPrediction(NamedTuple):
     current: np.ndarray  #: motor currents [A]
 
 
-def simulate_windows(cands: list[HardwareParams], offsets: np.ndarray, seg: Segment, starts: np.ndarray, H: int,
-                     stride: int, n_sub: int, burn_in: int, onset: np.ndarray | None = None,
-                     dw0: np.ndarray | None = None, z0: np.ndarray | None = None) -> WindowPrediction:
+def simulate_windows(
+    cands: list[HardwareParams],
+    offsets: np.ndarray,
+    seg: Segment,
+    starts: np.ndarray,
+    H: int,
+    stride: int,
+    n_sub: int,
+    burn_in: int,
+    onset: np.ndarray | None = None,
+    dw0: np.ndarray | None = None,
+    z0: np.ndarray | None = None,
+) -> WindowPrediction:
     """Simulate ``len(cands) x len(starts)`` windows at once, one plant run per (candidate, window).
 
     Each window starts from the measured state at ``starts`` (the pitch plus the
@@ -159,4 +169,3 @@ def window_dahl_states(cands: list[HardwareParams], seg: Segment, starts: np.nda
             if k[0] > 0:
                 out[c, :, j] = got[k]
     return out
-

@@ -30,36 +30,52 @@ def calibration_document(cal: Calibration) -> dict:
         k, n = cal.splits[lg.name]
         dt = lg.segment.dt
         off = res.offsets.get(lg.name, {})
-        srcs.append({
-            "name": lg.name, **{k2: v for k2, v in lg.source.items() if k2 != "reader_warnings"},
-            "signs": list(lg.signs), "pitch_offset": off.get("value", 0.0), "pitch_offset_stderr": off.get("stderr"),
-            "onset": res.onsets.get(lg.name), "stop": lg.stop,
-            "train_samples": int(k), "train_s": [round(lg.segment.t0, 6), round(lg.segment.t0 + k * dt, 6)],
-            "holdout_s": [round(lg.segment.t0 + k * dt, 6), round(lg.segment.t0 + n * dt, 6)] if k < n else None,
-            "notes": list(lg.notes), "reader_warnings": lg.source.get("reader_warnings", []),
-        })
+        srcs.append(
+            {
+                "name": lg.name,
+                **{k2: v for k2, v in lg.source.items() if k2 != "reader_warnings"},
+                "signs": list(lg.signs),
+                "pitch_offset": off.get("value", 0.0),
+                "pitch_offset_stderr": off.get("stderr"),
+                "onset": res.onsets.get(lg.name),
+                "stop": lg.stop,
+                "train_samples": int(k),
+                "train_s": [round(lg.segment.t0, 6), round(lg.segment.t0 + k * dt, 6)],
+                "holdout_s": [round(lg.segment.t0 + k * dt, 6), round(lg.segment.t0 + n * dt, 6)] if k < n else None,
+                "notes": list(lg.notes),
+                "reader_warnings": lg.source.get("reader_warnings", []),
+            }
+        )
     doc = {
         "format": FORMAT,
         "params": res.params.to_dict(),
         "calibration": {
             "method": "equation-error least squares, then simulation-error (windows of the fit horizon, initial "
-                      "rates estimated per window, Dahl friction state run along the measured angles; pre-sliding "
-                      "stiffness started from a grid and short fits; on open-loop logs the body parameters refit "
-                      "over long windows at 100 Hz) with scipy.optimize.least_squares (trf, "
-                      "bounds); standard errors "
-                      "cluster-robust from the Jacobian" + (", block bootstrap" if cal.settings["bootstrap"] else ""),
+            "rates estimated per window, Dahl friction state run along the measured angles; pre-sliding "
+            "stiffness started from a grid and short fits; on open-loop logs the body parameters refit "
+            "over long windows at 100 Hz) with scipy.optimize.least_squares (trf, "
+            "bounds); standard errors "
+            "cluster-robust from the Jacobian" + (", block bootstrap" if cal.settings["bootstrap"] else ""),
             "source_logs": srcs,
             "fitted": res.fitted,
             "kept_prior": res.kept_prior,
-            "sensor": {"pitch_offset_meaning": "pitch_plant = sign * pitch_logged + pitch_offset (the plant "
-                                               "has no centre-of-mass angle; the offset stands for it)"},
+            "sensor": {
+                "pitch_offset_meaning": "pitch_plant = sign * pitch_logged + pitch_offset (the plant "
+                "has no centre-of-mass angle; the offset stands for it)"
+            },
             "fit_held_out": {k: fit_keys(s) for k, s in cal.scores.items()},
             "fit_held_out_per_log": {n: {k: fit_keys(s) for k, s in d.items()} for n, d in cal.scores_per_log.items()},
             "open_loop": cal.open_loop,
             "stage1": res.stage1,
             "settings": cal.settings,
-            "diagnostics": {"cost": res.cost, "windows": res.n_windows, "nfev": res.nfev,
-                            "elapsed_s": round(res.elapsed, 3), "stages": res.stages, "notes": res.notes},
+            "diagnostics": {
+                "cost": res.cost,
+                "windows": res.n_windows,
+                "nfev": res.nfev,
+                "elapsed_s": round(res.elapsed, 3),
+                "stages": res.stages,
+                "notes": res.notes,
+            },
         },
     }
     return json_safe(doc)

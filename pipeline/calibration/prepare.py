@@ -94,8 +94,10 @@ def prepare_run(run: Run, name: str | None = None, *, signs="auto", rate_window=
     d = np.diff(t)
     dt = float(np.median(d))
     if not dt > 0 or np.abs(d - dt).max() > 0.01 * dt + 1e-9:
-        raise InputError(f"{name or 'log'}: not uniformly sampled (steps {d.min():.6g}..{d.max():.6g} s); "
-                         "resample it first (aero2 ingest does)")
+        raise InputError(
+            f"{name or 'log'}: not uniformly sampled (steps {d.min():.6g}..{d.max():.6g} s); "
+            "resample it first (aero2 ingest does)"
+        )
     file = (run.meta.extra or {}).get("file")
     name = name or (Path(file).stem if file else "log")
     notes: list[str] = []
@@ -104,8 +106,10 @@ def prepare_run(run: Run, name: str | None = None, *, signs="auto", rate_window=
     for j, s in enumerate(("pitch", "yaw", "voltage0", "voltage1")):
         arr = q[:, j] if j < 2 else V[:, j - 2]
         if not np.isfinite(arr).all():
-            raise InputError(f"{name}: {s} holds {int((~np.isfinite(arr)).sum())} NaN/inf samples; "
-                             "clean or re-ingest the log (aero2 ingest interpolates short gaps)")
+            raise InputError(
+                f"{name}: {s} holds {int((~np.isfinite(arr)).sum())} NaN/inf samples; "
+                "clean or re-ingest the log (aero2 ingest interpolates short gaps)"
+            )
     speed = np.full_like(V, np.nan)
     current = np.full_like(V, np.nan)
     for m in range(2):
@@ -123,15 +127,19 @@ def prepare_run(run: Run, name: str | None = None, *, signs="auto", rate_window=
         if np.abs(speed[:, m]).max() < 1.0:
             moved = np.ptp(q[:, axis_of[m]]) > 0.05
             if moved:
-                notes.append(f"speed{m}/current{m} read ~0 although voltage{m} is {np.median(V[:, m]):.3g} V and "
-                             f"{('pitch', 'yaw')[axis_of[m]]} moved {np.ptp(q[:, axis_of[m]]):.2f} rad: "
-                             "those channels were not logged; ignored")
+                notes.append(
+                    f"speed{m}/current{m} read ~0 although voltage{m} is {np.median(V[:, m]):.3g} V and "
+                    f"{('pitch', 'yaw')[axis_of[m]]} moved {np.ptp(q[:, axis_of[m]]):.2f} rad: "
+                    "those channels were not logged; ignored"
+                )
                 speed[:, m] = np.nan
                 current[:, m] = np.nan
             else:
-                notes.append(f"voltage{m} reads {np.median(V[:, m]):.3g} V but motor {m} never turned "
-                             f"(|speed{m}| < 1 rad/s): the voltage row is not what reached the motor; "
-                             f"voltage{m} taken as 0")
+                notes.append(
+                    f"voltage{m} reads {np.median(V[:, m]):.3g} V but motor {m} never turned "
+                    f"(|speed{m}| < 1 rad/s): the voltage row is not what reached the motor; "
+                    f"voltage{m} taken as 0"
+                )
                 V[:, m] = 0.0
     for m in range(2):  # keep speed/current only where they carry information
         if np.isfinite(speed[:, m]).all() and np.abs(V[:, m]).max() < 0.5 and np.abs(speed[:, m]).max() < 1.0:
@@ -157,17 +165,21 @@ def prepare_run(run: Run, name: str | None = None, *, signs="auto", rate_window=
     seg = ident.Segment(qs, w, V, dt, name, spd, cur, t0=float(t[0]))
     const = bool(np.ptp(V[:, 0]) < 1e-9 and np.ptp(V[:, 1]) < 1e-9 and np.abs(V).max() > 0.5)
     if const:
-        notes.append("the voltages never change: the log is a step whose switch-on time was not logged; "
-                     "it is fitted")
+        notes.append("the voltages never change: the log is a step whose switch-on time was not logged; it is fitted")
     stop = stop_plateau(qs[:, 0], V[:, 0], dt)
     if stop is not None:
         notes.append(f"pitch rests on a plateau at {stop:+.4f} rad under thrust: taken as the mechanical stop")
-    source = {"file": file, "samples": int(t.size), "sample_rate_hz": round(1.0 / dt, 6),
-              "rate_window_s": rw,
-              "duration_s": round(float(t[-1] - t[0]), 6),
-              "mapping": (run.meta.extra or {}).get("mapping", {}).get("origin")
-              if isinstance((run.meta.extra or {}).get("mapping"), dict) else None,
-              "reader_warnings": list(run.warnings)}
+    source = {
+        "file": file,
+        "samples": int(t.size),
+        "sample_rate_hz": round(1.0 / dt, 6),
+        "rate_window_s": rw,
+        "duration_s": round(float(t[-1] - t[0]), 6),
+        "mapping": (run.meta.extra or {}).get("mapping", {}).get("origin")
+        if isinstance((run.meta.extra or {}).get("mapping"), dict)
+        else None,
+        "reader_warnings": list(run.warnings),
+    }
     return PreparedLog(name, seg, sg, const, stop, notes, source)
 
 
@@ -205,8 +217,7 @@ def detect_signs(q: np.ndarray, V: np.ndarray, dt: float, speed=None) -> tuple[t
             continue
         out[j] = s
         if s < 0:
-            notes.append(f"{ax} sign flipped (detected from {basis}): the log's positive {ax} is the plant's "
-                         f"negative")
+            notes.append(f"{ax} sign flipped (detected from {basis}): the log's positive {ax} is the plant's negative")
     return (out[0], out[1]), notes
 
 
@@ -239,4 +250,3 @@ def stop_plateau(pitch: np.ndarray, V0: np.ndarray, dt: float) -> float | None:
             return level
         i = j
     return None
-

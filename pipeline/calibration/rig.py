@@ -69,10 +69,23 @@ class RigCalibrator:
         The calibrated parameters.
     """
 
-    def __init__(self, *, holdout: float = 0.5, prior: HardwareParams | None = None, free=None, signs="auto",
-                 horizon: float = 1.0, long_horizon: float | str | None = "auto", rate_window="auto", n_sub: int = 1,
-                 n_sub_score: int = 2, n_boot: int = 0, seed: int = 0, score_step: float = 0.05,
-                 fit_offsets: bool = True):
+    def __init__(
+        self,
+        *,
+        holdout: float = 0.5,
+        prior: HardwareParams | None = None,
+        free=None,
+        signs="auto",
+        horizon: float = 1.0,
+        long_horizon: float | str | None = "auto",
+        rate_window="auto",
+        n_sub: int = 1,
+        n_sub_score: int = 2,
+        n_boot: int = 0,
+        seed: int = 0,
+        score_step: float = 0.05,
+        fit_offsets: bool = True,
+    ):
         self.holdout = holdout
         self.prior = prior
         self.free = free
@@ -112,10 +125,17 @@ class RigCalibrator:
         logs = self._prepare(runs, names)
         train, test, splits = self._split(logs)
         prior = self.prior or HardwareParams()
-        self.calibrator_ = ident.Calibrator(prior, free=self.free, fit_offsets=self.fit_offsets,
-                                            onset_logs=[lg.name for lg in logs if lg.constant_voltage],
-                                            horizon=self.horizon, long_horizon=self.long_horizon, n_sub=self.n_sub,
-                                            n_boot=self.n_boot, seed=self.seed).fit(train)
+        self.calibrator_ = ident.Calibrator(
+            prior,
+            free=self.free,
+            fit_offsets=self.fit_offsets,
+            onset_logs=[lg.name for lg in logs if lg.constant_voltage],
+            horizon=self.horizon,
+            long_horizon=self.long_horizon,
+            n_sub=self.n_sub,
+            n_boot=self.n_boot,
+            seed=self.seed,
+        ).fit(train)
         res = self.calibrator_.result_
         self._pitch_stop(res, logs, prior)
         scores, per_log, open_loop = {}, {}, {}
@@ -123,13 +143,25 @@ class RigCalibrator:
             scores, per_log = score_models(res, prior, logs, test, self.n_sub_score, self.score_step)
             for lg in logs:
                 if lg.name in test and lg.stop is None:
-                    open_loop[lg.name] = open_loop_check(res.params, res.offset(lg.name), test[lg.name],
-                                                         per_log[lg.name].get("calibrated"),
-                                                         per_log[lg.name].get("paper"))
-        settings = {"holdout": holdout, "horizon_s": self.horizon, "long_horizon_s": self.long_horizon,
-                    "rate_window_s": self.rate_window, "n_sub_fit": self.n_sub,
-                    "n_sub_score": self.n_sub_score, "score_step_s": self.score_step, "bootstrap": self.n_boot,
-                    "seed": self.seed, "signs": self.signs if self.signs == "auto" else list(self.signs)}
+                    open_loop[lg.name] = open_loop_check(
+                        res.params,
+                        res.offset(lg.name),
+                        test[lg.name],
+                        per_log[lg.name].get("calibrated"),
+                        per_log[lg.name].get("paper"),
+                    )
+        settings = {
+            "holdout": holdout,
+            "horizon_s": self.horizon,
+            "long_horizon_s": self.long_horizon,
+            "rate_window_s": self.rate_window,
+            "n_sub_fit": self.n_sub,
+            "n_sub_score": self.n_sub_score,
+            "score_step_s": self.score_step,
+            "bootstrap": self.n_boot,
+            "seed": self.seed,
+            "signs": self.signs if self.signs == "auto" else list(self.signs),
+        }
         self.calibration_ = Calibration(res, logs, holdout, splits, scores, per_log, open_loop, settings, test)
         return self
 
@@ -158,8 +190,10 @@ class RigCalibrator:
             seen.add(lg.name)
         dts = {round(lg.segment.dt, 9) for lg in logs}
         if len(dts) != 1:
-            raise CalibrationError(f"the logs have different sample rates ({', '.join(f'{1 / d:g} Hz' for d in dts)}); "
-                                   "resample them to one rate")
+            raise CalibrationError(
+                f"the logs have different sample rates ({', '.join(f'{1 / d:g} Hz' for d in dts)}); "
+                "resample them to one rate"
+            )
         return logs
 
     def _split(self, logs: list[PreparedLog]) -> tuple[list, dict, dict]:
@@ -172,11 +206,15 @@ class RigCalibrator:
             n = lg.segment.n
             k = int(round(n * (1.0 - holdout)))
             if holdout > 0 and n - k < int(round(1.5 / dt)):
-                raise CalibrationError(f"{lg.name}: the held-out part ({(n - k) * dt:.2f} s) is shorter than 1.5 s; "
-                                       "use a smaller --holdout or a longer log")
+                raise CalibrationError(
+                    f"{lg.name}: the held-out part ({(n - k) * dt:.2f} s) is shorter than 1.5 s; "
+                    "use a smaller --holdout or a longer log"
+                )
             if k < min_train:
-                raise CalibrationError(f"{lg.name}: the training part ({k * dt:.2f} s) is shorter than "
-                                       f"{self.horizon + 0.5:g} s; use a smaller --holdout or a longer log")
+                raise CalibrationError(
+                    f"{lg.name}: the training part ({k * dt:.2f} s) is shorter than "
+                    f"{self.horizon + 0.5:g} s; use a smaller --holdout or a longer log"
+                )
             train.append(lg.segment.slice(0, k))
             if holdout > 0:
                 test[lg.name] = lg.segment.slice(k, n)
@@ -190,8 +228,13 @@ class RigCalibrator:
         if stops:
             lim = max(abs(lg.stop + res.offset(lg.name)) for lg in logs if lg.stop is not None)
             res.params = res.params.replace(pitch_limit=float(lim))
-            res.fitted["pitch_limit"] = {"value": float(lim), "stderr": float(PITCH_COUNT), "prior": prior.pitch_limit,
-                                         "rel_stderr": float(PITCH_COUNT / lim), "method": "pitch plateau under thrust"}
+            res.fitted["pitch_limit"] = {
+                "value": float(lim),
+                "stderr": float(PITCH_COUNT),
+                "prior": prior.pitch_limit,
+                "rel_stderr": float(PITCH_COUNT / lim),
+                "method": "pitch plateau under thrust",
+            }
             res.kept_prior.pop("pitch_limit", None)
         else:
             res.kept_prior["pitch_limit"] = "the pitch never rested on a stop under thrust"

@@ -39,8 +39,9 @@ def models_for(cal_params: HardwareParams, prior: HardwareParams, offset: float,
     }
 
 
-def score_models(res: ident.CalibrationResult, prior: HardwareParams, logs: list, test: dict, n_sub: int,
-                 step: float) -> HeldOutScores:
+def score_models(
+    res: ident.CalibrationResult, prior: HardwareParams, logs: list, test: dict, n_sub: int, step: float
+) -> HeldOutScores:
     """Score every model on the held-out segment ``test[name]`` of each log in ``logs`` (PreparedLog).
 
     ``n_sub``: plant substeps; ``step`` [s]: spacing of the prediction start times.

@@ -20,8 +20,9 @@ from .scoring import fit_keys, models_for
 __all__ = ["open_loop_check", "validate_params"]
 
 
-def open_loop_check(params: HardwareParams, offset: float, seg: ident.Segment, cal_score=None,
-                    paper_score=None) -> dict | None:
+def open_loop_check(
+    params: HardwareParams, offset: float, seg: ident.Segment, cal_score=None, paper_score=None
+) -> dict | None:
     """Steady pitch and natural frequency, measured on ``seg`` versus the model.
 
     Only for constant-voltage segments where the pitch does not sit on a stop.
@@ -51,17 +52,33 @@ def open_loop_check(params: HardwareParams, offset: float, seg: ident.Segment, c
     wd = wn * math.sqrt(max(1 - zeta * zeta, 0.0))
     out = {
         "voltage": [float(V[0, 0]), float(V[0, 1])],
-        "measured": {"steady_pitch": float(np.mean(y)), "omega_d": meas["omega_d"], "omega_n": meas["omega_n"],
-                     "zeta": meas["zeta"], "amplitude": meas["amplitude"]},
-        "model": {"steady_pitch": th_eq, "omega_n": wn, "omega_d": wd, "zeta": zeta,
-                  "omega_n_presliding": float(math.sqrt(max(params.Ksp * math.cos(th_eq + offset), 0.0)
-                                                        + params.presliding_pitch) / math.sqrt(params.Jp))},
+        "measured": {
+            "steady_pitch": float(np.mean(y)),
+            "omega_d": meas["omega_d"],
+            "omega_n": meas["omega_n"],
+            "zeta": meas["zeta"],
+            "amplitude": meas["amplitude"],
+        },
+        "model": {
+            "steady_pitch": th_eq,
+            "omega_n": wn,
+            "omega_d": wd,
+            "zeta": zeta,
+            "omega_n_presliding": float(
+                math.sqrt(max(params.Ksp * math.cos(th_eq + offset), 0.0) + params.presliding_pitch)
+                / math.sqrt(params.Jp)
+            ),
+        },
     }
     if cal_score is not None and cal_score.free_run:
         fr = cal_score.free_run[0][:, 0]
         mm = ident.measured_natural_frequency(fr, seg.dt)
-        out["model_free_run"] = {"steady_pitch": float(np.mean(fr)), "omega_d": mm["omega_d"],
-                                 "omega_n": mm["omega_n"], "zeta": mm["zeta"]}
+        out["model_free_run"] = {
+            "steady_pitch": float(np.mean(fr)),
+            "omega_d": mm["omega_d"],
+            "omega_n": mm["omega_n"],
+            "zeta": mm["zeta"],
+        }
     if paper_score is not None and paper_score.free_run:
         fr = paper_score.free_run[0][:, 0]
         mm = ident.measured_natural_frequency(fr, seg.dt)
@@ -76,16 +93,25 @@ def open_loop_check(params: HardwareParams, offset: float, seg: ident.Segment, c
         # like with like: the same estimator on the model's free run over the same span
         "omega_d": rel(out.get("model_free_run", {}).get("omega_d", float("nan")), m["omega_d"]),
         "omega_d_linearised": rel(wd, m["omega_d"]),
-        "steady_pitch_free_run": rel(out.get("model_free_run", {}).get("steady_pitch", float("nan")),
-                                     m["steady_pitch"]),
+        "steady_pitch_free_run": rel(
+            out.get("model_free_run", {}).get("steady_pitch", float("nan")), m["steady_pitch"]
+        ),
         "omega_d_free_run": rel(out.get("model_free_run", {}).get("omega_d", float("nan")), m["omega_d"]),
     }
     return out
 
 
-def validate_params(run: Run, params: HardwareParams, meta: dict | None = None, *, name: str | None = None,
-                    signs=None, pitch_offset: float | None = None, score_step: float = 0.05,
-                    n_sub: int = 2) -> dict:
+def validate_params(
+    run: Run,
+    params: HardwareParams,
+    meta: dict | None = None,
+    *,
+    name: str | None = None,
+    signs=None,
+    pitch_offset: float | None = None,
+    score_step: float = 0.05,
+    n_sub: int = 2,
+) -> dict:
     """Score ``params`` on ``run``: k-step-ahead fits and free run, next to the paper and Table-1 models.
 
     Parameters
@@ -122,8 +148,9 @@ def validate_params(run: Run, params: HardwareParams, meta: dict | None = None, 
     if same:
         k = int(same[0].get("train_samples", 0))
         if k >= seg.n - int(round(1.5 / seg.dt)):
-            raise CalibrationError(f"{lg.name} was used for calibration and has no held-out part to score; "
-                                   "validate on another log")
+            raise CalibrationError(
+                f"{lg.name} was used for calibration and has no held-out part to score; validate on another log"
+            )
         seg = seg.slice(k, seg.n)
         part = f"held-out part only (t >= {seg.t0:.3f} s): this log was used for calibration"
         notes.append(part)
@@ -132,17 +159,27 @@ def validate_params(run: Run, params: HardwareParams, meta: dict | None = None, 
         pitch_offset = float(same[0].get("pitch_offset") or 0.0) if same else (float(np.median(offs)) if offs else 0.0)
     onset = None
     if lg.constant_voltage:
-        onset = float(same[0]["onset"]) if same and same[0].get("onset") is not None else \
-            ident.guess_onset([lg.segment], lg.name)
+        onset = (
+            float(same[0]["onset"])
+            if same and same[0].get("onset") is not None
+            else ident.guess_onset([lg.segment], lg.name)
+        )
         notes.append(f"constant-voltage log: switch-on taken at {onset:.3f} s")
     if seg.n < int(round(1.2 / seg.dt)):
-        raise CalibrationError(f"{lg.name}: {seg.n * seg.dt:.2f} s of data to score; at least 1.2 s needed "
-                               "(the 1 s-ahead prediction)")
+        raise CalibrationError(
+            f"{lg.name}: {seg.n * seg.dt:.2f} s of data to score; at least 1.2 s needed (the 1 s-ahead prediction)"
+        )
     models = models_for(params, HardwareParams(), pitch_offset, onset, n_sub)
     scores = {k: ident.score(m, [seg], start_step=score_step) for k, m in models.items() if k != "prior"}
     cal = scores["calibrated"]
-    out = {"log": lg.name, "file": lg.source.get("file"), "scored": part, "samples": int(seg.n),
-           "signs": list(lg.signs), "pitch_offset": pitch_offset}
+    out = {
+        "log": lg.name,
+        "file": lg.source.get("file"),
+        "scored": part,
+        "samples": int(seg.n),
+        "signs": list(lg.signs),
+        "pitch_offset": pitch_offset,
+    }
     out.update(fit_keys(cal))
     out["models"] = {k: fit_keys(s) for k, s in scores.items() if k != "calibrated"}
     ol = None if lg.stop is not None else open_loop_check(params, pitch_offset, seg, cal, scores["paper"])

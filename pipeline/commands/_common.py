@@ -4,10 +4,12 @@ from __future__ import annotations
 
 __all__ = ["add_map_argument"]
 
-MAP_HELP = ("mapping for logs not in the canonical layout: a preset name (quanser-pd-2dof, "
-            "quanser-open-loop-11, ros2-aero2), a YAML file, 'VAR:t,voltage0,pitch_ref,pitch,...' "
-            "(MAT rows / table columns by position) or '/topic.field=signal[unit],...' "
-            "(MCAP fields, table columns); see docs/log-format.md")
+MAP_HELP = (
+    "mapping for logs not in the canonical layout: a preset name (quanser-pd-2dof, "
+    "quanser-open-loop-11, ros2-aero2), a YAML file, 'VAR:t,voltage0,pitch_ref,pitch,...' "
+    "(MAT rows / table columns by position) or '/topic.field=signal[unit],...' "
+    "(MCAP fields, table columns); see docs/log-format.md"
+)
 
 
 def add_map_argument(parser) -> None:

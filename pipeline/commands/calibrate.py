@@ -54,33 +54,52 @@ def register(sub) -> None:
         "calibrate",
         help="fit the hardware plant's parameters to logs (or --validate a parameter file on a log)",
         description="Fit the hardware plant (thrust and torque gains, stiffness, damping, Coulomb friction, "
-                    "motor constants, pitch offset) to one or more logs of one rig: equation-error least "
-                    "squares, then simulation-error refinement over 1 s windows. The last --holdout fraction "
-                    "of each log is kept out of the fit and used for the fit figures. Writes a YAML file for "
-                    "'aero2 simulate --params'. With --validate LOG --params FILE: score that file on LOG.",
+        "motor constants, pitch offset) to one or more logs of one rig: equation-error least "
+        "squares, then simulation-error refinement over 1 s windows. The last --holdout fraction "
+        "of each log is kept out of the fit and used for the fit figures. Writes a YAML file for "
+        "'aero2 simulate --params'. With --validate LOG --params FILE: score that file on LOG.",
     )
     p.add_argument("logs", nargs="*", metavar="LOG", help="logs of one rig configuration (any format aero2 reads)")
     p.add_argument("--out", type=Path, help="parameter file to write (YAML)")
     add_map_argument(p)
-    p.add_argument("--holdout", type=float, default=0.5,
-                   help="fraction at the end of each log kept out of the fit (default 0.5; 0 = fit on all, "
-                        "no held-out figures)")
+    p.add_argument(
+        "--holdout",
+        type=float,
+        default=0.5,
+        help="fraction at the end of each log kept out of the fit (default 0.5; 0 = fit on all, no held-out figures)",
+    )
     p.add_argument("--report", type=Path, help="write a self-contained HTML report here")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.add_argument("--validate", metavar="LOG", help="score --params on this log instead of calibrating")
-    p.add_argument("--params", type=Path, help="parameter file to validate (with --validate) or the prior to "
-                                               "start from (when calibrating)")
-    p.add_argument("--signs", default="auto", metavar="auto|P,Y",
-                   help="sign of the log's pitch and yaw relative to the plant (+1/-1 each; default: detect)")
+    p.add_argument(
+        "--params",
+        type=Path,
+        help="parameter file to validate (with --validate) or the prior to start from (when calibrating)",
+    )
+    p.add_argument(
+        "--signs",
+        default="auto",
+        metavar="auto|P,Y",
+        help="sign of the log's pitch and yaw relative to the plant (+1/-1 each; default: detect)",
+    )
     p.add_argument("--free", help=f"comma-separated parameters to fit (default all of: {', '.join(FITTABLE)})")
     p.add_argument("--fix", help="comma-separated parameters to keep at the prior")
     p.add_argument("--no-offset", action="store_true", help="do not fit a pitch offset per log")
     p.add_argument("--horizon", type=float, default=1.0, help="window of the simulation-error fit [s] (default 1)")
-    p.add_argument("--long-horizon", default="auto", metavar="S",
-                   help="windows of the long-window stage that refits the body's slow dynamics on open-loop "
-                        "logs [s] (default auto: one period of the logged oscillation; 0: no such stage)")
-    p.add_argument("--bootstrap", type=int, default=0, metavar="N",
-                   help="block-bootstrap replicates for the standard errors (default 0: Jacobian only)")
+    p.add_argument(
+        "--long-horizon",
+        default="auto",
+        metavar="S",
+        help="windows of the long-window stage that refits the body's slow dynamics on open-loop "
+        "logs [s] (default auto: one period of the logged oscillation; 0: no such stage)",
+    )
+    p.add_argument(
+        "--bootstrap",
+        type=int,
+        default=0,
+        metavar="N",
+        help="block-bootstrap replicates for the standard errors (default 0: Jacobian only)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
     p.set_defaults(func=run)
 
@@ -105,8 +124,9 @@ def run(args) -> int:
             raise InputError("--out is for calibrating; --validate only reads --params")
         params, meta = read_calibration(args.params)
         r = _read(args.validate, args.mapping)
-        out = validate_params(r, params, meta, name=Path(args.validate).stem,
-                              signs=None if args.signs == "auto" else args.signs)
+        out = validate_params(
+            r, params, meta, name=Path(args.validate).stem, signs=None if args.signs == "auto" else args.signs
+        )
         out["params_file"] = str(args.params)
         if args.report is not None:
             html = render_calibration_report(validation=out)
@@ -116,8 +136,10 @@ def run(args) -> int:
             print(json.dumps(json_safe(out)))
         else:
             f1, fr = out["fit_1s"], out["fit_free_run"]
-            print(f"{out['log']}: fit 1 s ahead pitch {_pc(f1['pitch'])}, yaw {_pc(f1['yaw'])}; "
-                  f"free run pitch {_pc(fr['pitch'])}, yaw {_pc(fr['yaw'])} ({out['scored']})")
+            print(
+                f"{out['log']}: fit 1 s ahead pitch {_pc(f1['pitch'])}, yaw {_pc(f1['yaw'])}; "
+                f"free run pitch {_pc(fr['pitch'])}, yaw {_pc(fr['yaw'])} ({out['scored']})"
+            )
         return 0
     if not args.logs:
         raise InputError("give at least one LOG to calibrate (or --validate LOG --params FILE)")
@@ -153,9 +175,21 @@ def run(args) -> int:
     names = [Path(p).stem for p in args.logs]
     if len(set(names)) != len(names):
         names = [f"{i}-{n}" for i, n in enumerate(names)]
-    cal = RigCalibrator(holdout=args.holdout, prior=prior, free=free, signs=args.signs, horizon=args.horizon,
-                        long_horizon=long_horizon or None, n_boot=args.bootstrap, seed=args.seed,
-                        fit_offsets=not args.no_offset).fit(runs, names).calibration_
+    cal = (
+        RigCalibrator(
+            holdout=args.holdout,
+            prior=prior,
+            free=free,
+            signs=args.signs,
+            horizon=args.horizon,
+            long_horizon=long_horizon or None,
+            n_boot=args.bootstrap,
+            seed=args.seed,
+            fit_offsets=not args.no_offset,
+        )
+        .fit(runs, names)
+        .calibration_
+    )
     for lg, p in zip(cal.logs, args.logs):
         lg.source["file"] = str(p)
     write_calibration(cal, args.out)
@@ -180,12 +214,16 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(json_safe(summary)))
     else:
-        print(f"{args.out}: {len(cal.result.fitted)} parameter(s) fitted, {len(cal.result.kept_prior)} kept "
-              f"the prior ({cal.result.elapsed:.1f} s)")
+        print(
+            f"{args.out}: {len(cal.result.fitted)} parameter(s) fitted, {len(cal.result.kept_prior)} kept "
+            f"the prior ({cal.result.elapsed:.1f} s)"
+        )
         if cal.scores:
             c, pp = cal.scores["calibrated"].fits["1s"], cal.scores["paper"].fits["1s"]
-            print(f"held-out fit 1 s ahead: calibrated pitch {_pc(c['pitch'])}, yaw {_pc(c['yaw'])}; "
-                  f"paper model pitch {_pc(pp['pitch'])}, yaw {_pc(pp['yaw'])}")
+            print(
+                f"held-out fit 1 s ahead: calibrated pitch {_pc(c['pitch'])}, yaw {_pc(c['yaw'])}; "
+                f"paper model pitch {_pc(pp['pitch'])}, yaw {_pc(pp['yaw'])}"
+            )
     return 0
 
 

@@ -22,7 +22,6 @@ import json
 import logging
 from pathlib import Path
 
-
 from aero2sim.estimation import MODELS
 
 from ..diagnosis import DEFAULT_BASELINE, diagnose_run
@@ -34,6 +33,7 @@ from ._common import add_map_argument
 __all__ = ["register"]
 
 log = logging.getLogger("pipeline")
+
 
 def _baseline(text: str):
     t = text.strip().lower()
@@ -54,24 +54,39 @@ def register(sub) -> None:
         "diagnose",
         help="estimate each rotor's loss of effectiveness in a log; fault detected yes/no",
         description="Run the fault estimator and detector over a log (MCAP, MAT, CSV or Parquet; state and "
-                    "command signals suffice) and report per motor the estimated loss of effectiveness "
-                    "gamma (0 healthy .. 1 dead), whether a fault was detected and when.",
+        "command signals suffice) and report per motor the estimated loss of effectiveness "
+        "gamma (0 healthy .. 1 dead), whether a fault was detected and when.",
     )
     p.add_argument("log", metavar="LOG", help="log file")
-    p.add_argument("--json", action="store_true",
-                   help='print one JSON object: {"motor0": {"gamma", "gamma_mean", "gamma_max", "detected", '
-                        '"detection_time", "driven", "gamma_model"}, "motor1": {...}, "faulty", "baseline", ...}')
-    p.add_argument("--write", metavar="OUT", type=Path,
-                   help="write a copy of the log with /aero2/diagnosis (gamma0, gamma1, detected); "
-                        "the format follows the suffix (.mcap, .csv, .parquet)")
-    p.add_argument("--model", choices=MODELS,
-                   help="plant model the estimator assumes (default: the log's own model if it names one, "
-                        "else hardware, i.e. a real rig)")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help='print one JSON object: {"motor0": {"gamma", "gamma_mean", "gamma_max", "detected", '
+        '"detection_time", "driven", "gamma_model"}, "motor1": {...}, "faulty", "baseline", ...}',
+    )
+    p.add_argument(
+        "--write",
+        metavar="OUT",
+        type=Path,
+        help="write a copy of the log with /aero2/diagnosis (gamma0, gamma1, detected); "
+        "the format follows the suffix (.mcap, .csv, .parquet)",
+    )
+    p.add_argument(
+        "--model",
+        choices=MODELS,
+        help="plant model the estimator assumes (default: the log's own model if it names one, "
+        "else hardware, i.e. a real rig)",
+    )
     p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
-    p.add_argument("--baseline", type=_baseline, default="auto", metavar="auto|none|T0,T1",
-                   help="healthy window [s from the log's start] the estimate is relative to: auto = the first "
-                        f"{DEFAULT_BASELINE:g} s (at most a third of the log) for the hardware model without "
-                        "--params, else none; none = relative to the model")
+    p.add_argument(
+        "--baseline",
+        type=_baseline,
+        default="auto",
+        metavar="auto|none|T0,T1",
+        help="healthy window [s from the log's start] the estimate is relative to: auto = the first "
+        f"{DEFAULT_BASELINE:g} s (at most a third of the log) for the hardware model without "
+        "--params, else none; none = relative to the model",
+    )
     add_map_argument(p)
     p.set_defaults(func=run)
 
@@ -98,10 +113,17 @@ def run(args) -> int:
     for m in range(2):  # an undriven motor keeps its prior (0): nothing was learned about it
         summary[f"motor{m}"]["driven"] = m not in rd.undriven
         summary[f"motor{m}"]["gamma_model"] = rd.gamma_model[m]
-    out = {**summary, "file": str(args.log), "model": model, "baseline": rd.baseline,
-           "warmup_s": diag.warmup, "duration_s": float(r.t[-1] - r.t[0]), "sample_rate_hz": r.meta.sample_rate,
-           "faulty": any(summary[f"motor{m}"]["detected"] for m in range(2)),
-           "warnings": list(r.warnings) + rd.warnings}
+    out = {
+        **summary,
+        "file": str(args.log),
+        "model": model,
+        "baseline": rd.baseline,
+        "warmup_s": diag.warmup,
+        "duration_s": float(r.t[-1] - r.t[0]),
+        "sample_rate_hz": r.meta.sample_rate,
+        "faulty": any(summary[f"motor{m}"]["detected"] for m in range(2)),
+        "warnings": list(r.warnings) + rd.warnings,
+    }
     if args.write is not None:
         d = r.data.copy()
         d["gamma0"], d["gamma1"] = diag.gamma_hat[0, :, 0], diag.gamma_hat[0, :, 1]
@@ -111,8 +133,11 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
-    base = "the model" if out["baseline"] is None else f"the healthy window {out['baseline'][0]:g}-" \
-                                                        f"{out['baseline'][1]:g} s"
+    base = (
+        "the model"
+        if out["baseline"] is None
+        else f"the healthy window {out['baseline'][0]:g}-{out['baseline'][1]:g} s"
+    )
     print(f"{args.log}: model {model}, gamma relative to {base}, summary after {diag.warmup:g} s")
     for m in range(2):
         s = out[f"motor{m}"]
@@ -120,8 +145,10 @@ def run(args) -> int:
             print(f"  motor{m}: not driven in this log (no estimate)")
             continue
         when = "" if s["detection_time"] is None else f" at {s['detection_time']:.2f} s"
-        print(f"  motor{m}: gamma {s['gamma']:.3f} (mean {s['gamma_mean']:.3f}, max {s['gamma_max']:.3f}), "
-              f"fault {'DETECTED' + when if s['detected'] else 'not detected'}")
+        print(
+            f"  motor{m}: gamma {s['gamma']:.3f} (mean {s['gamma_mean']:.3f}, max {s['gamma_max']:.3f}), "
+            f"fault {'DETECTED' + when if s['detected'] else 'not detected'}"
+        )
     for w in rd.warnings:
         print(f"  note: {w}")
     if "written" in out:

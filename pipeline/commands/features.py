@@ -25,20 +25,27 @@ def register(sub) -> None:
         "features",
         help="extract the diagnosis features of logs into one table (Parquet or CSV)",
         description="Read logs (MCAP, MAT, CSV or Parquet; a directory means every log in it) and write one "
-                    "row of features per log: time response per axis (rise time, overshoot, steady-state "
-                    "error and SD), voltage statistics, the tracking error's spectral peak, rotor speed and "
-                    "current, rotor-harmonic vibration (orders 1 and 2) and the fault estimator's output, "
-                    "with the logs' fault labels in label_* columns. See docs/features.md.",
+        "row of features per log: time response per axis (rise time, overshoot, steady-state "
+        "error and SD), voltage statistics, the tracking error's spectral peak, rotor speed and "
+        "current, rotor-harmonic vibration (orders 1 and 2) and the fault estimator's output, "
+        "with the logs' fault labels in label_* columns. See docs/features.md.",
     )
     p.add_argument("logs", nargs="+", metavar="LOG|DIR", help="log files or directories of logs")
     p.add_argument("--out", type=Path, required=True, help="table to write (.parquet or .csv)")
-    p.add_argument("--model", choices=MODELS, default="hardware",
-                   help="plant model of the fault estimator (default hardware)")
+    p.add_argument(
+        "--model", choices=MODELS, default="hardware", help="plant model of the fault estimator (default hardware)"
+    )
     p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
     p.add_argument("--no-estimator", action="store_true", help="leave out the estimator features (faster)")
-    p.add_argument("--workers", type=int, default=0,
-                   help="processes reading and extracting logs in parallel (default 0: one per CPU core)")
-    p.add_argument("--json", action="store_true", help='print {"out", "rows", "columns", "missing", "warnings"} as JSON')
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=0,
+        help="processes reading and extracting logs in parallel (default 0: one per CPU core)",
+    )
+    p.add_argument(
+        "--json", action="store_true", help='print {"out", "rows", "columns", "missing", "warnings"} as JSON'
+    )
     add_map_argument(p)
     p.set_defaults(func=run)
 
@@ -55,9 +62,16 @@ def run(args) -> int:
         raise InputError(f"--workers must be >= 0; got {args.workers}")
     workers = args.workers or (os.cpu_count() or 1)
     # each worker holds one log at a time
-    df = feature_table_of_files(paths, log_names(paths), mapping=args.mapping, workers=workers,
-                                estimator=not args.no_estimator, model=args.model, params=params,
-                                progress=len(paths) > 20 and not args.json)
+    df = feature_table_of_files(
+        paths,
+        log_names(paths),
+        mapping=args.mapping,
+        workers=workers,
+        estimator=not args.no_estimator,
+        model=args.model,
+        params=params,
+        progress=len(paths) > 20 and not args.json,
+    )
     write_table(df, args.out, "--out")
     for name, gone in df.attrs["missing"].items():
         log.info("%s: no %s signals (their features are NaN)", name, ", ".join(gone))
@@ -65,8 +79,17 @@ def run(args) -> int:
         for n in notes:
             log.warning("%s: %s", name, n)
     if args.json:
-        print(json.dumps({"out": str(args.out), "rows": int(len(df)), "columns": list(df.columns),
-                          "missing": df.attrs["missing"], "warnings": df.attrs["warnings"]}))
+        print(
+            json.dumps(
+                {
+                    "out": str(args.out),
+                    "rows": int(len(df)),
+                    "columns": list(df.columns),
+                    "missing": df.attrs["missing"],
+                    "warnings": df.attrs["warnings"],
+                }
+            )
+        )
     else:
         print(f"{len(df)} run(s) x {len(df.columns)} columns -> {args.out}")
     return 0

@@ -17,8 +17,8 @@ def register(subparsers) -> None:
         "info",
         help="summarise a log: format, duration, signals present, labels, ranges",
         description="Summarise a log (MCAP, CSV, Parquet or MAT; the format is detected "
-                    "from the content): duration, sample rate, which signal groups are "
-                    "present, fault labels, provenance, min/max per signal, warnings.",
+        "from the content): duration, sample rate, which signal groups are "
+        "present, fault labels, provenance, min/max per signal, warnings.",
     )
     p.add_argument("log", metavar="LOG", help="log file")
     add_map_argument(p)

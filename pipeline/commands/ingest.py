@@ -23,16 +23,19 @@ def register(sub) -> None:
         "ingest",
         help="convert a log (foreign MCAP, MAT, CSV, Parquet) into the project's MCAP format",
         description="Read FILE (format detected from its content), map foreign names and units with --map, "
-                    "validate it, set --labels, and write it atomically to --out (.mcap; .csv and .parquet "
-                    "also work). Mapping syntax and presets: docs/log-format.md, 'Foreign formats and "
-                    "mappings'.",
+        "validate it, set --labels, and write it atomically to --out (.mcap; .csv and .parquet "
+        "also work). Mapping syntax and presets: docs/log-format.md, 'Foreign formats and "
+        "mappings'.",
     )
     p.add_argument("file", metavar="FILE", help="input log")
     p.add_argument("--out", required=True, metavar="OUT", help="output file, e.g. run.mcap")
     add_map_argument(p)
-    p.add_argument("--labels", metavar="LABELS",
-                   help="fault labels: JSON ('{\"blades\": [1, 0]}'), @file.json, or key=value pairs "
-                        "('blades=1,0,gamma=0.3,0,onset=12'); keys: " + ", ".join(LABEL_KEYS))
+    p.add_argument(
+        "--labels",
+        metavar="LABELS",
+        help="fault labels: JSON ('{\"blades\": [1, 0]}'), @file.json, or key=value pairs "
+        "('blades=1,0,gamma=0.3,0,onset=12'); keys: " + ", ".join(LABEL_KEYS),
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=_main)
 
@@ -47,7 +50,9 @@ def _main(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         via = f" via {summary['mapping']}" if summary["mapping"] else ""
-        print(f"wrote {written}: {summary['samples']} samples x {len(run.signals)} signals at "
-              f"{run.meta.sample_rate:g} Hz ({run.duration:.6g} s) from {args.file} [{run.meta.source}{via}]; "
-              f"{len(run.warnings)} warning(s)")
+        print(
+            f"wrote {written}: {summary['samples']} samples x {len(run.signals)} signals at "
+            f"{run.meta.sample_rate:g} Hz ({run.duration:.6g} s) from {args.file} [{run.meta.source}{via}]; "
+            f"{len(run.warnings)} warning(s)"
+        )
     return 0

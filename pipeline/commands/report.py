@@ -7,8 +7,8 @@ from pathlib import Path
 
 from .._io import atomic_write
 from ..errors import InputError
-from ..report import compare, render_report
 from ..features.table_io import read_table
+from ..report import compare, render_report
 
 __all__ = ["register"]
 
@@ -18,14 +18,18 @@ def register(sub) -> None:
         "report",
         help="HTML report: the paper's Tables 2-6 beside ours, from a feature table of the paper's conditions",
         description="Read a feature table (from 'aero2 features' on the runs of 'aero2 simulate --scenario "
-                    "paper') and write one self-contained HTML page with the paper's Tables 2-6, our values "
-                    "and the differences.",
+        "paper') and write one self-contained HTML page with the paper's Tables 2-6, our values "
+        "and the differences.",
     )
     p.add_argument("features", type=Path, metavar="FEATURES", help="feature table (.parquet or .csv)")
     p.add_argument("--out", type=Path, required=True, help="HTML file to write")
-    p.add_argument("--open-loop", type=Path, metavar="FEATURES",
-                   help="feature table of the open-loop free decays of the five conditions (Table 6; from "
-                        "'aero2 simulate --scenario paper --reference freedecay', then 'aero2 features')")
+    p.add_argument(
+        "--open-loop",
+        type=Path,
+        metavar="FEATURES",
+        help="feature table of the open-loop free decays of the five conditions (Table 6; from "
+        "'aero2 simulate --scenario paper --reference freedecay', then 'aero2 features')",
+    )
     p.add_argument("--metrics", type=Path, help="also write the compared numbers as JSON (e.g. for dvc metrics)")
     p.add_argument("--json", action="store_true", help="print the compared numbers as JSON")
     p.set_defaults(func=run)

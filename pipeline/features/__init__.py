@@ -12,8 +12,17 @@
 
 from .extractor import FeatureExtractor
 from .spectral import SPECTRAL_BAND, free_oscillation, peak_frequency
-from .table import (FEATURE_VERSION, LABEL_COLUMNS, feature_names, feature_table, feature_table_of_files,
-                    label_columns, label_table, log_names, run_features)
+from .table import (
+    FEATURE_VERSION,
+    LABEL_COLUMNS,
+    feature_names,
+    feature_table,
+    feature_table_of_files,
+    label_columns,
+    label_table,
+    log_names,
+    run_features,
+)
 from .table_io import TABLE_SUFFIXES, read_table, table_format, write_table
 from .time_response import StepSegment, reference_steps, step_metrics, summarise_steps
 from .vibration import order_amplitude, order_spectrum, unwrap_rotor_angle

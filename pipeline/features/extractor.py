@@ -27,6 +27,7 @@ from .table import feature_names, feature_table, label_table
 
 __all__ = ["FeatureExtractor"]
 
+
 class FeatureExtractor(TransformerMixin, BaseEstimator):
     """Features of :class:`~pipeline.run.Run` objects, one row per run (scikit-learn transformer).
 
@@ -55,15 +56,21 @@ class FeatureExtractor(TransformerMixin, BaseEstimator):
         Their number.
     """
 
-    def __init__(self, estimator: bool = True, model: str = "hardware", params: HardwareParams | None = None,
-                 steady_window: float = 1.0, skip: float = 1.0):
+    def __init__(
+        self,
+        estimator: bool = True,
+        model: str = "hardware",
+        params: HardwareParams | None = None,
+        steady_window: float = 1.0,
+        skip: float = 1.0,
+    ):
         self.estimator = estimator
         self.model = model
         self.params = params
         self.steady_window = steady_window
         self.skip = skip
 
-    def fit(self, runs: Iterable[Run], y=None) -> "FeatureExtractor":
+    def fit(self, runs: Iterable[Run], y=None) -> FeatureExtractor:
         """Check the settings and that ``runs`` are Runs; returns ``self``.
 
         Parameters
@@ -129,8 +136,13 @@ class FeatureExtractor(TransformerMixin, BaseEstimator):
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0) or (name == "steady_window" and v == 0):
                 bound = "> 0" if name == "steady_window" else ">= 0"
                 raise InputError(f"{name} must be a number {bound} [s]; got {v!r}")
-        return {"estimator": bool(self.estimator), "model": self.model, "params": self.params,
-                "steady_window": float(self.steady_window), "skip": float(self.skip)}
+        return {
+            "estimator": bool(self.estimator),
+            "model": self.model,
+            "params": self.params,
+            "steady_window": float(self.steady_window),
+            "skip": float(self.skip),
+        }
 
 
 def _check_runs(runs) -> list[Run]:

@@ -43,8 +43,17 @@ from .time_response import STEP_METRICS as _STEP_KEYS
 from .time_response import step_metrics, summarise_steps
 from .vibration import order_amplitude
 
-__all__ = ["FEATURE_VERSION", "LABEL_COLUMNS", "feature_names", "run_features", "label_columns", "label_table",
-           "feature_table", "feature_table_of_files", "log_names"]
+__all__ = [
+    "FEATURE_VERSION",
+    "LABEL_COLUMNS",
+    "feature_names",
+    "run_features",
+    "label_columns",
+    "label_table",
+    "feature_table",
+    "feature_table_of_files",
+    "log_names",
+]
 
 log = logging.getLogger("pipeline")
 
@@ -81,8 +90,16 @@ def _col(run: Run, name: str) -> np.ndarray | None:
     return run.data[name].to_numpy(dtype=float) if run.has(name) else None
 
 
-def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", params: HardwareParams | None = None,
-                 steady_window: float = 1.0, skip: float = 1.0, warnings: list | None = None) -> dict[str, float]:
+def run_features(
+    run: Run,
+    *,
+    estimator: bool = True,
+    model: str = "hardware",
+    params: HardwareParams | None = None,
+    steady_window: float = 1.0,
+    skip: float = 1.0,
+    warnings: list | None = None,
+) -> dict[str, float]:
     """Features of one run (see the module docstring); NaN where a signal is missing.
 
     Parameters
@@ -116,7 +133,7 @@ def run_features(run: Run, *, estimator: bool = True, model: str = "hardware", p
     after = t - t[0] >= skip
     out.update(_command_features(run, params))
     refs = {ax: _col(run, f"{ax}_ref") for ax, _ in _AXES}
-    for j, (ax, volt) in enumerate(_AXES):
+    for j in range(len(_AXES)):
         out.update(_axis_features(run, j, refs, after, fs, steady_window))
     for m in range(2):
         out.update(_motor_features(run, m, after))
@@ -151,8 +168,9 @@ def _command_features(run: Run, params: HardwareParams | None) -> dict[str, floa
     return out
 
 
-def _axis_features(run: Run, j: int, refs: dict, after: np.ndarray, fs: float,
-                   steady_window: float) -> dict[str, float]:
+def _axis_features(
+    run: Run, j: int, refs: dict, after: np.ndarray, fs: float, steady_window: float
+) -> dict[str, float]:
     """Step metrics, RMS tracking error, spectral peak (and the free oscillation) of axis ``j``."""
     out = {}
     ax, volt = _AXES[j]
@@ -196,8 +214,11 @@ def _vibration_features(run: Run, m: int, fs: float) -> dict[str, float]:
     ang = _col(run, f"angle{m}")
     if ang is None:
         return out
-    for name, chans, order in ((f"rotor{m}_1p_accel", _ACCEL, 1.0), (f"rotor{m}_2p_accel", _ACCEL, 2.0),
-                               (f"rotor{m}_1p_gyro", _GYRO, 1.0)):
+    for name, chans, order in (
+        (f"rotor{m}_1p_accel", _ACCEL, 1.0),
+        (f"rotor{m}_2p_accel", _ACCEL, 2.0),
+        (f"rotor{m}_1p_gyro", _GYRO, 1.0),
+    ):
         amps = [order_amplitude(ang, _col(run, c), order=order, fs=fs) for c in chans if run.has(c)]
         if amps and np.isfinite(amps).all():
             out[name] = float(np.sqrt(np.sum(np.square(amps))))
@@ -207,8 +228,13 @@ def _vibration_features(run: Run, m: int, fs: float) -> dict[str, float]:
 def label_columns(run: Run) -> dict:
     """``label_*`` values of a run's fault labels (:data:`LABEL_COLUMNS`)."""
     lab = run.labels
-    return {"label_location": lab.location, "label_blades0": int(lab.blades[0]), "label_blades1": int(lab.blades[1]),
-            "label_gamma0": float(lab.gamma[0]), "label_gamma1": float(lab.gamma[1])}
+    return {
+        "label_location": lab.location,
+        "label_blades0": int(lab.blades[0]),
+        "label_blades1": int(lab.blades[1]),
+        "label_gamma0": float(lab.gamma[0]),
+        "label_gamma1": float(lab.gamma[1]),
+    }
 
 
 def label_table(runs: Iterable[Run], names: Iterable[str] | None = None) -> pd.DataFrame:
@@ -218,8 +244,9 @@ def label_table(runs: Iterable[Run], names: Iterable[str] | None = None) -> pd.D
     """
     runs = list(runs)
     names = _unique_names(names, len(runs))
-    return pd.DataFrame([label_columns(r) for r in runs], index=pd.Index(names, name="run"),
-                        columns=list(LABEL_COLUMNS))
+    return pd.DataFrame(
+        [label_columns(r) for r in runs], index=pd.Index(names, name="run"), columns=list(LABEL_COLUMNS)
+    )
 
 
 def _unique_names(names: Iterable[str] | None, n: int) -> list[str]:
@@ -261,8 +288,9 @@ def _progress(it, total: int, on: bool):
     return tqdm(it, desc="features", unit="run", leave=False, total=total, disable=None)
 
 
-def feature_table(runs: Iterable[Run], names: Iterable[str] | None = None, *, progress: bool = False,
-                  **kw) -> pd.DataFrame:
+def feature_table(
+    runs: Iterable[Run], names: Iterable[str] | None = None, *, progress: bool = False, **kw
+) -> pd.DataFrame:
     """Feature table: one row per run (index ``run``), feature columns then ``label_*`` columns.
 
     ``names``: one per run (default ``run0, run1, ...``; with names, ``runs`` may be an iterator, consumed
@@ -281,8 +309,9 @@ def _file_row(job):
     return _row(read_run(path, mapping), kw)
 
 
-def feature_table_of_files(paths, names, *, mapping=None, workers: int = 1, progress: bool = False,
-                           **kw) -> pd.DataFrame:
+def feature_table_of_files(
+    paths, names, *, mapping=None, workers: int = 1, progress: bool = False, **kw
+) -> pd.DataFrame:
     """:func:`feature_table` of log files, each read and processed by one of ``workers`` processes.
 
     Rows keep the order of ``paths``; an unreadable log raises its error as in one process.
@@ -307,4 +336,3 @@ def log_names(paths) -> list[str]:
     if len(set(names)) != len(names):
         names = [str(p) for p in paths]
     return names
-

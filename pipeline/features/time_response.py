@@ -109,9 +109,14 @@ def step_metrics(t, y, ref, other_ref=None, voltage=None, window: float = 1.0, m
         n_win = int(round(window / dt))
         settled = (end - n_win - max(seg.start, quiet_from)) * dt >= min_settle - window
         rec = {
-            "t0": float(t[seg.start]), "size": float(d),
-            "rise_time": float(info["RiseTime"]), "overshoot": float(info["Overshoot"]),
-            "sse": np.nan, "sd": np.nan, "voltage_sd": np.nan, "settled": bool(settled),
+            "t0": float(t[seg.start]),
+            "size": float(d),
+            "rise_time": float(info["RiseTime"]),
+            "overshoot": float(info["Overshoot"]),
+            "sse": np.nan,
+            "sd": np.nan,
+            "voltage_sd": np.nan,
+            "settled": bool(settled),
         }
         if settled and n_win > 1:
             w = slice(end - n_win, end)

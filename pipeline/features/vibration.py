@@ -19,8 +19,14 @@ def unwrap_rotor_angle(angle: np.ndarray) -> np.ndarray:
     return np.unwrap(np.asarray(angle, dtype=float))
 
 
-def order_spectrum(angle: np.ndarray, x: np.ndarray, fs: float | None = None, highpass: float = 2.0,
-                   samples_per_rev: int = 16, min_revs: int = 8):
+def order_spectrum(
+    angle: np.ndarray,
+    x: np.ndarray,
+    fs: float | None = None,
+    highpass: float = 2.0,
+    samples_per_rev: int = 16,
+    min_revs: int = 8,
+):
     """Amplitude spectrum of ``x`` against rotor order.
 
     Parameters

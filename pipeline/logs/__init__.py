@@ -28,8 +28,7 @@ from .mcap_schema import TOPICS
 from .mcap_writer import write_mcap
 from .presets import list_presets, load_preset
 from .summary import LogSummary, summarize
-from .tabular import (read_csv, read_csv_table, read_parquet, read_parquet_table, table_to_run, write_csv,
-                      write_parquet)
+from .tabular import read_csv, read_csv_table, read_parquet, read_parquet_table, table_to_run, write_csv, write_parquet
 from .validate import validate_run
 
 __all__ = [

@@ -1,9 +1,9 @@
-""""Did you mean" hints for error messages of the log readers and mappings."""
+""" "Did you mean" hints for error messages of the log readers and mappings."""
 
 from __future__ import annotations
 
 import difflib
-from typing import Iterable
+from collections.abc import Iterable
 
 __all__ = ["did_you_mean"]
 

@@ -7,9 +7,8 @@ writing. :func:`finish_run` is the common last step of the native readers.
 from __future__ import annotations
 
 import codecs
-from pathlib import Path
-
 import logging
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -100,8 +99,7 @@ def detect_format(path) -> str:
     if p.suffix.lower() == ".mat":  # MAT v4 has no signature
         return "mat"
     raise LogFormatError(
-        f"{p} is not a recognised log format (expected MCAP, Parquet, MAT or CSV text); "
-        f"it starts with {head[:8]!r}"
+        f"{p} is not a recognised log format (expected MCAP, Parquet, MAT or CSV text); it starts with {head[:8]!r}"
     )
 
 
@@ -130,13 +128,13 @@ def estimate_sample_rate(t: np.ndarray) -> tuple[float, str | None]:
     worst = float(np.max(np.abs(dt - med)))
     warn = None
     if worst > 0.01 * med:
-        warn = (f"time steps are not uniform: median {med:.6g} s, from {dt.min():.6g} "
-                f"to {dt.max():.6g} s")
+        warn = f"time steps are not uniform: median {med:.6g} s, from {dt.min():.6g} to {dt.max():.6g} s"
     return 1.0 / med, warn
 
 
-def finish_run(data: pd.DataFrame, record: dict[str, str] | None, warnings: list[str], *, name: str,
-               source: str, what: str) -> Run:
+def finish_run(
+    data: pd.DataFrame, record: dict[str, str] | None, warnings: list[str], *, name: str, source: str, what: str
+) -> Run:
     """Build the :class:`Run` of a native log from its signals and ``aero2.run`` record.
 
     ``what`` names the metadata in messages. Without a record the labels are empty and

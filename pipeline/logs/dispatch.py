@@ -40,8 +40,12 @@ SUFFIXES = {".mcap": write_mcap, ".csv": write_csv, ".parquet": write_parquet, "
 #: Log suffixes :func:`collect_logs` picks up from a directory.
 LOG_SUFFIXES = (".mcap", ".parquet", ".pq", ".csv", ".mat")
 
-_BINARY_SUFFIXES = {".mcap": "an MCAP file", ".parquet": "a Parquet file", ".pq": "a Parquet file",
-                    ".mat": "a MAT file"}
+_BINARY_SUFFIXES = {
+    ".mcap": "an MCAP file",
+    ".parquet": "a Parquet file",
+    ".pq": "a Parquet file",
+    ".mat": "a MAT file",
+}
 
 
 def read_run(path, mapping=None) -> Run:
@@ -88,8 +92,9 @@ def read_run(path, mapping=None) -> Run:
         return read_csv(p)
     except (LogFormatError, MissingSignalError) as e:
         if p.suffix.lower() in _BINARY_SUFFIXES:  # say why a ".mcap" is read as CSV
-            raise type(e)(f"{p} is not {_BINARY_SUFFIXES[p.suffix.lower()]} (wrong magic bytes); "
-                          f"read as CSV text, it fails: {e}") from None
+            raise type(e)(
+                f"{p} is not {_BINARY_SUFFIXES[p.suffix.lower()]} (wrong magic bytes); read as CSV text, it fails: {e}"
+            ) from None
         raise
 
 
@@ -115,8 +120,7 @@ def write_run(run: Run, path) -> Path:
     p = Path(path)
     writer = SUFFIXES.get(p.suffix.lower())
     if writer is None:
-        raise InputError(f"cannot tell the output format from {p.name!r}; "
-                         f"use a suffix among {', '.join(SUFFIXES)}")
+        raise InputError(f"cannot tell the output format from {p.name!r}; use a suffix among {', '.join(SUFFIXES)}")
     if p.is_dir():
         raise InputError(f"{p} is a directory")
     writer(run, p)

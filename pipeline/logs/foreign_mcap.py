@@ -40,9 +40,10 @@ import logging
 import math
 import os
 from array import array
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, BinaryIO, Callable, Iterator
+from typing import Any, BinaryIO
 
 import numpy as np
 import pandas as pd
@@ -155,8 +156,9 @@ def read_foreign_mcap(path: str | os.PathLike | BinaryIO, mapping: Any = None) -
     """
     m = parse_mapping(mapping)
     if m is not None and m.layout != "fields":
-        raise InputError(f"{m.label} maps rows by position (a MAT/CSV layout); for MCAP map fields: "
-                         "/topic.field=signal,...")
+        raise InputError(
+            f"{m.label} maps rows by position (a MAT/CSV layout); for MCAP map fields: /topic.field=signal,..."
+        )
     if hasattr(path, "read"):
         return _read(path, str(getattr(path, "name", "<stream>")), m)
     p = Path(path)
@@ -189,23 +191,28 @@ def _read(f: BinaryIO, name: str, m: Mapping | None) -> Run:
         except LogFormatError as e:
             raise LogFormatError(f"{name}: {e}") from None
         m = _detect(channels, name)
-    known = {c.topic for c in channels.values()} if channels else (
-        {c.topic for c in summary.channels.values()} if summary is not None else None)
+    known = (
+        {c.topic for c in channels.values()}
+        if channels
+        else ({c.topic for c in summary.channels.values()} if summary is not None else None)
+    )
     plan = {t: _Topic(t, sig) for t, sig in m.topics(known).items()}
     if known is not None:
         _check_topics(plan, known, m, name, warnings)
     if not plan:
         raise MissingSignalError(f"{name}: none of the mapped topics is in the file")
-    time_src = (m.time.source if m.time is not None else "log_time")
+    time_src = m.time.source if m.time is not None else "log_time"
     time_scale = m.time.scale if m.time is not None else 1.0
 
     labels_rec, n_read, cut, seen = _scan(f, size, plan, time_src, time_scale)
     if cut is not None:
         if n_read == 0:
-            raise LogFormatError(f"{name}: damaged or truncated MCAP file, no message could be read "
-                                 f"({_why(cut.cause)})")
-        warnings.append(f"file damaged or cut short ({_why(cut.cause)}): read the {n_read} mapped messages "
-                        "before the damage")
+            raise LogFormatError(
+                f"{name}: damaged or truncated MCAP file, no message could be read ({_why(cut.cause)})"
+            )
+        warnings.append(
+            f"file damaged or cut short ({_why(cut.cause)}): read the {n_read} mapped messages before the damage"
+        )
     if auto:
         logger.info("%s: no mapping given; using %s", name, m.label)
     for tp in plan.values():
@@ -218,8 +225,11 @@ def _read(f: BinaryIO, name: str, m: Mapping | None) -> Run:
     start_ns = t0 + int(round(float(merged.t[0]) * 1e9))
     t = merged.t - merged.t[0]
     extra = {
-        "file": name, "reader": "foreign", "mapping": {**m.to_dict(), "auto_detected": auto},
-        "resample": merged.info, "start_time_ns": start_ns,
+        "file": name,
+        "reader": "foreign",
+        "mapping": {**m.to_dict(), "auto_detected": auto},
+        "resample": merged.info,
+        "start_time_ns": start_ns,
         "topics": {k: {"messages": tp.n_messages, "encoding": tp.encoding} for k, tp in plan.items()},
     }
     if notes:
@@ -269,8 +279,9 @@ def _channels(f: BinaryIO, size: int, summary) -> dict[int, Any]:
                         break
     except _Cut as cut:
         if not chans:
-            raise LogFormatError(f"damaged or truncated MCAP file: no channel could be read ({_why(cut.cause)})") \
-                from None
+            raise LogFormatError(
+                f"damaged or truncated MCAP file: no channel could be read ({_why(cut.cause)})"
+            ) from None
     return chans
 
 
@@ -316,14 +327,17 @@ def _detect(chans: dict[int, Any], name: str) -> Mapping:
     dup = {k: v for k, v in found.items() if len(v) > 1}
     if dup:
         k, v = next(iter(dup.items()))
-        raise LogFormatError(f"{name}: {k} appears on several topics ({', '.join(v)}); say which with "
-                             f"--map {v[0]}={k},...")
+        raise LogFormatError(
+            f"{name}: {k} appears on several topics ({', '.join(v)}); say which with --map {v[0]}={k},..."
+        )
     if found:
         return parse_mapping({"signals": {k: v[0] for k, v in found.items()}})
     listing = ", ".join(ci.describe() for ci in list(chans.values())[:12]) or "none"
-    raise LogFormatError(f"{name}: no mapping given and no known layout found (topics: {listing}); give one, "
-                         "e.g. --map '/joint_states.position@pitch=pitch,...' or a YAML mapping "
-                         "(docs/log-format.md)")
+    raise LogFormatError(
+        f"{name}: no mapping given and no known layout found (topics: {listing}); give one, "
+        "e.g. --map '/joint_states.position@pitch=pitch,...' or a YAML mapping "
+        "(docs/log-format.md)"
+    )
 
 
 def _check_topics(plan: dict[str, _Topic], known: set[str], m: Mapping, name: str, warnings: list[str]) -> None:
@@ -331,15 +345,18 @@ def _check_topics(plan: dict[str, _Topic], known: set[str], m: Mapping, name: st
         sig = [s.canonical for s, _ in plan[topic].signals]
         hint = did_you_mean(topic, sorted(known))
         if any(s in LOG_REQUIRED_SIGNALS for s in sig) or m.name is None:
-            raise MissingSignalError(f"{name}: topic {topic!r} (for {', '.join(sig)}) is not in the file{hint}; "
-                                     f"topics: {', '.join(sorted(known)[:20])}")
+            raise MissingSignalError(
+                f"{name}: topic {topic!r} (for {', '.join(sig)}) is not in the file{hint}; "
+                f"topics: {', '.join(sorted(known)[:20])}"
+            )
         warnings.append(f"topic {topic} ({', '.join(sig)}) is not in the file; skipped")
         del plan[topic]
 
 
 # --------------------------------------------------------------------------- the pass
-def _scan(f: BinaryIO, size: int, plan: dict[str, _Topic], time_src: str,
-          time_scale: float) -> tuple[dict | None, int, _Cut | None, set[str]]:
+def _scan(
+    f: BinaryIO, size: int, plan: dict[str, _Topic], time_src: str, time_scale: float
+) -> tuple[dict | None, int, _Cut | None, set[str]]:
     """One forward pass: decode the mapped topics' messages into ``plan``."""
     from mcap.records import Channel, Message, Metadata, Schema
 
@@ -404,25 +421,29 @@ def _prepare(tp: _Topic, channel, schema) -> None:
         from mcap_ros2.decoder import DecoderFactory
 
         if schema is None or schema.encoding != "ros2msg":
-            raise LogFormatError(f"topic {tp.name}: CDR messages need a ros2msg schema "
-                                 f"(have {getattr(schema, 'encoding', None) or 'none'}); ros2idl is not supported")
+            raise LogFormatError(
+                f"topic {tp.name}: CDR messages need a ros2msg schema "
+                f"(have {getattr(schema, 'encoding', None) or 'none'}); ros2idl is not supported"
+            )
         chatter = io.StringIO()  # the vendored rosidl parser prints its complaints
         try:
             with contextlib.redirect_stdout(chatter), contextlib.redirect_stderr(chatter):
                 dec = DecoderFactory().decoder_for(enc, schema)
         except Exception as e:  # noqa: BLE001 - bad schema text
             said = chatter.getvalue().strip().splitlines()
-            raise LogFormatError(f"topic {tp.name}: cannot parse ROS 2 schema {schema.name!r} "
-                                 f"({said[0] if said else _why(e)})") from None
+            raise LogFormatError(
+                f"topic {tp.name}: cannot parse ROS 2 schema {schema.name!r} ({said[0] if said else _why(e)})"
+            ) from None
         if dec is None:
             raise LogFormatError(f"topic {tp.name}: no decoder for schema {schema.name!r}")
         tp.decode = dec
         obj = True
     else:
-        raise LogFormatError(f"topic {tp.name}: message encoding {enc!r} is not supported (json, or cdr with a "
-                             "ros2msg schema)")
+        raise LogFormatError(
+            f"topic {tp.name}: message encoding {enc!r} is not supported (json, or cdr with a ros2msg schema)"
+        )
     tp.getters = [getter(compile_path(path), obj) for _, path in tp.signals]
-    for (s, path) in tp.signals:
+    for s, path in tp.signals:
         if not path:
             raise InputError(f"{s.source} (for {s.canonical}) names a topic but no field: /topic.field=signal")
 
@@ -430,29 +451,38 @@ def _prepare(tp: _Topic, channel, schema) -> None:
 def _topic_warnings(tp: _Topic, name: str, warnings: list[str], time_src: str) -> None:
     if tp.n_bad_time:
         if tp.n_bad_time == tp.n_messages - tp.n_bad:
-            raise LogFormatError(f"{name}: time source {time_src!r} is not usable in the messages on {tp.name} "
-                                 f"({tp.time_error}); map log_time (the default) or publish_time to time, or a "
-                                 "field every mapped topic has")
-        warnings.append(f"{tp.n_bad_time} of {tp.n_messages} messages on {tp.name} have no usable {time_src!r} "
-                        f"time and were skipped ({tp.time_error})")
+            raise LogFormatError(
+                f"{name}: time source {time_src!r} is not usable in the messages on {tp.name} "
+                f"({tp.time_error}); map log_time (the default) or publish_time to time, or a "
+                "field every mapped topic has"
+            )
+        warnings.append(
+            f"{tp.n_bad_time} of {tp.n_messages} messages on {tp.name} have no usable {time_src!r} "
+            f"time and were skipped ({tp.time_error})"
+        )
     if tp.n_bad:
         if tp.n_bad == tp.n_messages:
             raise LogFormatError(f"{name}: no message on {tp.name} could be decoded ({tp.first_error})")
-        warnings.append(f"{tp.n_bad} of {tp.n_messages} messages on {tp.name} could not be decoded and were "
-                        f"skipped ({tp.first_error})")
+        warnings.append(
+            f"{tp.n_bad} of {tp.n_messages} messages on {tp.name} could not be decoded and were "
+            f"skipped ({tp.first_error})"
+        )
     good = len(tp.time_ns)
     for (s, path), miss in zip(tp.signals, tp.missing):
         if good and miss == good:
             have = f" (message fields: {', '.join(tp.fields_hint[:20])})" if tp.fields_hint else ""
-            raise MissingSignalError(f"{name}: field {path!r} (for {s.canonical}) is in none of the "
-                                     f"{good} messages on {tp.name}{have}")
+            raise MissingSignalError(
+                f"{name}: field {path!r} (for {s.canonical}) is in none of the {good} messages on {tp.name}{have}"
+            )
         if miss:
-            warnings.append(f"{s.canonical}: field {path!r} missing or not numeric in {miss} of {good} messages "
-                            f"on {tp.name}")
+            warnings.append(
+                f"{s.canonical}: field {path!r} missing or not numeric in {miss} of {good} messages on {tp.name}"
+            )
 
 
-def _streams(plan: dict[str, _Topic], name: str, warnings: list[str], seen: set[str],
-             preset: bool) -> tuple[dict[str, tuple[np.ndarray, dict[str, np.ndarray]]], list[str]]:
+def _streams(
+    plan: dict[str, _Topic], name: str, warnings: list[str], seen: set[str], preset: bool
+) -> tuple[dict[str, tuple[np.ndarray, dict[str, np.ndarray]]], list[str]]:
     out, notes = {}, []
     for tp in plan.values():
         ts = np.frombuffer(tp.time_ns, dtype=np.int64) if len(tp.time_ns) else np.empty(0, np.int64)
@@ -460,15 +490,18 @@ def _streams(plan: dict[str, _Topic], name: str, warnings: list[str], seen: set[
             sig = ", ".join(s.canonical for s, _ in tp.signals)
             hint = did_you_mean(tp.name, sorted(seen))
             if any(s.canonical in LOG_REQUIRED_SIGNALS for s, _ in tp.signals) or not preset:
-                raise MissingSignalError(f"{name}: topic {tp.name!r} (for {sig}) is not in the file{hint}; "
-                                         f"topics: {', '.join(sorted(seen)[:20]) or 'none'}")
+                raise MissingSignalError(
+                    f"{name}: topic {tp.name!r} (for {sig}) is not in the file{hint}; "
+                    f"topics: {', '.join(sorted(seen)[:20]) or 'none'}"
+                )
             warnings.append(f"topic {tp.name} ({sig}) is not in the file; skipped")
             continue
         if ts.size < 2:
             sig = ", ".join(s.canonical for s, _ in tp.signals)
             if any(s.canonical in LOG_REQUIRED_SIGNALS for s, _ in tp.signals):
-                raise LogFormatError(f"{name}: topic {tp.name} has {ts.size} readable message(s); "
-                                     f"at least 2 are needed (for {sig})")
+                raise LogFormatError(
+                    f"{name}: topic {tp.name} has {ts.size} readable message(s); at least 2 are needed (for {sig})"
+                )
             warnings.append(f"topic {tp.name} has {ts.size} readable message(s); dropped ({sig})")
             continue
         vals = {s.canonical: s.convert(np.frombuffer(v, dtype=np.float64)) for (s, _), v in zip(tp.signals, tp.values)}
@@ -481,8 +514,9 @@ def _streams(plan: dict[str, _Topic], name: str, warnings: list[str], seen: set[
             d = np.diff(ts)
         if np.any(d == 0):
             keep = np.concatenate([[True], d != 0])
-            warnings.append(f"{tp.name}: {int((~keep).sum())} message(s) with a repeated time stamp dropped "
-                            "(first kept)")
+            warnings.append(
+                f"{tp.name}: {int((~keep).sum())} message(s) with a repeated time stamp dropped (first kept)"
+            )
             ts = ts[keep]
             vals = {k: v[keep] for k, v in vals.items()}
         if ts.size < 2:

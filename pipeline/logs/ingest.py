@@ -47,11 +47,16 @@ class IngestResult:
         run = self.run
         mapping = run.meta.extra.get("mapping")
         return {
-            "file": self.source, "out": str(self.written), "source": run.meta.source,
-            "samples": int(len(run.data)), "sample_rate_hz": float(run.meta.sample_rate),
-            "duration_s": float(run.duration), "signals": list(run.signals),
+            "file": self.source,
+            "out": str(self.written),
+            "source": run.meta.source,
+            "samples": int(len(run.data)),
+            "sample_rate_hz": float(run.meta.sample_rate),
+            "duration_s": float(run.duration),
+            "signals": list(run.signals),
             "mapping": mapping.get("origin") if isinstance(mapping, dict) else None,
-            "location": run.labels.location, "warnings": list(run.warnings),
+            "location": run.labels.location,
+            "warnings": list(run.warnings),
         }
 
 
@@ -81,8 +86,7 @@ def ingest(path, out, mapping: Any = None, labels: str | None = None) -> IngestR
     """
     src, dst = Path(path), Path(out)
     if dst.suffix.lower() not in SUFFIXES:  # say so before reading a long log
-        raise InputError(f"--out {dst.name!r}: cannot tell the output format; use a suffix among "
-                         f"{', '.join(SUFFIXES)}")
+        raise InputError(f"--out {dst.name!r}: cannot tell the output format; use a suffix among {', '.join(SUFFIXES)}")
     if src.exists() and dst.exists() and src.resolve() == dst.resolve():
         raise InputError(f"--out {dst} is the input file; write to another file")
 

@@ -42,9 +42,10 @@ from __future__ import annotations
 import math
 import os
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -226,8 +227,7 @@ def _check_unique(sources: Iterable[SignalSource], where: str) -> None:
         seen.add(s.canonical)
 
 
-def _rows_mapping(entries: list, *, variable: str | None, origin: str, names: list | None = None,
-                  **kw) -> Mapping:
+def _rows_mapping(entries: list, *, variable: str | None, origin: str, names: list | None = None, **kw) -> Mapping:
     """Build a ``rows`` mapping from entries (str ``name[unit]``, ``_``, None or dict)."""
     if not entries:
         raise InputError(f"{origin}: the row list is empty")
@@ -258,8 +258,7 @@ def _rows_mapping(entries: list, *, variable: str | None, origin: str, names: li
     _check_unique(signals, origin)
     if not signals:
         raise InputError(f"{origin}: maps no signals")
-    return Mapping("rows", tuple(signals), time, variable=variable or None, n_rows=len(entries),
-                   origin=origin, **kw)
+    return Mapping("rows", tuple(signals), time, variable=variable or None, n_rows=len(entries), origin=origin, **kw)
 
 
 def _fields_from_string(spec: str) -> Mapping:
@@ -296,8 +295,21 @@ def _check_keys(d: dict, allowed: Iterable[str], where: str) -> None:
         raise InputError(f"{where}: unknown key {bad[0]!r}{hint} (allowed: {', '.join(allowed)})")
 
 
-_TOP_KEYS = ("name", "description", "format", "layout", "variable", "rows", "row_names", "signals",
-             "time", "sample_rate", "warnings", "notes", "detect")
+_TOP_KEYS = (
+    "name",
+    "description",
+    "format",
+    "layout",
+    "variable",
+    "rows",
+    "row_names",
+    "signals",
+    "time",
+    "sample_rate",
+    "warnings",
+    "notes",
+    "detect",
+)
 
 
 def mapping_from_dict(d: dict, origin: str) -> Mapping:
@@ -315,8 +327,10 @@ def mapping_from_dict(d: dict, origin: str) -> Mapping:
     if isinstance(warnings, str):
         warnings = [warnings]
     kw = dict(
-        name=d.get("name"), description=str(d.get("description") or "").strip(),
-        warnings=tuple(str(w).strip() for w in warnings), detect=dict(d.get("detect") or {}),
+        name=d.get("name"),
+        description=str(d.get("description") or "").strip(),
+        warnings=tuple(str(w).strip() for w in warnings),
+        detect=dict(d.get("detect") or {}),
     )
     if d.get("sample_rate") is not None:
         try:
@@ -410,8 +424,9 @@ def parse_mapping(spec: Any) -> Mapping | None:
             raise InputError(f"mapping file {p} not found")
         return _load_yaml(p, str(p))
     if not isinstance(spec, str):
-        raise InputError(f"mapping must be a preset name, a --map string, a YAML path or a dict; got "
-                         f"{type(spec).__name__}")
+        raise InputError(
+            f"mapping must be a preset name, a --map string, a YAML path or a dict; got {type(spec).__name__}"
+        )
     text = spec.strip()
     if not text:
         raise InputError("empty mapping")
@@ -444,10 +459,9 @@ def parse_mapping(spec: Any) -> Mapping | None:
 def _split_topic(source: str, known: list[str]) -> tuple[str, str]:
     for topic in known:
         if source.startswith(topic + ".") or source == topic:
-            return topic, source[len(topic) + 1:]
+            return topic, source[len(topic) + 1 :]
     slash = source.rfind("/")
     dot = source.find(".", slash + 1)
     if dot < 0:
         return source, ""
-    return source[:dot], source[dot + 1:]
-
+    return source[:dot], source[dot + 1 :]

@@ -83,7 +83,8 @@ def read_mat(path: str | os.PathLike | BinaryIO, mapping: Any = None) -> Run:
     if is_mat_v73(raw[:1024]):
         raise LogFormatError(
             f"{name} is a MATLAB v7.3 (HDF5) MAT file, which needs h5py (not installed); re-save it in MATLAB "
-            "with save(file, '-v7') or export it as CSV")
+            "with save(file, '-v7') or export it as CSV"
+        )
     wanted = _wanted_vars(m)
     variables = _loadmat(raw, name, wanted)
     if wanted is not None and not _has_needed(variables, m):  # reload all, for a helpful message
@@ -242,7 +243,8 @@ def _detect(variables: dict[str, Any], name: str) -> Mapping:
     if len(hits) > 1:
         raise LogFormatError(
             f"{name}: several variables fit a preset ({', '.join(f'{k}: {p.name}' for k, p in hits)}); "
-            f"say which with --map VAR:t,... or a YAML mapping with 'variable'")
+            f"say which with --map VAR:t,... or a YAML mapping with 'variable'"
+        )
     vec = {k: _numeric(v) for k, v in variables.items() if is_canonical(k)}
     vec = {k: v for k, v in vec.items() if v is not None and v.squeeze().ndim == 1}
     tvar = next((k for k in _TIME_VARS if k in variables and _numeric(variables[k]) is not None), None)
@@ -250,7 +252,8 @@ def _detect(variables: dict[str, Any], name: str) -> Mapping:
         return parse_mapping({"signals": {k: k for k in vec}, "time": tvar})
     raise LogFormatError(
         f"{name}: cannot tell which variable holds which signal (variables: {_describe(variables)}); give a "
-        "mapping, e.g. --map 'data:t,voltage0,pitch_ref,pitch,voltage1,yaw_ref,yaw' or --map quanser-pd-2dof")
+        "mapping, e.g. --map 'data:t,voltage0,pitch_ref,pitch,voltage1,yaw_ref,yaw' or --map quanser-pd-2dof"
+    )
 
 
 def _pick_matrix(variables: dict[str, Any], m: Mapping, name: str, notes: list[str]) -> tuple[str, np.ndarray]:
@@ -264,18 +267,21 @@ def _pick_matrix(variables: dict[str, Any], m: Mapping, name: str, notes: list[s
         if X is None or X.ndim != 2:
             X = _struct_matrix(v)
         if X is None:
-            raise InputError(f"{name}: variable {m.variable} is not a numeric matrix or To Workspace struct "
-                             f"({_describe({m.variable: v})})")
+            raise InputError(
+                f"{name}: variable {m.variable} is not a numeric matrix or To Workspace struct "
+                f"({_describe({m.variable: v})})"
+            )
         cands = {m.variable: X}
     else:
         cands = _matrices(variables)
     fits = {k: o for k, X in cands.items() if (o := _orient(X, m.n_rows)) is not None}
     if not fits:
-        raise InputError(f"{name}: {m.label} describes {m.n_rows} rows but no variable has {m.n_rows} rows "
-                         f"or columns (variables: {_describe(variables)})")
+        raise InputError(
+            f"{name}: {m.label} describes {m.n_rows} rows but no variable has {m.n_rows} rows "
+            f"or columns (variables: {_describe(variables)})"
+        )
     if len(fits) > 1:
-        raise InputError(f"{name}: several variables have {m.n_rows} rows ({', '.join(fits)}); name one: "
-                         f"--map VAR:...")
+        raise InputError(f"{name}: several variables have {m.n_rows} rows ({', '.join(fits)}); name one: --map VAR:...")
     var, (X, transposed) = next(iter(fits.items()))
     if transposed:
         notes.append(f"variable {var} is {X.shape[1]}x{X.shape[0]} (one signal per column): transposed")
@@ -303,8 +309,12 @@ def _lookup(variables: dict[str, Any], path: str, name: str, what: str) -> np.nd
     for i, part in enumerate(rest):
         if isinstance(v, dict) and part in v:
             v = v[part]
-        elif isinstance(v, (list, np.ndarray)) and part.isdigit() and int(part) < len(v) and \
-                (isinstance(v, list) or v.dtype == object):
+        elif (
+            isinstance(v, (list, np.ndarray))
+            and part.isdigit()
+            and int(part) < len(v)
+            and (isinstance(v, list) or v.dtype == object)
+        ):
             v = v[int(part)]
         else:
             raise InputError(f"{name}: {'.'.join([head, *rest[:i]])} has no field {part!r} (for {what})")
@@ -318,7 +328,9 @@ def _apply_fields(variables: dict[str, Any], m: Mapping, name: str) -> tuple[np.
     cols = {s.canonical: s.convert(_lookup(variables, s.source, name, s.canonical)) for s in m.signals}
     lengths = {k: v.size for k, v in cols.items()}
     if len(set(lengths.values())) != 1:
-        raise InputError(f"{name}: mapped variables differ in length ({', '.join(f'{k}: {n}' for k, n in lengths.items())})")
+        raise InputError(
+            f"{name}: mapped variables differ in length ({', '.join(f'{k}: {n}' for k, n in lengths.items())})"
+        )
     n = next(iter(lengths.values()))
     if m.time is not None:
         t = m.time.convert(_lookup(variables, m.time.source, name, "time"))
@@ -329,8 +341,10 @@ def _apply_fields(variables: dict[str, Any], m: Mapping, name: str) -> tuple[np.
         elif m.sample_rate:
             t = np.arange(n, dtype=np.float64) / m.sample_rate
         else:
-            raise MissingSignalError(f"{name}: no time vector (t, time or tout); map one (e.g. 'clock=time') "
-                                     "or give sample_rate in a YAML mapping")
+            raise MissingSignalError(
+                f"{name}: no time vector (t, time or tout); map one (e.g. 'clock=time') "
+                "or give sample_rate in a YAML mapping"
+            )
     if t.size != n:
         raise InputError(f"{name}: the time vector has {t.size} samples but the signals have {n}")
     return t, cols

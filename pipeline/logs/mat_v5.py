@@ -147,7 +147,7 @@ def check_v5(raw: bytes) -> bytes:
                     raise DamagedMatError("compressed element inside a compressed element")
                 z = zlib.decompressobj()
                 try:
-                    inner = z.decompress(buf[d:d + n], _MAX_INFLATE)
+                    inner = z.decompress(buf[d : d + n], _MAX_INFLATE)
                 except zlib.error as e:
                     raise DamagedMatError(f"compressed variable at byte {pos}: {e}") from None
                 if not z.eof:
@@ -163,4 +163,3 @@ def check_v5(raw: bytes) -> bytes:
 
     elements(raw, 128, len(raw), 0)
     return raw[:128] + b"".join(pieces) if inflated else raw
-

@@ -15,7 +15,8 @@ A message's time [ns] is its ``log_time`` or ``publish_time``, or a field path
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from ..errors import InputError
 
@@ -51,7 +52,7 @@ def getter(steps: list[tuple[str, Any]], obj_style: bool) -> Callable[[Any], Any
                 m = m[arg]
             else:
                 arr, key = arg
-                names = getattr(m, "name") if obj_style else m["name"]
+                names = m.name if obj_style else m["name"]
                 m = (getattr(m, arr) if obj_style else m[arr])[list(names).index(key)]
         return m
 
@@ -65,7 +66,6 @@ def stamp_ns(v: Any) -> int:
     if hasattr(v, "sec"):
         return int(v.sec) * 1_000_000_000 + int(getattr(v, "nanosec", getattr(v, "nsec", 0)))
     return int(round(float(v) * 1e9))
-
 
 
 def time_source(src: str, scale: float) -> Callable[[Any, Any], int]:
@@ -85,7 +85,6 @@ def time_source(src: str, scale: float) -> Callable[[Any, Any], int]:
     return field_time
 
 
-
 def field_names(msg: Any) -> list[str]:
     if isinstance(msg, dict):
         return [str(k) for k in msg]
@@ -93,4 +92,3 @@ def field_names(msg: Any) -> list[str]:
     if slots:
         return [str(k) for k in slots]
     return [k for k in dir(msg) if not k.startswith("_")][:20]
-

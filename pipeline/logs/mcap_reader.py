@@ -18,9 +18,10 @@ import io
 import json
 import os
 import struct
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from operator import itemgetter
-from typing import IO, Callable, Iterable
+from typing import IO
 
 import numpy as np
 import pandas as pd
@@ -43,7 +44,13 @@ __all__ = ["NotNativeMcapError", "read_mcap"]
 
 # Everything a damaged or cut-short file can make the mcap reader (or our decoding) raise.
 _DAMAGE: tuple[type[BaseException], ...] = (
-    McapError, struct.error, EOFError, ValueError, KeyError, IndexError, OverflowError,
+    McapError,
+    struct.error,
+    EOFError,
+    ValueError,
+    KeyError,
+    IndexError,
+    OverflowError,
     RuntimeError,  # lz4.frame
     OSError,  # a damaged summary offset makes the reader seek before the start
     MemoryError,  # a damaged length beyond the record size limit
@@ -174,8 +181,9 @@ def _collect_stream(f: IO[bytes], wanted: list[SignalGroup]) -> _Raw:
                 if rec.topic in want and rec.id not in sinks:
                     tp = raw.topics.get(rec.topic)
                     if tp is None:
-                        tp = raw.topics[rec.topic] = _Topic(topic_by_name(rec.topic), schemas.get(rec.schema_id),
-                                                            rec.message_encoding)
+                        tp = raw.topics[rec.topic] = _Topic(
+                            topic_by_name(rec.topic), schemas.get(rec.schema_id), rec.message_encoding
+                        )
                     sinks[rec.id] = tp.add
             elif isinstance(rec, Schema):
                 schemas[rec.id] = rec.data
@@ -336,12 +344,14 @@ def _build(raw: _Raw, wanted: list[SignalGroup], explicit: bool, name: str) -> R
     have = {t for t, tp in raw.topics.items() if tp.n}
     hard = [s.topic for s in wanted if s.required and s.topic not in have]
     if hard and raw.damage:
-        raise LogFormatError(f"{name} is truncated or damaged ({raw.damage}); "
-                             f"no complete {', '.join(hard)} samples could be read")
+        raise LogFormatError(
+            f"{name} is truncated or damaged ({raw.damage}); no complete {', '.join(hard)} samples could be read"
+        )
     if hard or not have:
         miss = hard or [s.topic for s in wanted]
-        raise MissingSignalError(f"{name} lacks required topic(s) {', '.join(miss)} "
-                                 f"(it has: {', '.join(sorted(raw.all_topics)) or 'none'})")
+        raise MissingSignalError(
+            f"{name} lacks required topic(s) {', '.join(miss)} (it has: {', '.join(sorted(raw.all_topics)) or 'none'})"
+        )
     if explicit:  # an optional topic asked for by name and absent is worth a word
         warnings.extend(f"{name} has no {s.topic} samples" for s in wanted if s.topic not in have)
     decoded = {}
@@ -350,10 +360,12 @@ def _build(raw: _Raw, wanted: list[SignalGroup], explicit: bool, name: str) -> R
             decoded[spec.topic] = _decode(raw.topics[spec.topic], name, warnings)
     t, columns = _align(decoded, warnings, trim=raw.damage is not None)
     if raw.damage:
-        warnings.insert(0, f"{name} is truncated or damaged ({raw.damage}); read the readable prefix: "
-                           f"{t.size} samples, {t[-1] - t[0]:.6g} s")
+        warnings.insert(
+            0,
+            f"{name} is truncated or damaged ({raw.damage}); read the readable prefix: "
+            f"{t.size} samples, {t[-1] - t[0]:.6g} s",
+        )
     index = pd.Index(t, name="time")
     data = pd.DataFrame({c: columns[c] for c in canonical_order(columns)}, index=index)
 
-    return finish_run(data, raw.record, warnings, name=name, source="mcap",
-                      what=f"{METADATA_NAME} metadata record")
+    return finish_run(data, raw.record, warnings, name=name, source="mcap", what=f"{METADATA_NAME} metadata record")

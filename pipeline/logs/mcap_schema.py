@@ -32,8 +32,7 @@ from ..errors import InputError
 from ..run import RUN_RECORD
 from ..signals import GROUPS, SignalGroup, signal
 
-__all__ = ["TOPICS", "METADATA_NAME", "T_FIELD", "WRITER_LIBRARY", "topic_by_name", "resolve_topics",
-           "topic_schema"]
+__all__ = ["TOPICS", "METADATA_NAME", "T_FIELD", "WRITER_LIBRARY", "topic_by_name", "resolve_topics", "topic_schema"]
 
 #: Name of the MCAP metadata record holding :meth:`Run.metadata_record`.
 METADATA_NAME = RUN_RECORD
@@ -70,8 +69,9 @@ def resolve_topics(topics) -> list[SignalGroup]:
     for name in topics:
         spec = _BY_TOPIC.get(name) or _BY_GROUP.get(name)
         if spec is None:
-            raise InputError(f"unknown topic {name!r}; choose from "
-                             f"{', '.join(s.topic for s in TOPICS)} (or their group names)")
+            raise InputError(
+                f"unknown topic {name!r}; choose from {', '.join(s.topic for s in TOPICS)} (or their group names)"
+            )
         if spec not in out:
             out.append(spec)
     return sorted(out, key=TOPICS.index)

@@ -54,19 +54,18 @@ def _check_times(t: np.ndarray) -> np.ndarray:
     if not np.isfinite(t).all():
         raise InputError("the run's time index holds NaN or inf")
     if t[0] < 0 or t[-1] > _MAX_T:
-        raise InputError(f"sample times must lie in [0, {_MAX_T:.3g}] s for MCAP log_time; "
-                         f"got {t[0]!r} ... {t[-1]!r}")
+        raise InputError(f"sample times must lie in [0, {_MAX_T:.3g}] s for MCAP log_time; got {t[0]!r} ... {t[-1]!r}")
     ns = np.rint(t * 1e9).astype(np.int64)
     step = np.diff(ns)
     if (step <= 0).any():
         i = int(np.flatnonzero(step <= 0)[0])
-        raise InputError(f"sample times must increase by at least 1 ns; index {i + 1} "
-                         f"(t={t[i + 1]!r} s) follows t={t[i]!r} s")
+        raise InputError(
+            f"sample times must increase by at least 1 ns; index {i + 1} (t={t[i + 1]!r} s) follows t={t[i]!r} s"
+        )
     return ns
 
 
-def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20,
-               compression: str = "zstd") -> None:
+def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20, compression: str = "zstd") -> None:
     """Write ``run`` as a native MCAP log.
 
     Parameters
@@ -131,4 +130,3 @@ def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20,
             for cid, msgs in ids:
                 add(cid, lt, msgs[i], lt, i & 0xFFFFFFFF)  # sequence is uint32
         writer.finish()
-

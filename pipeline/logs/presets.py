@@ -8,9 +8,10 @@ these topics). ``docs/log-format.md`` (*Presets*) lists them.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import replace
 from importlib import resources
-from typing import Any, Iterable
+from typing import Any
 
 from ..errors import InputError
 from ._hints import did_you_mean

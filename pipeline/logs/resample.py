@@ -22,8 +22,8 @@ Times are seconds, arrays are 1-D of shape (T,) unless stated.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping as TMapping
 from dataclasses import dataclass, field
-from typing import Mapping as TMapping
 
 import numpy as np
 
@@ -165,9 +165,12 @@ class MergeResult:
     warnings: list[str] = field(default_factory=list)
 
 
-def merge_streams(streams: TMapping[str, tuple[np.ndarray, dict[str, np.ndarray]]],
-                  rate: float | None = None, gap_factor: float = GAP_FACTOR,
-                  max_listed_gaps: int = 5) -> MergeResult:
+def merge_streams(
+    streams: TMapping[str, tuple[np.ndarray, dict[str, np.ndarray]]],
+    rate: float | None = None,
+    gap_factor: float = GAP_FACTOR,
+    max_listed_gaps: int = 5,
+) -> MergeResult:
     """Put signals from several streams (topics) on one uniform grid.
 
     Parameters
@@ -209,26 +212,35 @@ def merge_streams(streams: TMapping[str, tuple[np.ndarray, dict[str, np.ndarray]
         start = max(float(t[0]) for t in times)
         stop = min(float(t[-1]) for t in times)
         if stop <= start:
-            raise InputError("the streams do not overlap in time: " + ", ".join(
-                f"{n} {float(t[0]):.3f}-{float(t[-1]):.3f} s" for n, t in zip(streams, times)))
+            raise InputError(
+                "the streams do not overlap in time: "
+                + ", ".join(f"{n} {float(t[0]):.3f}-{float(t[-1]):.3f} s" for n, t in zip(streams, times))
+            )
         n_in = max(t.size for t in times)
         n_grid = (stop - start) * fs
         if not math.isfinite(n_grid) or n_grid > max(MAX_GRID_GROWTH * n_in, 1000):
             raise InputError(
                 f"time stamps span {stop - start:.4g} s, which at {fs:g} Hz would be {n_grid:.3g} samples for "
-                f"{n_in} logged ones: damaged time stamps, or the wrong time source?")
+                f"{n_in} logged ones: damaged time stamps, or the wrong time source?"
+            )
         grid = uniform_grid(start, stop, fs)
-        out = {k: interpolate(t, v, grid, k) for (t, sig) in zip(times, (s for _, s in streams.values()))
-               for k, v in sig.items()}
+        out = {
+            k: interpolate(t, v, grid, k)
+            for (t, sig) in zip(times, (s for _, s in streams.values()))
+            for k, v in sig.items()
+        }
         method = "linear"
         lost = max(float(t[-1]) - float(t[0]) for t in times) - (stop - start)
         if lost > 2.0 / fs:
-            warnings.append(f"streams cover different spans; kept the common {start:.3f}-{stop:.3f} s "
-                            f"({lost:.3g} s outside it dropped)")
+            warnings.append(
+                f"streams cover different spans; kept the common {start:.3f}-{stop:.3f} s "
+                f"({lost:.3g} s outside it dropped)"
+            )
         nonuni = [n for n, t in zip(streams, times) if not is_uniform(t)]
         if nonuni:
-            warnings.append(f"non-uniform sample times in {', '.join(nonuni)}: resampled to {fs:g} Hz by "
-                            "linear interpolation")
+            warnings.append(
+                f"non-uniform sample times in {', '.join(nonuni)}: resampled to {fs:g} Hz by linear interpolation"
+            )
         elif len(times) > 1:
             warnings.append(f"streams on different time bases: resampled to {fs:g} Hz by linear interpolation")
     for g in gaps[:max_listed_gaps]:

@@ -121,12 +121,16 @@ class LogSummary:
             lines.append(f"  {'other':<11} {' '.join(self.other_signals)}")
         lab = self.labels
         pair = lambda v: ", ".join(f"{x:g}" for x in v)  # noqa: E731
-        lines.append(f"labels      location {lab['location']}; blades {pair(lab['blades'])}; "
-                     f"gamma {pair(lab['gamma'])}; onset {_g(lab['onset_s'], 's')}"
-                     + (f"; sensor fault {json.dumps(lab['sensor_fault'])}" if lab["sensor_fault"] else ""))
+        lines.append(
+            f"labels      location {lab['location']}; blades {pair(lab['blades'])}; "
+            f"gamma {pair(lab['gamma'])}; onset {_g(lab['onset_s'], 's')}"
+            + (f"; sensor fault {json.dumps(lab['sensor_fault'])}" if lab["sensor_fault"] else "")
+        )
         m = self.metadata
-        lines.append("metadata    " + "; ".join(f"{k} {'-' if m[k] is None else m[k]}"
-                                                for k in ("seed", "scenario", "model", "controller")))
+        lines.append(
+            "metadata    "
+            + "; ".join(f"{k} {'-' if m[k] is None else m[k]}" for k in ("seed", "scenario", "model", "controller"))
+        )
         lines.append("ranges")
         for c, r in self.ranges.items():
             nan = f"  ({r.nan} NaN)" if r.nan else ""

@@ -101,8 +101,10 @@ def apply_mapping_table(df: pd.DataFrame, mapping: Any) -> pd.DataFrame:
         if not isinstance(df.index, pd.RangeIndex) and m.n_rows == df.shape[1] + 1:
             df = df.reset_index()
         if m.n_rows != df.shape[1]:
-            raise InputError(f"{m.label} describes {m.n_rows} columns but the table has {df.shape[1]} "
-                             f"({', '.join(map(str, df.columns[:12]))})")
+            raise InputError(
+                f"{m.label} describes {m.n_rows} columns but the table has {df.shape[1]} "
+                f"({', '.join(map(str, df.columns[:12]))})"
+            )
         for s in m.signals:
             cols[s.canonical] = s.convert(_numeric(df.iloc[:, s.row], df.columns[s.row]))
         if m.time is not None:
@@ -112,16 +114,19 @@ def apply_mapping_table(df: pd.DataFrame, mapping: Any) -> pd.DataFrame:
         for s in m.signals:
             if s.source not in present:
                 hint = did_you_mean(s.source, list(present))
-                raise InputError(f"column {s.source!r} (for {s.canonical}) is not in the table{hint}; "
-                                 f"columns: {', '.join(list(present)[:20])}")
+                raise InputError(
+                    f"column {s.source!r} (for {s.canonical}) is not in the table{hint}; "
+                    f"columns: {', '.join(list(present)[:20])}"
+                )
             cols[s.canonical] = s.convert(_numeric(df[present[s.source]], s.source))
         if m.time is not None:
             if m.time.source not in present:
                 if str(df.index.name) == m.time.source:
                     t = m.time.convert(_time_seconds(df.index.to_series(), m.time.source))
                 else:
-                    raise InputError(f"time column {m.time.source!r} is not in the table; "
-                                     f"columns: {', '.join(list(present)[:20])}")
+                    raise InputError(
+                        f"time column {m.time.source!r} is not in the table; columns: {', '.join(list(present)[:20])}"
+                    )
             else:
                 t = m.time.convert(_time_seconds(df[present[m.time.source]], m.time.source))
     if t is None:
@@ -135,7 +140,8 @@ def apply_mapping_table(df: pd.DataFrame, mapping: Any) -> pd.DataFrame:
         else:
             raise MissingSignalError(
                 f"{m.label}: the table has no time column (time/t/timestamp); map one "
-                "(e.g. 'stamp[ms]=time') or give sample_rate in a YAML mapping")
+                "(e.g. 'stamp[ms]=time') or give sample_rate in a YAML mapping"
+            )
     out = pd.DataFrame(cols, index=pd.Index(np.asarray(t, dtype=np.float64), name="time"))
     out.attrs["aero2_warnings"] = list(m.warnings)
     out.attrs["aero2_mapping"] = m.to_dict()
@@ -152,8 +158,7 @@ def _time_seconds(col: pd.Series, name: Any) -> np.ndarray:
         try:
             stamps = pd.to_datetime(col, errors="raise", format="mixed")
         except (ValueError, TypeError):
-            raise InputError(f"time column {name!r} is neither numbers nor date-times (e.g. {col.iloc[0]!r})") \
-                from None
+            raise InputError(f"time column {name!r} is neither numbers nor date-times (e.g. {col.iloc[0]!r})") from None
         return ((stamps - stamps.iloc[0]) / pd.Timedelta(1, "s")).to_numpy(dtype=np.float64)
 
 
@@ -171,4 +176,3 @@ def _is_number(v: Any) -> bool:
         return True
     except (TypeError, ValueError):
         return False
-

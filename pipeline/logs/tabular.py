@@ -160,11 +160,11 @@ def read_csv_table(path_or_stream) -> tuple[pd.DataFrame, dict[str, str] | None]
     while text.startswith("#", start):  # leading comment lines
         end = text.find("\n", start)
         end = len(text) if end < 0 else end + 1
-        body = text[start + 1:end].rstrip("\r\n")
+        body = text[start + 1 : end].rstrip("\r\n")
         body = body[1:] if body.startswith(" ") else body
         key, sep, value = body.partition(": ")
         if sep and key.startswith(_CSV_PREFIX):
-            record[key[len(_CSV_PREFIX):]] = value
+            record[key[len(_CSV_PREFIX) :]] = value
         start = end
     body = text[start:]
     cut = bool(body) and not body.endswith("\n") and body.count("\n") >= 2
@@ -175,8 +175,9 @@ def read_csv_table(path_or_stream) -> tuple[pd.DataFrame, dict[str, str] | None]
     except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as e:
         raise LogFormatError(f"{name} is not a readable CSV table ({str(e).strip() or type(e).__name__})") from None
     if cut:
-        table.attrs["warnings"] = [f"{name} ends in the middle of a line (cut short?): its last, partial row "
-                                   "was dropped"]
+        table.attrs["warnings"] = [
+            f"{name} ends in the middle of a line (cut short?): its last, partial row was dropped"
+        ]
     return table, (record or None)
 
 
@@ -296,8 +297,14 @@ def table_to_run(table: pd.DataFrame, record: dict[str, str] | None, *, name: st
     missing = [c for c in REQUIRED_SIGNALS if c not in signals]
     unknown = [c for c in signals if not is_canonical(c)]
     if missing:
-        hint = (f"; unknown column(s): {', '.join(unknown)} -- give a column mapping "
-                "(docs/log-format.md, 'Foreign formats and mappings')") if unknown else ""
+        hint = (
+            (
+                f"; unknown column(s): {', '.join(unknown)} -- give a column mapping "
+                "(docs/log-format.md, 'Foreign formats and mappings')"
+            )
+            if unknown
+            else ""
+        )
         raise MissingSignalError(f"{name} lacks required column(s) {', '.join(missing)}{hint}")
     bad = [c for c in cols if not (pd.api.types.is_numeric_dtype(table[c]) or pd.api.types.is_bool_dtype(table[c]))]
     if bad:
@@ -312,8 +319,7 @@ def table_to_run(table: pd.DataFrame, record: dict[str, str] | None, *, name: st
         i = int(np.flatnonzero(step <= 0)[0]) + 1
         raise LogFormatError(f"{name}: '{TIME}' must increase; row {i} (t={t[i]!r}) follows t={t[i - 1]!r}")
     order = canonical_order(signals)
-    data = pd.DataFrame({c: table[c].to_numpy(dtype=np.float64) for c in order},
-                        index=pd.Index(t, name=TIME))
+    data = pd.DataFrame({c: table[c].to_numpy(dtype=np.float64) for c in order}, index=pd.Index(t, name=TIME))
     warnings = list(table.attrs.get("warnings", []))
     if unknown:
         warnings.append(f"{name}: kept non-canonical column(s) as they are: {', '.join(unknown)}")

@@ -84,12 +84,12 @@ def parse_unit(unit: str | None, canonical: str) -> float:
         dim, factor = _UNITS_LOWER[u]
     else:
         hint = did_you_mean(unit.strip(), list(UNITS) + ["counts:N", "scale:K"])
-        raise InputError(
-            f"unknown unit {unit!r} for {canonical}{hint} (known: {', '.join(UNITS)}, counts:N, scale:K)"
-        )
+        raise InputError(f"unknown unit {unit!r} for {canonical}{hint} (known: {', '.join(UNITS)}, counts:N, scale:K)")
     if dim not in ("any", want) and want != "any":
-        raise InputError(f"unit {unit!r} is a unit of {dim} but {canonical} is measured as {want} "
-                         f"(units for {want}: {', '.join(k for k, v in UNITS.items() if v[0] == want)})")
+        raise InputError(
+            f"unit {unit!r} is a unit of {dim} but {canonical} is measured as {want} "
+            f"(units for {want}: {', '.join(k for k, v in UNITS.items() if v[0] == want)})"
+        )
     return factor
 
 

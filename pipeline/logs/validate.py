@@ -50,8 +50,17 @@ import pandas as pd
 
 from ..errors import InputError, LogFormatError, MissingSignalError
 from ..run import Run
-from ..signals import (CANONICAL_SIGNALS, DERIVED_SIGNALS, LIMITS, LOG_REQUIRED_SIGNALS, REQUIRED_SIGNALS,
-                       WRAPPED_SIGNALS, is_canonical, limited_by, signal)
+from ..signals import (
+    CANONICAL_SIGNALS,
+    DERIVED_SIGNALS,
+    LIMITS,
+    LOG_REQUIRED_SIGNALS,
+    REQUIRED_SIGNALS,
+    WRAPPED_SIGNALS,
+    is_canonical,
+    limited_by,
+    signal,
+)
 from . import resample as rs
 
 __all__ = ["MAX_BAD_FRACTION", "validate_run"]
@@ -97,8 +106,10 @@ def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float
 
     unknown = [str(c) for c in df.columns if not is_canonical(c)]
     if unknown:
-        warnings.append(f"ignored non-canonical column(s) {', '.join(unknown[:10])}"
-                        + (f" and {len(unknown) - 10} more" if len(unknown) > 10 else ""))
+        warnings.append(
+            f"ignored non-canonical column(s) {', '.join(unknown[:10])}"
+            + (f" and {len(unknown) - 10} more" if len(unknown) > 10 else "")
+        )
     names = [c for c in CANONICAL_SIGNALS if c in df.columns]
     _require(names, derive_rates)
     cols = {n: _as_float(df[n], n) for n in names}
@@ -121,10 +132,15 @@ def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float
         warnings += merged.warnings
         extra["resample"] = merged.info
     rate = rs.estimate_rate(t)
-    if math.isfinite(run.meta.sample_rate) and run.meta.sample_rate > 0 and \
-            abs(run.meta.sample_rate - rate) > 0.01 * rate:
-        warnings.append(f"declared sample rate {run.meta.sample_rate:g} Hz differs from the time stamps' "
-                        f"{rate:g} Hz; using {rate:g} Hz")
+    if (
+        math.isfinite(run.meta.sample_rate)
+        and run.meta.sample_rate > 0
+        and abs(run.meta.sample_rate - rate) > 0.01 * rate
+    ):
+        warnings.append(
+            f"declared sample rate {run.meta.sample_rate:g} Hz differs from the time stamps' "
+            f"{rate:g} Hz; using {rate:g} Hz"
+        )
     if t[0] < 0:
         warnings.append(f"time starts at {t[0]:.6g} s; shifted to start at 0")
         extra["time_offset_s"] = float(t[0])
@@ -137,8 +153,11 @@ def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float
             if name not in cols:
                 cols[name] = rs.derive_rate(t, cols[angle])
                 n = rs.rate_window(t.size, rate)
-                how = (f"Savitzky-Golay differentiator (order 2, {n}-sample = {(n - 1) / rate:.3g} s window)"
-                       if n >= 5 else "central difference (numpy.gradient; too few samples for a filter)")
+                how = (
+                    f"Savitzky-Golay differentiator (order 2, {n}-sample = {(n - 1) / rate:.3g} s window)"
+                    if n >= 5
+                    else "central difference (numpy.gradient; too few samples for a filter)"
+                )
                 derived[name] = f"d({angle})/dt by {how}"
                 warnings.append(f"{name} was not logged: derived from {angle} by a {how}")
         if derived:
@@ -149,7 +168,7 @@ def validate_run(run: Run, *, derive_rates: bool = True, max_bad_fraction: float
     # the arrays are this function's own copies: wrap them, do not copy again (memory: one copy per ingest)
     data = pd.DataFrame({c: cols[c] for c in order}, index=pd.Index(t, name="time"), copy=False)
     meta = replace(run.meta, sample_rate=rate, extra=extra)
-    for w in warnings[len(run.warnings):]:
+    for w in warnings[len(run.warnings) :]:
         logger.debug("validate: %s", w)
     return Run(data, meta, run.labels, warnings)
 
@@ -162,7 +181,8 @@ def _require(names: list[str], derive_rates: bool) -> None:
         have = ", ".join(names) if names else "no canonical signals"
         raise MissingSignalError(
             f"the log lacks required signal(s) {', '.join(miss)} (state pitch, yaw and command voltage0, "
-            f"voltage1 are required); it has {have}. Map them with --map (docs/log-format.md)")
+            f"voltage1 are required); it has {have}. Map them with --map (docs/log-format.md)"
+        )
 
 
 def _as_float(s: pd.Series, name: str) -> np.ndarray:
@@ -178,8 +198,9 @@ def _as_float(s: pd.Series, name: str) -> np.ndarray:
         raise InputError(f"{name} is not numeric (e.g. {example!r}; {s.dtype})") from None
 
 
-def _clean_time(t: np.ndarray, cols: dict[str, np.ndarray], frac: float,
-                warnings: list[str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _clean_time(
+    t: np.ndarray, cols: dict[str, np.ndarray], frac: float, warnings: list[str]
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     n = t.size
     bad = ~np.isfinite(t)
     if bad.any():
@@ -197,7 +218,8 @@ def _clean_time(t: np.ndarray, cols: dict[str, np.ndarray], frac: float,
         if back > frac * t.size:
             raise InputError(
                 f"time goes backwards at {back} of {t.size - 1} steps; is the time row/column right? "
-                "(check the mapping: the time row is marked t/time)")
+                "(check the mapping: the time row is marked t/time)"
+            )
         order = np.argsort(t, kind="stable")
         t, cols = t[order], {k: v[order] for k, v in cols.items()}
         warnings.append(f"time stamps out of order at {back} step(s): sorted by time")
@@ -208,7 +230,8 @@ def _clean_time(t: np.ndarray, cols: dict[str, np.ndarray], frac: float,
         if not same and dup.size > frac * t.size:
             raise InputError(
                 f"time repeats at {dup.size} of {t.size} samples with different values; is the time "
-                "resolution too coarse (ms stamps at 500 Hz?) or the time row/column wrong?")
+                "resolution too coarse (ms stamps at 500 Hz?) or the time row/column wrong?"
+            )
         keep = np.ones(t.size, dtype=bool)
         keep[dup] = False
         t, cols = t[keep], {k: v[keep] for k, v in cols.items()}
@@ -231,10 +254,12 @@ def _check_limits(cols: dict[str, np.ndarray]) -> None:
             if peak <= limit:
                 continue
             hint = next((h for h, top in hints if peak <= top), None)
-            fix = (f"{_unit_word(hint)}? add [{hint}] to the mapping (e.g. {n}[{hint}])" if hint
-                   else "check the mapping's rows/columns and units")
-            raise InputError(f"{n} reaches {_signed_peak(cols[n]):.4g}, beyond the plausible +-{limit:g} {unit}: "
-                             f"{fix}")
+            fix = (
+                f"{_unit_word(hint)}? add [{hint}] to the mapping (e.g. {n}[{hint}])"
+                if hint
+                else "check the mapping's rows/columns and units"
+            )
+            raise InputError(f"{n} reaches {_signed_peak(cols[n]):.4g}, beyond the plausible +-{limit:g} {unit}: {fix}")
 
 
 def _signed_peak(x: np.ndarray) -> float:
@@ -243,9 +268,14 @@ def _signed_peak(x: np.ndarray) -> float:
 
 
 def _unit_word(hint: str) -> str:
-    return {"deg": "degrees", "deg/s": "degrees per second", "rpm": "revolutions per minute",
-            "mV": "millivolts", "mA": "milliamperes", "mg": "milli-g"}.get(
-        hint, "encoder counts" if hint.startswith("counts") else hint)
+    return {
+        "deg": "degrees",
+        "deg/s": "degrees per second",
+        "rpm": "revolutions per minute",
+        "mV": "millivolts",
+        "mA": "milliamperes",
+        "mg": "milli-g",
+    }.get(hint, "encoder counts" if hint.startswith("counts") else hint)
 
 
 def _fix_nonfinite(t: np.ndarray, cols: dict[str, np.ndarray], frac: float, warnings: list[str]) -> None:
@@ -257,8 +287,10 @@ def _fix_nonfinite(t: np.ndarray, cols: dict[str, np.ndarray], frac: float, warn
             continue
         required = n in REQUIRED_SIGNALS
         if required and nb > frac * x.size:
-            raise InputError(f"{n} is NaN/inf at {nb} of {x.size} samples ({100 * nb / x.size:.1f} %, more "
-                             f"than the {100 * frac:g} % that can be interpolated)")
+            raise InputError(
+                f"{n} is NaN/inf at {nb} of {x.size} samples ({100 * nb / x.size:.1f} %, more "
+                f"than the {100 * frac:g} % that can be interpolated)"
+            )
         if not required and (ok.sum() < 2 or nb > 0.5 * x.size):
             del cols[n]
             warnings.append(f"dropped {n}: NaN/inf at {nb} of {x.size} samples")
@@ -296,5 +328,7 @@ def _check_motor_response(cols: dict[str, np.ndarray], warnings: list[str]) -> N
                 parts.append(f"speed{i} stays below 1 rad/s")
             if current is not None:
                 parts.append(f"current{i} varies by {float(np.ptp(current)):.3g} A")
-            warnings.append(f"voltage{i} is {vmed:.3g} V (median) but {' and '.join(parts)}: motor {i} does "
-                            f"not respond, so voltage{i} is probably not what reached the amplifier")
+            warnings.append(
+                f"voltage{i} is {vmed:.3g} V (median) but {' and '.join(parts)}: motor {i} does "
+                f"not respond, so voltage{i} is probably not what reached the amplifier"
+            )

@@ -14,5 +14,4 @@ from .calibration import render_calibration_report
 from .paper_tables import CONDITIONS, PAPER_TABLES, compare, render_report
 from .toolkit import figure_data_uri
 
-__all__ = ["CONDITIONS", "PAPER_TABLES", "compare", "render_report", "render_calibration_report",
-           "figure_data_uri"]
+__all__ = ["CONDITIONS", "PAPER_TABLES", "compare", "render_report", "render_calibration_report", "figure_data_uri"]

@@ -23,8 +23,12 @@ if TYPE_CHECKING:
 __all__ = ["LABELS", "COLORS", "render_calibration_report", "trace_figures"]
 
 #: How each model of :data:`pipeline.calibration.MODELS` is named and drawn.
-LABELS = {"paper": "paper (published A, B)", "table1": "Table 1 (A, B from Table 1)",
-          "prior": "hardware plant, prior constants", "calibrated": "hardware plant, calibrated"}
+LABELS = {
+    "paper": "paper (published A, B)",
+    "table1": "Table 1 (A, B from Table 1)",
+    "prior": "hardware plant, prior constants",
+    "calibrated": "hardware plant, calibrated",
+}
 COLORS = {"paper": "#d62728", "table1": "#ff7f0e", "prior": "#9467bd", "calibrated": "#2ca02c"}
 
 
@@ -39,12 +43,24 @@ def render_calibration_report(cal: Calibration | None = None, *, validation: dic
         for lg in cal.logs:
             test = cal.test_segments.get(lg.name)
             scores = cal.scores_per_log[lg.name] if test is not None else None
-            logs.append({"name": lg.name, "notes": lg.notes, "scores": scores,
-                         "figures": trace_figures(lg.name, test, scores) if test is not None else []})
-    return render("calibration.html.j2", cal=cal, logs=logs, labels=LABELS,
-                  params=_param_rows(cal) if cal is not None else [],
-                  open_loop=_open_loop_rows(cal.open_loop) if cal is not None else None,
-                  validation=validation, validation_rows=_validation_rows(validation) if validation else [])
+            logs.append(
+                {
+                    "name": lg.name,
+                    "notes": lg.notes,
+                    "scores": scores,
+                    "figures": trace_figures(lg.name, test, scores) if test is not None else [],
+                }
+            )
+    return render(
+        "calibration.html.j2",
+        cal=cal,
+        logs=logs,
+        labels=LABELS,
+        params=_param_rows(cal) if cal is not None else [],
+        open_loop=_open_loop_rows(cal.open_loop) if cal is not None else None,
+        validation=validation,
+        validation_rows=_validation_rows(validation) if validation else [],
+    )
 
 
 def _param_rows(cal: Calibration) -> list[dict]:
@@ -52,16 +68,29 @@ def _param_rows(cal: Calibration) -> list[dict]:
     res = cal.result
     rows = []
     for n, v in res.fitted.items():
-        rows.append({"name": n, "prior": f"{v['prior']:.4g}", "value": f"{v['value']:.4g}",
-                     "stderr": f"{v['stderr']:.2g} ({100 * v.get('rel_stderr'):.1f} %)",
-                     "note": v.get("method", "fitted")})
+        rows.append(
+            {
+                "name": n,
+                "prior": f"{v['prior']:.4g}",
+                "value": f"{v['value']:.4g}",
+                "stderr": f"{v['stderr']:.2g} ({100 * v.get('rel_stderr'):.1f} %)",
+                "note": v.get("method", "fitted"),
+            }
+        )
     for n, why in res.kept_prior.items():
         val = f"{getattr(res.params, n):.4g}"
         rows.append({"name": n, "prior": val, "value": val, "stderr": "–", "note": f"kept the prior: {why}"})
     for g, o in res.offsets.items():
         se = o.get("stderr")
-        rows.append({"name": f"pitch offset [{g}]", "prior": "0", "value": f"{o['value']:.4f}",
-                     "stderr": "–" if se is None else f"{se:.2g}", "note": "sensor / centre-of-mass offset"})
+        rows.append(
+            {
+                "name": f"pitch offset [{g}]",
+                "prior": "0",
+                "value": f"{o['value']:.4f}",
+                "stderr": "–" if se is None else f"{se:.2g}",
+                "note": "sensor / centre-of-mass offset",
+            }
+        )
     return rows
 
 
@@ -75,11 +104,21 @@ def _open_loop_rows(ol: dict) -> list[dict] | None:
             continue
         m, mo, fr = d["measured"], d["model"], d.get("model_free_run", {})
         e = d["error"]
-        for q, lab, ek in (("steady_pitch", "steady pitch [rad]", "steady_pitch_free_run"),
-                           ("omega_d", "natural frequency ω_d [rad/s]", "omega_d")):
+        for q, lab, ek in (
+            ("steady_pitch", "steady pitch [rad]", "steady_pitch_free_run"),
+            ("omega_d", "natural frequency ω_d [rad/s]", "omega_d"),
+        ):
             err = e.get(ek)
-            rows.append({"log": name, "quantity": lab, "measured": m.get(q), "model": mo.get(q),
-                         "free_run": fr.get(q), "error": "–" if err is None else f"{100 * err:+.1f} %"})
+            rows.append(
+                {
+                    "log": name,
+                    "quantity": lab,
+                    "measured": m.get(q),
+                    "model": mo.get(q),
+                    "free_run": fr.get(q),
+                    "error": "–" if err is None else f"{100 * err:+.1f} %",
+                }
+            )
     return rows
 
 
@@ -114,7 +153,7 @@ def trace_figures(name: str, seg: Segment, scores: dict) -> list[str]:
                     if not sc.free_run:
                         continue
                     y = sc.free_run[0][:, j]
-                    ax.plot(t[:y.size], y, color=COLORS[k], lw=0.9, label=LABELS[k])
+                    ax.plot(t[: y.size], y, color=COLORS[k], lw=0.9, label=LABELS[k])
                 else:
                     y, tt = _one_second_trace(sc, seg, j)
                     if y is not None:
@@ -125,8 +164,11 @@ def trace_figures(name: str, seg: Segment, scores: dict) -> list[str]:
             ax.set_ylim(lo - pad, hi + pad)
             ax.grid(alpha=0.3)
         axs[-1, 0].set_xlabel("time [s]")
-        what = ("free run from the first held-out sample" if kind == "free_run" else
-                "1 s-ahead predictions (each point predicted from the measured state 1 s earlier)")
+        what = (
+            "free run from the first held-out sample"
+            if kind == "free_run"
+            else "1 s-ahead predictions (each point predicted from the measured state 1 s earlier)"
+        )
         axs[0, 0].set_title(f"{name}: {what}", fontsize=9)
         axs[0, 0].legend(fontsize=7, loc="best")
         figs.append(figure_data_uri(fig))

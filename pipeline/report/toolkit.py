@@ -11,7 +11,7 @@ from __future__ import annotations
 import base64
 import io
 import math
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 __all__ = ["TEMPLATES", "environment", "render", "number", "fixed", "fmt", "figure_data_uri"]
@@ -35,7 +35,7 @@ def fmt(value, spec: str) -> str:
     return format(value, spec)
 
 
-@lru_cache(maxsize=None)
+@cache
 def environment():
     """The jinja2 environment of every page: templates from :data:`TEMPLATES`, autoescape, the filters
     ``num`` (:func:`number`), ``fixed`` (:func:`fixed`) and ``fmt`` (:func:`fmt`)."""

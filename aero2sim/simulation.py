@@ -26,9 +26,9 @@ import numpy as np
 
 from ._validation import check_option
 from .control import LQRController, PDController, make_controller
+from .errors import ParameterError
 from .estimation.accommodation import ACCOMMODATION_SPACES
 from .estimation.accommodation import accommodate as _accommodate
-from .errors import ParameterError
 from .faults import blade_break_effects, broken_blade_indices, loe_profile
 from .labels import FaultLabels
 from .linear import scale_body, table1_matrices
@@ -50,8 +50,18 @@ MODELS = ("paper", "table1", "hardware")
 STATE = ("pitch", "yaw", "pitch_rate", "yaw_rate")
 LOGGED_PAPER = STATE + ("pitch_ref", "yaw_ref", "voltage0", "voltage1")
 LOGGED_HARDWARE = LOGGED_PAPER + (
-    "speed0", "speed1", "current0", "current1", "angle0", "angle1",
-    "accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_z",
+    "speed0",
+    "speed1",
+    "current0",
+    "current1",
+    "angle0",
+    "angle1",
+    "accel_x",
+    "accel_y",
+    "accel_z",
+    "gyro_x",
+    "gyro_y",
+    "gyro_z",
 )
 
 
@@ -169,10 +179,23 @@ def simulate(
     if workers < 1:
         raise ParameterError(f"workers must be at least 1; got {workers}")
     if workers > 1 and n > 1:
-        return _simulate_parallel(scenarios, min(workers, n), dict(
-            model=model, controller=controller, params=params, saturate=saturate, estimator=estimator,
-            detector=detector, accommodate=accommodate, gamma_cap=gamma_cap, accommodation=accommodation,
-            n_sub=n_sub, rate=rate))
+        return _simulate_parallel(
+            scenarios,
+            min(workers, n),
+            dict(
+                model=model,
+                controller=controller,
+                params=params,
+                saturate=saturate,
+                estimator=estimator,
+                detector=detector,
+                accommodate=accommodate,
+                gamma_cap=gamma_cap,
+                accommodation=accommodation,
+                n_sub=n_sub,
+                rate=rate,
+            ),
+        )
     dt = 1.0 / rate
     T = int(round(scenarios[0].duration * rate))
     t = np.arange(T) * dt
@@ -194,22 +217,30 @@ def simulate(
         ref[i] = reference_signal(sc, t, rng)
         run_params.append(p)
         factors.append(f)
-        breaks.append(tuple(
-            blade_break_effects(broken_blade_indices(sc.blades[m], sc.pattern, p.n_blades), sc.break_fraction, p)
-            for m in range(2)))
+        breaks.append(
+            tuple(
+                blade_break_effects(broken_blade_indices(sc.blades[m], sc.pattern, p.n_blades), sc.break_fraction, p)
+                for m in range(2)
+            )
+        )
         if sc.initial is not None:
             x0[i] = sc.initial
         elif sc.reference == "freedecay":
             x0[i, 0] = 0.35
     gust = None
     if any(sc.gust > 0 for sc in scenarios):
-        gust = np.stack([_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2))
-                         for sc, rng in zip(scenarios, rngs)], 1)  # (T, runs, 2)
+        gust = np.stack(
+            [_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2)) for sc, rng in zip(scenarios, rngs)], 1
+        )  # (T, runs, 2)
 
     # LOE fault activation, (T, runs, 2), computed once
-    gam = np.stack([np.asarray(sc.gamma)[None, :] * loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period,
-                                                                   sc.duty)[:, None]
-                    for sc in scenarios], 1)
+    gam = np.stack(
+        [
+            np.asarray(sc.gamma)[None, :] * loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty)[:, None]
+            for sc in scenarios
+        ],
+        1,
+    )
 
     # ---- plant, sensors, controller ----
     if model == "hardware":
@@ -236,8 +267,12 @@ def simulate(
     acc_actuator = getattr(estimator, "actuator", None) if accommodation == "thrust" else None
 
     # in-loop sensor faults (on the measured states); others are applied after the loop
-    loop_faults = [(i, STATE.index(sf.signal), sf) for i, sc in enumerate(scenarios)
-                   for sf in sc.sensor_faults if sf.signal in STATE]
+    loop_faults = [
+        (i, STATE.index(sf.signal), sf)
+        for i, sc in enumerate(scenarios)
+        for sf in sc.sensor_faults
+        if sf.signal in STATE
+    ]
 
     # ---- records (time-major in the loop: contiguous writes) ----
     Y = np.empty((T, n, 4))
@@ -309,8 +344,9 @@ def simulate(
             z = np.stack([rng.standard_normal((tb, 8), dtype=np.float32) for rng in rngs], 1)
             angle, speed = tach.step(phi)
             cur = current + z[..., 0:2] * (base.current_noise * noise)
-            acc, gyro = imu_channels(q, w, dw, f1p, base,
-                                     z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise))
+            acc, gyro = imu_channels(
+                q, w, dw, f1p, base, z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise)
+            )
             parts += [speed, cur, angle, acc, gyro]
         if GH is not None:
             parts.append(GH[b])
@@ -328,19 +364,29 @@ def simulate(
 
     meta, labels = [], []
     for i, sc in enumerate(scenarios):
-        meta.append({
-            "seed": int(sc.seed), "scenario": sc.name, "model": model,
-            "controller": "off" if open_loop[i] else controller,
-            "reference": sc.reference, "variation": factors[i], "noise": sc.noise, "gust": sc.gust,
-            "accommodation": bool(accommodate), "n_sub": int(n_sub), "saturate": bool(saturate),
-            **({"accommodation_space": accommodation} if accommodate else {}),
-            "blade_effects": [b.to_dict() for b in breaks[i]] if hw else None,
-        })
+        meta.append(
+            {
+                "seed": int(sc.seed),
+                "scenario": sc.name,
+                "model": model,
+                "controller": "off" if open_loop[i] else controller,
+                "reference": sc.reference,
+                "variation": factors[i],
+                "noise": sc.noise,
+                "gust": sc.gust,
+                "accommodation": bool(accommodate),
+                "n_sub": int(n_sub),
+                "saturate": bool(saturate),
+                **({"accommodation_space": accommodation} if accommodate else {}),
+                "blade_effects": [b.to_dict() for b in breaks[i]] if hw else None,
+            }
+        )
         labels.append(_labels(sc, tuple(b.gamma for b in breaks[i]) if hw else (0.0, 0.0)))
         if not hw and any(sc.blades):
             log.warning("model %r has no blade-break physics; run %d's blades are labels only", model, i)
-    return SimulationResult(t=t, signals=signals, names=tuple(names), sample_rate=float(rate),
-                            meta=meta, labels=labels, truth=truth)
+    return SimulationResult(
+        t=t, signals=signals, names=tuple(names), sample_rate=float(rate), meta=meta, labels=labels, truth=truth
+    )
 
 
 def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
@@ -367,8 +413,10 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
         import mmap
 
         global _SHARED
-        out = {k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float,
-                                count=int(np.prod(v))).reshape(v) for k, v in shapes.items()}
+        out = {
+            k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float, count=int(np.prod(v))).reshape(v)
+            for k, v in shapes.items()
+        }
         _SHARED = out
         try:
             with mp.get_context("fork").Pool(len(spans)) as pool:
@@ -376,11 +424,11 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
         finally:
             _SHARED = None
     else:
-        blocks = {k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8))
-                  for k, v in shapes.items()}
+        blocks = {
+            k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8)) for k, v in shapes.items()
+        }
         try:
-            jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()})
-                    for a, b in spans]
+            jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()}) for a, b in spans]
             with mp.get_context("spawn").Pool(len(jobs)) as pool:
                 parts = pool.starmap(_worker, jobs)
             out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
@@ -391,8 +439,15 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
     meta = [m for part in parts for m in part[0]]
     labels = [lab for part in parts for lab in part[1]]
     truth = {k: out[k] for k in shapes if k != "signals"}
-    return SimulationResult(t=np.arange(T) / kw["rate"], signals=out["signals"], names=tuple(names),
-                            sample_rate=float(kw["rate"]), meta=meta, labels=labels, truth=truth)
+    return SimulationResult(
+        t=np.arange(T) / kw["rate"],
+        signals=out["signals"],
+        names=tuple(names),
+        sample_rate=float(kw["rate"]),
+        meta=meta,
+        labels=labels,
+        truth=truth,
+    )
 
 
 _SHARED: dict | None = None  # output arrays a forked worker writes into
