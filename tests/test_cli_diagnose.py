@@ -67,6 +67,7 @@ def test_diagnose_json_finds_the_faulty_motor(fault_log, capsys):
     assert out["model"] == "hardware" and out["baseline"] == [0.0, 10.0] and out["faulty"] is True
 
 
+@pytest.mark.slow
 def test_diagnose_text_and_write(fault_log, tmp_path, capsys):
     capsys.readouterr()
     copy = tmp_path / "diagnosed.mcap"
@@ -95,6 +96,7 @@ class _PD(LQRController):
         return np.clip(self.kp * (r - y[:, :2]) - self.kd * y[:, 2:], -self.v_max, self.v_max)
 
 
+@pytest.mark.slow
 def test_healthy_saturating_pd_log_with_state_and_voltages_only_is_not_flagged(tmp_path, capsys):
     res = simulate(
         [Scenario(duration=60.0, seed=s, variation=0.1, name="pd") for s in (0, 1)], model="hardware", controller=_PD()
@@ -168,6 +170,7 @@ def test_diagnose_without_baseline_and_with_the_true_model(fault_log, capsys):
     assert _json(capsys)["model"] == "paper"
 
 
+@pytest.mark.slow
 def test_simulate_fig7_writes_two_runs_and_the_figure(tmp_path, capsys):
     d = tmp_path / "fig7"
     assert main(["simulate", "--scenario", "fig7", "--out", str(d), "--duration", "20", "--json"]) == 0
@@ -191,6 +194,7 @@ def test_simulate_fig7_writes_two_runs_and_the_figure(tmp_path, capsys):
     assert all(10.0 <= out[m]["detection_time"] <= 10.5 for m in ("motor0", "motor1"))
 
 
+@pytest.mark.slow
 def test_simulate_estimate_on_the_hardware_model_logs_estimates_and_decision(tmp_path):
     out = tmp_path / "est.mcap"
     assert (

@@ -63,6 +63,7 @@ def test_thrust_matches_paper_gain_at_operating_voltage():
     assert dw[0, 1] * p.Jy == pytest.approx(p.Kyp * p.Dt * p.v_op, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_open_loop_pitch_balances_gravity_stiffness():
     """Constant 8 V on motor0: Ksp sin(pitch) = Kpp Dt 8 (the paper's gains; the real rig shows ~0.57 rad)."""
     p = HardwareParams(residual_imbalance=0.0)
@@ -140,6 +141,7 @@ def _frequency(q, dt=0.002):
     return 2 * np.pi / (np.mean(np.diff(c)) * dt) if c.size > 2 else np.nan
 
 
+@pytest.mark.slow
 def test_dahl_presliding_raises_small_amplitude_frequency():
     """Pre-sliding friction acts as a spring for small motion: the free oscillation gets faster as it
     decays (as the real rig of shared/real does), while plain Coulomb friction keeps one frequency."""

@@ -33,6 +33,7 @@ def test_logged_signal_names():
     assert r.names == LOGGED_PAPER
 
 
+@pytest.mark.slow
 def test_healthy_hardware_tracks_square_wave(healthy_and_loe):
     r = healthy_and_loe
     for i in (0, 1):
@@ -43,6 +44,7 @@ def test_healthy_hardware_tracks_square_wave(healthy_and_loe):
     assert np.abs(r.signals[:, :, [6, 7]]).max() <= 24.0
 
 
+@pytest.mark.slow
 def test_loss_of_effectiveness_degrades_tracking(healthy_and_loe):
     r = healthy_and_loe
     for axis in ("pitch", "yaw"):
