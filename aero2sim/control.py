@@ -31,7 +31,6 @@ Controller kinds (``docs/model.md``, *Control*):
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
 from ._validation import check_option
@@ -56,6 +55,8 @@ LQI_WEIGHTS = (100.0, 300.0)
 
 def lqr_gain(A=PUBLISHED_A, B=PUBLISHED_B, Q=LQR_Q, R=LQR_R) -> np.ndarray:
     """Continuous LQR gain ``K`` (2 x n) from python-control's ``lqr``."""
+    import control as ct  # python-control, imported when a gain is designed (it is slow to import)
+
     K, _, _ = ct.lqr(np.asarray(A, float), np.asarray(B, float), np.asarray(Q, float), np.asarray(R, float))
     return np.asarray(K)
 

@@ -19,12 +19,12 @@ import numpy as np
 from scipy.linalg import expm
 
 from ._validation import check_option
-from .params import PUBLISHED_A, PUBLISHED_B, TABLE1, HardwareParams, Table1
+from .params import PLANT_MODELS, PUBLISHED_A, PUBLISHED_B, TABLE1, HardwareParams, Table1
 
 __all__ = ["LINEAR_MODELS", "ACCEL_INPUT", "body_matrices", "table1_matrices", "model_matrices", "scale_body", "zoh"]
 
 #: plant models with a linear part (the hardware plant's is its small-angle linearisation)
-LINEAR_MODELS = ("paper", "table1", "hardware")
+LINEAR_MODELS = PLANT_MODELS
 
 #: input matrix of pitch and yaw accelerations [rad/s^2] acting on the rate rows
 ACCEL_INPUT = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])

@@ -33,6 +33,7 @@ __all__ = [
     "CONTROL_RATE",
     "paper_matrices",
     "G",
+    "PLANT_MODELS",
     "MOTOR_ARMATURE_INERTIA",
     "HardwareParams",
     "STATE_NAMES",
@@ -41,6 +42,9 @@ __all__ = [
 
 STATE_NAMES = ("pitch", "yaw", "pitch_rate", "yaw_rate")
 INPUT_NAMES = ("voltage0", "voltage1")
+
+#: Plant models of the simulator and the estimator: the published matrices, Table 1's, the hardware plant.
+PLANT_MODELS = ("paper", "table1", "hardware")
 
 #: Control and logging rate of Quanser's Aero 2 models and Python API [Hz].
 CONTROL_RATE = 500.0

@@ -19,6 +19,7 @@ from .params import HardwareParams
 
 __all__ = [
     "REFERENCES",
+    "SCENARIO_SETS",
     "Scenario",
     "reference_signal",
     "vary_params",
@@ -29,6 +30,8 @@ __all__ = [
 ]
 
 REFERENCES = ("square", "steps", "sine", "none", "freedecay")
+#: Named scenario sets of ``aero2 simulate --scenario`` (built by :func:`pipeline.simulation.scenarios`).
+SCENARIO_SETS = ("paper", "random", "fig7")
 
 #: hardware parameters scaled by (1 + variation * U(-1, 1)) per run
 VARIED_FIELDS = (

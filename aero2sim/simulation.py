@@ -32,7 +32,7 @@ from .estimation.accommodation import accommodate as _accommodate
 from .faults import blade_break_effects, broken_blade_indices, loe_profile
 from .labels import FaultLabels
 from .linear import scale_body, table1_matrices
-from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, HardwareParams
+from .params import CONTROL_RATE, PLANT_MODELS, PUBLISHED_A, PUBLISHED_B, HardwareParams
 from .plant import HardwarePlant, PaperPlant
 from .result import SimulationResult
 from .scenarios import Scenario, reference_signal, vary_params
@@ -46,7 +46,7 @@ log = logging.getLogger("aero2sim")
 #: per-run noise streams are drawn block by block
 _BLOCK = 256
 
-MODELS = ("paper", "table1", "hardware")
+MODELS = PLANT_MODELS
 STATE = ("pitch", "yaw", "pitch_rate", "yaw_rate")
 LOGGED_PAPER = STATE + ("pitch_ref", "yaw_ref", "voltage0", "voltage1")
 LOGGED_HARDWARE = LOGGED_PAPER + (

@@ -9,13 +9,17 @@ healthy stretch at the start of the log (``baseline``); see ``docs/estimator.md`
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from aero2sim.estimation import AugmentedKalmanFilter, Diagnosis, FaultDetector, diagnose
-
 from .errors import InputError
-from .run import COMMAND_SIGNALS, STATE_SIGNALS, Run
+from .signals import COMMAND_SIGNALS, STATE_SIGNALS
+
+if TYPE_CHECKING:  # the estimator is imported when a log is diagnosed, not when the CLI starts
+    from aero2sim.estimation import Diagnosis, FaultDetector
+
+    from .run import Run
 
 __all__ = ["diagnose_run", "RunDiagnosis", "undriven_motors", "DEFAULT_BASELINE"]
 
@@ -93,6 +97,8 @@ def diagnose_run(
         The diagnosis, the window used, the undriven motors, the warnings and the
         estimate against the model (one pass of the estimator gives both).
     """
+    from aero2sim.estimation import AugmentedKalmanFilter, FaultDetector, diagnose
+
     run.require(STATE_SIGNALS + COMMAND_SIGNALS, "diagnosing a log")
     t = run.t
     if t.size < 2:

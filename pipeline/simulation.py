@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from aero2sim.params import HardwareParams
-from aero2sim.scenarios import Scenario, paper_scenarios, random_scenarios
+from aero2sim.scenarios import SCENARIO_SETS, Scenario, paper_scenarios, random_scenarios
 from aero2sim.simulation import simulate
 
 from .errors import InputError
@@ -40,7 +40,6 @@ __all__ = [
 ]
 
 #: Named scenario sets: the paper's five propeller conditions, random training runs, the paper's Fig. 7.
-SCENARIO_SETS = ("paper", "random", "fig7")
 #: the paper's Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square-wave reference, paper model
 FIG7_GAMMA, FIG7_ONSET = (0.7, 0.7), 10.0
 #: Suffixes of the one log of a single simulated run.

@@ -61,3 +61,14 @@ def test_layers_import_downwards_only():
             if line.lstrip().startswith("from .") and ".commands" in line
         ]
     assert not up, up
+
+
+def test_cli_start_imports_nothing_heavy():
+    """``aero2 --help`` builds every parser without scipy, pandas, python-control, sklearn or matplotlib."""
+    code = (
+        "import sys, pipeline.cli as c; c.build_parser(); "
+        "print(sorted(m for m in ('scipy', 'pandas', 'control', 'sklearn', 'matplotlib', 'pyarrow', 'mcap') "
+        "if m in sys.modules))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert res.stdout.strip() == "[]", res.stdout

@@ -25,33 +25,29 @@ module                 holds
 Array convention: runs x time x signals, SI units, radians (``aero2sim``).
 """
 
-from ._terms import EXTRA_TERMS, MOTOR_TERMS
-from .accommodation import ACCOMMODATION_SPACES, accommodate
-from .actuator import ActuatorModel
-from .design import FilterDesign, discretise, measurement_noise
-from .detection import RULES, Detection, FaultDetector
-from .diagnosis import Diagnosis, diagnose
-from .kalman import CALIBRATIONS, METHODS, MODELS, SPRINGS, AugmentedKalmanFilter
-from .result import EstimatorResult
+from aero2sim.lazy import attach
 
-__all__ = [
-    "AugmentedKalmanFilter",
-    "ActuatorModel",
-    "EstimatorResult",
-    "FilterDesign",
-    "discretise",
-    "measurement_noise",
-    "METHODS",
-    "MODELS",
-    "SPRINGS",
-    "CALIBRATIONS",
-    "EXTRA_TERMS",
-    "MOTOR_TERMS",
-    "FaultDetector",
-    "Detection",
-    "RULES",
-    "Diagnosis",
-    "diagnose",
-    "accommodate",
-    "ACCOMMODATION_SPACES",
-]
+#: public name -> module it lives in (imported on first use)
+_PUBLIC = {
+    "AugmentedKalmanFilter": "kalman",
+    "ActuatorModel": "actuator",
+    "EstimatorResult": "result",
+    "FilterDesign": "design",
+    "discretise": "design",
+    "measurement_noise": "design",
+    "METHODS": "kalman",
+    "MODELS": "kalman",
+    "SPRINGS": "kalman",
+    "CALIBRATIONS": "kalman",
+    "EXTRA_TERMS": "_terms",
+    "MOTOR_TERMS": "_terms",
+    "FaultDetector": "detection",
+    "Detection": "detection",
+    "RULES": "detection",
+    "Diagnosis": "diagnosis",
+    "diagnose": "diagnosis",
+    "accommodate": "accommodation",
+    "ACCOMMODATION_SPACES": "accommodation",
+}
+__getattr__, __dir__ = attach(__name__, _PUBLIC)
+__all__ = [*_PUBLIC]

@@ -38,58 +38,42 @@ data and rates), :mod:`.excitation`, :mod:`.motor_speed`, :mod:`.window_sim`
 :mod:`.result`, :mod:`.prediction` (models and scores), :mod:`.open_loop`.
 """
 
-from .calibrator import Calibrator, StageFit
-from .equation_error import EquationErrorResult, equation_error
-from .excitation import excitation
-from .motor_speed import estimate_speed
-from .open_loop import measured_natural_frequency, natural_frequency, steady_pitch
-from .prediction import (
-    HORIZONS,
-    HardwareModel,
-    LinearModel,
-    Score,
-    fit_percent,
-    kstep_predictions,
-    model_by_name,
-    score,
-)
-from .result import CalibrationResult
-from .segments import PITCH_COUNT, RATE_WINDOWS, Segment, causal_rates, derivatives_sg, guess_onset, select_rate_window
-from .simulation_error import SimulationErrorProblem
-from .specs import FITTABLE, PARAM_SPECS, ParamSpec
-from .window_sim import WindowPrediction, simulate_windows, window_dahl_states
+from aero2sim.lazy import attach
 
-__all__ = [
-    "FITTABLE",
-    "ParamSpec",
-    "PARAM_SPECS",
-    "PITCH_COUNT",
-    "Segment",
-    "RATE_WINDOWS",
-    "derivatives_sg",
-    "causal_rates",
-    "select_rate_window",
-    "guess_onset",
-    "excitation",
-    "estimate_speed",
-    "WindowPrediction",
-    "simulate_windows",
-    "window_dahl_states",
-    "EquationErrorResult",
-    "equation_error",
-    "SimulationErrorProblem",
-    "Calibrator",
-    "StageFit",
-    "CalibrationResult",
-    "fit_percent",
-    "HardwareModel",
-    "LinearModel",
-    "model_by_name",
-    "HORIZONS",
-    "kstep_predictions",
-    "score",
-    "Score",
-    "steady_pitch",
-    "natural_frequency",
-    "measured_natural_frequency",
-]
+#: public name -> module it lives in (imported on first use)
+_PUBLIC = {
+    "FITTABLE": "specs",
+    "ParamSpec": "specs",
+    "PARAM_SPECS": "specs",
+    "PITCH_COUNT": "segments",
+    "Segment": "segments",
+    "RATE_WINDOWS": "segments",
+    "derivatives_sg": "segments",
+    "causal_rates": "segments",
+    "select_rate_window": "segments",
+    "guess_onset": "segments",
+    "excitation": "excitation",
+    "estimate_speed": "motor_speed",
+    "WindowPrediction": "window_sim",
+    "simulate_windows": "window_sim",
+    "window_dahl_states": "window_sim",
+    "EquationErrorResult": "equation_error",
+    "equation_error": "equation_error",
+    "SimulationErrorProblem": "simulation_error",
+    "Calibrator": "calibrator",
+    "StageFit": "calibrator",
+    "CalibrationResult": "result",
+    "fit_percent": "prediction",
+    "HardwareModel": "prediction",
+    "LinearModel": "prediction",
+    "model_by_name": "prediction",
+    "HORIZONS": "prediction",
+    "kstep_predictions": "prediction",
+    "score": "prediction",
+    "Score": "prediction",
+    "steady_pitch": "open_loop",
+    "natural_frequency": "open_loop",
+    "measured_natural_frequency": "open_loop",
+}
+__getattr__, __dir__ = attach(__name__, _PUBLIC)
+__all__ = [*_PUBLIC]

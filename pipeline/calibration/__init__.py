@@ -18,27 +18,24 @@ the Run's canonical columns (SI units, radians); see ``docs/log-format.md`` and
 ``docs/calibration.md``.
 """
 
-from .document import FORMAT, calibration_document, read_calibration, write_calibration
-from .errors import CalibrationError
-from .prepare import PreparedLog, detect_signs, prepare_run, stop_plateau
-from .result import Calibration
-from .rig import RigCalibrator
-from .scoring import MODELS
-from .validate import open_loop_check, validate_params
+from aero2sim.lazy import attach
 
-__all__ = [
-    "CalibrationError",
-    "PreparedLog",
-    "prepare_run",
-    "detect_signs",
-    "stop_plateau",
-    "Calibration",
-    "RigCalibrator",
-    "MODELS",
-    "open_loop_check",
-    "validate_params",
-    "FORMAT",
-    "calibration_document",
-    "write_calibration",
-    "read_calibration",
-]
+#: public name -> module it lives in (imported on first use)
+_PUBLIC = {
+    "CalibrationError": "errors",
+    "PreparedLog": "prepare",
+    "prepare_run": "prepare",
+    "detect_signs": "prepare",
+    "stop_plateau": "prepare",
+    "Calibration": "result",
+    "RigCalibrator": "rig",
+    "MODELS": "scoring",
+    "open_loop_check": "validate",
+    "validate_params": "validate",
+    "FORMAT": "document",
+    "calibration_document": "document",
+    "write_calibration": "document",
+    "read_calibration": "document",
+}
+__getattr__, __dir__ = attach(__name__, _PUBLIC)
+__all__ = [*_PUBLIC]

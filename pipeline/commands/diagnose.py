@@ -22,12 +22,10 @@ import json
 import logging
 from pathlib import Path
 
-from aero2sim.estimation import MODELS
+from aero2sim.params import PLANT_MODELS as MODELS
 
-from ..diagnosis import DEFAULT_BASELINE, diagnose_run
+from ..diagnosis import DEFAULT_BASELINE
 from ..errors import InputError
-from ..rigfile import read_params
-from ..run import Run
 from ._common import add_map_argument
 
 __all__ = ["register"]
@@ -91,14 +89,17 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _model_of(run: Run, requested: str | None) -> str:
+def _model_of(run, requested: str | None) -> str:
     if requested:
         return requested
     return run.meta.model if run.meta.model in MODELS else "hardware"
 
 
 def run(args) -> int:
+    from ..diagnosis import diagnose_run
     from ..logs import read_run, write_run
+    from ..rigfile import read_params
+    from ..run import Run
 
     if args.write is not None and args.write.suffix.lower() not in (".mcap", ".csv", ".parquet", ".pq"):
         raise InputError(f"--write must end in .mcap, .csv or .parquet; got {args.write.name!r}")

@@ -7,12 +7,9 @@ import logging
 import os
 from pathlib import Path
 
-from aero2sim.estimation import MODELS
+from aero2sim.params import PLANT_MODELS as MODELS
 
 from ..errors import InputError
-from ..features import feature_table_of_files, log_names, table_format, write_table
-from ..logs import collect_logs
-from ..rigfile import read_rig_file
 from ._common import add_map_argument
 
 __all__ = ["register"]
@@ -51,6 +48,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from ..features import feature_table_of_files, log_names, table_format, write_table
+    from ..logs import collect_logs
+    from ..rigfile import read_rig_file
+
     table_format(args.out, "--out")  # before the work, not after it
     if args.out.is_dir():
         raise InputError(f"--out {args.out} is a directory")

@@ -6,7 +6,6 @@ import argparse
 import json
 
 from .._io import json_safe
-from ..logs.summary import summarize
 from ._common import add_map_argument
 
 __all__ = ["register"]
@@ -27,6 +26,8 @@ def register(subparsers) -> None:
 
 
 def _main(args: argparse.Namespace) -> int:
+    from ..logs.summary import summarize
+
     s = summarize(args.log, args.mapping)
     if args.json:
         print(json.dumps(json_safe(s.to_dict()), allow_nan=False, default=str))

@@ -10,7 +10,6 @@ import json
 import logging
 
 from ..labels import LABEL_KEYS
-from ..logs.ingest import ingest
 from ._common import add_map_argument
 
 __all__ = ["register"]
@@ -41,6 +40,8 @@ def register(sub) -> None:
 
 
 def _main(args: argparse.Namespace) -> int:
+    from ..logs.ingest import ingest
+
     result = ingest(args.file, args.out, args.mapping, args.labels)
     run, written = result.run, result.written
     for w in run.warnings:

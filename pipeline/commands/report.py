@@ -7,8 +7,6 @@ from pathlib import Path
 
 from .._io import atomic_write
 from ..errors import InputError
-from ..features.table_io import read_table
-from ..report import compare, render_report
 
 __all__ = ["register"]
 
@@ -36,6 +34,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from ..features.table_io import read_table
+    from ..report import compare, render_report
+
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--out must end in .html; got {args.out.name!r}")
     table = read_table(args.features, "FEATURES")

@@ -9,12 +9,10 @@ import argparse
 import json
 from pathlib import Path
 
+from aero2sim.control import CONTROLLER_KINDS
 from aero2sim.faults import LOE_PROFILES, PATTERNS, SENSOR_FAULT_KINDS, SensorFault
-from aero2sim.scenarios import REFERENCES
-from aero2sim.simulation import MODELS
-
-from ..rigfile import read_params
-from ..simulation import SCENARIO_SETS, check_output, simulate_logs
+from aero2sim.params import PLANT_MODELS as MODELS
+from aero2sim.scenarios import REFERENCES, SCENARIO_SETS
 
 __all__ = ["register", "run"]
 
@@ -76,9 +74,10 @@ def register(sub) -> None:
     p.add_argument("--model", choices=MODELS, help="plant model (default hardware; paper for --scenario fig7)")
     p.add_argument(
         "--controller",
-        choices=("lqi", "lqr_ff", "lqr", "off"),
+        choices=CONTROLLER_KINDS,
         help="lqi = LQR + feedforward + integral (default); lqr_ff = the paper's LQR with reference "
-        "feedforward (default of --scenario fig7); lqr = the paper's U = K(r - x)",
+        "feedforward (default of --scenario fig7); lqr = the paper's U = K(r - x); pd = Quanser's PD lab "
+        "controller; off = open loop",
     )
     p.add_argument(
         "--reference",
@@ -147,6 +146,9 @@ def _window(text: str) -> tuple[float, float]:
 
 
 def run(args) -> int:
+    from ..rigfile import read_params
+    from ..simulation import check_output, simulate_logs
+
     out = check_output(args.out, args.scenario)
     params = read_params(args.params)
     result = simulate_logs(

@@ -10,46 +10,34 @@
 ``docs/features.md`` has every feature's formula and why.
 """
 
-from .extractor import FeatureExtractor
-from .spectral import SPECTRAL_BAND, free_oscillation, peak_frequency
-from .table import (
-    FEATURE_VERSION,
-    LABEL_COLUMNS,
-    feature_names,
-    feature_table,
-    feature_table_of_files,
-    label_columns,
-    label_table,
-    log_names,
-    run_features,
-)
-from .table_io import TABLE_SUFFIXES, read_table, table_format, write_table
-from .time_response import StepSegment, reference_steps, step_metrics, summarise_steps
-from .vibration import order_amplitude, order_spectrum, unwrap_rotor_angle
+from aero2sim.lazy import attach
 
-__all__ = [
-    "FeatureExtractor",
-    "FEATURE_VERSION",
-    "LABEL_COLUMNS",
-    "feature_names",
-    "run_features",
-    "feature_table",
-    "feature_table_of_files",
-    "label_columns",
-    "label_table",
-    "log_names",
-    "peak_frequency",
-    "free_oscillation",
-    "SPECTRAL_BAND",
-    "StepSegment",
-    "reference_steps",
-    "step_metrics",
-    "summarise_steps",
-    "order_spectrum",
-    "order_amplitude",
-    "unwrap_rotor_angle",
-    "TABLE_SUFFIXES",
-    "table_format",
-    "read_table",
-    "write_table",
-]
+#: public name -> module it lives in (imported on first use)
+_PUBLIC = {
+    "FeatureExtractor": "extractor",
+    "FEATURE_VERSION": "table",
+    "LABEL_COLUMNS": "table",
+    "feature_names": "table",
+    "run_features": "table",
+    "feature_table": "table",
+    "feature_table_of_files": "table",
+    "label_columns": "table",
+    "label_table": "table",
+    "log_names": "table",
+    "peak_frequency": "spectral",
+    "free_oscillation": "spectral",
+    "SPECTRAL_BAND": "spectral",
+    "StepSegment": "time_response",
+    "reference_steps": "time_response",
+    "step_metrics": "time_response",
+    "summarise_steps": "time_response",
+    "order_spectrum": "vibration",
+    "order_amplitude": "vibration",
+    "unwrap_rotor_angle": "vibration",
+    "TABLE_SUFFIXES": "table_io",
+    "table_format": "table_io",
+    "read_table": "table_io",
+    "write_table": "table_io",
+}
+__getattr__, __dir__ = attach(__name__, _PUBLIC)
+__all__ = [*_PUBLIC]

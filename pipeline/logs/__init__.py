@@ -20,41 +20,35 @@ writing atomically (:mod:`pipeline.logs.dispatch`). Modules:
 ``docs/log-format.md`` describes the formats.
 """
 
-from ._sniff import FORMATS, detect_format
-from .dispatch import LOG_SUFFIXES, SUFFIXES, collect_logs, read_run, write_run
-from .mapping import Mapping, parse_mapping
-from .mcap_reader import NotNativeMcapError, read_mcap
-from .mcap_schema import TOPICS
-from .mcap_writer import write_mcap
-from .presets import list_presets, load_preset
-from .summary import LogSummary, summarize
-from .tabular import read_csv, read_csv_table, read_parquet, read_parquet_table, table_to_run, write_csv, write_parquet
-from .validate import validate_run
+from aero2sim.lazy import attach
 
-__all__ = [
-    "read_run",
-    "write_run",
-    "collect_logs",
-    "detect_format",
-    "FORMATS",
-    "SUFFIXES",
-    "LOG_SUFFIXES",
-    "read_mcap",
-    "write_mcap",
-    "read_csv",
-    "write_csv",
-    "read_parquet",
-    "write_parquet",
-    "read_csv_table",
-    "read_parquet_table",
-    "table_to_run",
-    "validate_run",
-    "Mapping",
-    "parse_mapping",
-    "load_preset",
-    "list_presets",
-    "LogSummary",
-    "summarize",
-    "TOPICS",
-    "NotNativeMcapError",
-]
+#: public name -> module it lives in (imported on first use)
+_PUBLIC = {
+    "read_run": "dispatch",
+    "write_run": "dispatch",
+    "collect_logs": "dispatch",
+    "detect_format": "_sniff",
+    "FORMATS": "_sniff",
+    "SUFFIXES": "dispatch",
+    "LOG_SUFFIXES": "dispatch",
+    "read_mcap": "mcap_reader",
+    "write_mcap": "mcap_writer",
+    "read_csv": "tabular",
+    "write_csv": "tabular",
+    "read_parquet": "tabular",
+    "write_parquet": "tabular",
+    "read_csv_table": "tabular",
+    "read_parquet_table": "tabular",
+    "table_to_run": "tabular",
+    "validate_run": "validate",
+    "Mapping": "mapping",
+    "parse_mapping": "mapping",
+    "load_preset": "presets",
+    "list_presets": "presets",
+    "LogSummary": "summary",
+    "summarize": "summary",
+    "TOPICS": "mcap_schema",
+    "NotNativeMcapError": "mcap_reader",
+}
+__getattr__, __dir__ = attach(__name__, _PUBLIC)
+__all__ = [*_PUBLIC]

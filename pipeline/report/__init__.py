@@ -10,8 +10,16 @@ Every page is one self-contained file (no external resources); templates are in
 ``templates/`` (package data).
 """
 
-from .calibration import render_calibration_report
-from .paper_tables import CONDITIONS, PAPER_TABLES, compare, render_report
-from .toolkit import figure_data_uri
+from aero2sim.lazy import attach
 
-__all__ = ["CONDITIONS", "PAPER_TABLES", "compare", "render_report", "render_calibration_report", "figure_data_uri"]
+#: public name -> module it lives in (imported on first use)
+_PUBLIC = {
+    "CONDITIONS": "paper_tables",
+    "PAPER_TABLES": "paper_tables",
+    "compare": "paper_tables",
+    "render_report": "paper_tables",
+    "render_calibration_report": "calibration",
+    "figure_data_uri": "toolkit",
+}
+__getattr__, __dir__ = attach(__name__, _PUBLIC)
+__all__ = [*_PUBLIC]
