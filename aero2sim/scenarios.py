@@ -92,6 +92,10 @@ class Scenario:
         SD of a random disturbance torque on each axis [N m] (0 = none).
     initial : (4,) or None
         Initial ``[pitch, yaw, pitch_rate, yaw_rate]``.
+    rig : dict
+        Hardware parameters of this run's rig (:class:`~aero2sim.params.HardwareParams` field ->
+        value), replacing those of the base parameters before ``variation`` is applied: e.g.
+        ``{"Jr": 3.3e-5, "static_yaw": 0.008}`` for a rig with slower rotors and a sticky yaw.
     seed : int
     name : str
     """
@@ -116,6 +120,7 @@ class Scenario:
     noise: float = 1.0
     gust: float = 0.0
     initial: tuple | None = None
+    rig: dict = field(default_factory=dict)
     seed: int = 0
     name: str = "custom"
 
@@ -137,6 +142,11 @@ class Scenario:
         check_range("gust", self.gust, 0.0, 10.0)
         check_range("onset", self.onset, 0.0)
         self.sensor_faults = [s if isinstance(s, SensorFault) else SensorFault(**s) for s in self.sensor_faults]
+        self.rig = dict(self.rig or {})
+        known = set(HardwareParams.__dataclass_fields__)
+        unknown = sorted(set(self.rig) - known)
+        if unknown:
+            raise ParameterError(f"rig names unknown hardware parameter(s) {unknown}")
 
     def replace(self, **kw) -> Scenario:
         return replace(self, **kw)

@@ -209,7 +209,7 @@ def simulate(
     res = base.encoder_resolution
     x0 = np.zeros((n, 4))
     for i, (sc, rng) in enumerate(zip(scenarios, rngs)):
-        p, f = vary_params(base, sc.variation, rng)
+        p, f = vary_params(base.replace(**sc.rig) if sc.rig else base, sc.variation, rng)
         p = p.replace(residual_imbalance=p.residual_imbalance * rng.uniform(0.5, 1.5))
         phase[i] = rng.uniform(0, 2 * np.pi, 2)
         enc_off[i] = rng.uniform(0, 1, 2) * res
@@ -371,6 +371,7 @@ def simulate(
                 "model": model,
                 "controller": "off" if open_loop[i] else controller,
                 "reference": sc.reference,
+                **({"rig": dict(sc.rig)} if sc.rig else {}),
                 "variation": factors[i],
                 "noise": sc.noise,
                 "gust": sc.gust,

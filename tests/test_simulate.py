@@ -144,3 +144,13 @@ def test_workers_give_identical_results():
     assert a.meta == b.meta and a.labels == b.labels
     with pytest.raises(ParameterError, match="workers"):
         simulate(scs, workers=0)
+
+
+def test_a_scenario_names_its_own_rig():
+    """Scenario.rig replaces hardware parameters for that run only (here a 3x slower rotor), and is recorded."""
+    res = simulate([Scenario(duration=1.0, rig={"Jr": 3.3e-5}, seed=4), Scenario(duration=1.0, seed=4)])
+    speed = np.abs(res.truth["speed"][:, 25, 0])  # 50 ms after the first command
+    assert speed[0] < 0.7 * speed[1]
+    assert res.meta[0]["rig"] == {"Jr": 3.3e-5} and "rig" not in res.meta[1]
+    with pytest.raises(ParameterError, match="unknown hardware parameter"):
+        Scenario(rig={"Jx": 1.0})
