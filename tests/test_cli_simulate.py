@@ -86,7 +86,7 @@ def test_simulate_paper_model_csv(tmp_path):
     "argv,msg",
     [
         (["--out", "x.txt"], "--out must end in"),
-        (["--out", "x.mcap", "--gamma", "2,0"], "gamma must lie in"),
+        (["--out", "x.mcap", "--gamma", "2,0"], "argument --gamma: each value must lie in 0..1"),
         (["--out", "d.mcap", "--scenario", "paper"], "must be a directory"),
         (["--out", "x.mcap", "--params", "missing.yaml"], "missing.yaml"),
     ],
@@ -101,4 +101,4 @@ def test_simulate_bad_input_exit_2(tmp_path, monkeypatch, capsys, argv, msg):
 
 def test_simulate_bad_option_value_is_usage_error(capsys):
     assert main(["simulate", "--out", "x.mcap", "--blades", "a,b"]) == 2
-    assert "expected int" in capsys.readouterr().err
+    assert "expected two whole numbers" in capsys.readouterr().err

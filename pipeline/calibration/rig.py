@@ -9,10 +9,13 @@ held-out parts.
 
 from __future__ import annotations
 
+import time
+
 from aero2sim import identification as ident
 from aero2sim.identification import PITCH_COUNT
 from aero2sim.params import HardwareParams
 
+from ..progress import progress
 from ..run import Run
 from .document import calibration_document
 from .errors import CalibrationError
@@ -125,6 +128,14 @@ class RigCalibrator:
         logs = self._prepare(runs, names)
         train, test, splits = self._split(logs)
         prior = self.prior or HardwareParams()
+        progress.info(
+            "fitting the plant on %.1f s of training data from %d log(s): equation error, then simulation error "
+            "over %g s windows%s ...",
+            sum(seg.n * seg.dt for seg in train),
+            len(logs),
+            self.horizon,
+            "" if self.long_horizon is None else ", then long windows on open-loop logs",
+        )
         self.calibrator_ = ident.Calibrator(
             prior,
             free=self.free,
@@ -138,8 +149,19 @@ class RigCalibrator:
         ).fit(train)
         res = self.calibrator_.result_
         self._pitch_stop(res, logs, prior)
+        progress.info(
+            "fitted in %.1f s: %d parameter(s) determined, %d kept the prior",
+            res.elapsed,
+            len(res.fitted),
+            len(res.kept_prior),
+        )
         scores, per_log, open_loop = {}, {}, {}
         if test:
+            t0 = time.perf_counter()
+            progress.info(
+                "scoring 4 models (paper, Table 1, prior, calibrated) on the held-out %.1f s ...",
+                sum(seg.n * seg.dt for seg in test.values()),
+            )
             scores, per_log = score_models(res, prior, logs, test, self.n_sub_score, self.score_step)
             for lg in logs:
                 if lg.name in test and lg.stop is None:
@@ -150,6 +172,7 @@ class RigCalibrator:
                         per_log[lg.name].get("calibrated"),
                         per_log[lg.name].get("paper"),
                     )
+            progress.info("scored in %.1f s", time.perf_counter() - t0)
         settings = {
             "holdout": holdout,
             "horizon_s": self.horizon,

@@ -12,6 +12,7 @@ from aero2sim.identification import PITCH_COUNT
 from aero2sim.params import HardwareParams
 
 from .._io import json_safe
+from ..progress import progress
 from ..run import Run
 from .errors import CalibrationError
 from .prepare import prepare_run
@@ -170,6 +171,9 @@ def validate_params(
             f"{lg.name}: {seg.n * seg.dt:.2f} s of data to score; at least 1.2 s needed (the 1 s-ahead prediction)"
         )
     models = models_for(params, HardwareParams(), pitch_offset, onset, n_sub)
+    progress.info(
+        "scoring the parameters, the paper's and Table 1's models on %.1f s of %s ...", seg.n * seg.dt, lg.name
+    )
     scores = {k: ident.score(m, [seg], start_step=score_step) for k, m in models.items() if k != "prior"}
     cal = scores["calibrated"]
     out = {

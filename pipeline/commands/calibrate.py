@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import json
 import logging
+import time
 from pathlib import Path
 
 from aero2sim.identification import FITTABLE
 
-from .._io import atomic_write, json_safe
+from .._io import atomic_write, check_writable, json_safe
 from ..errors import InputError
 from ._common import add_map_argument
 
@@ -65,7 +66,6 @@ def register(sub) -> None:
     p.add_argument(
         "--holdout",
         type=float,
-        default=0.5,
         help="fraction at the end of each log kept out of the fit (default 0.5; 0 = fit on all, no held-out figures)",
     )
     p.add_argument("--report", type=Path, help="write a self-contained HTML report here")
@@ -85,10 +85,9 @@ def register(sub) -> None:
     p.add_argument("--free", help=f"comma-separated parameters to fit (default all of: {', '.join(FITTABLE)})")
     p.add_argument("--fix", help="comma-separated parameters to keep at the prior")
     p.add_argument("--no-offset", action="store_true", help="do not fit a pitch offset per log")
-    p.add_argument("--horizon", type=float, default=1.0, help="window of the simulation-error fit [s] (default 1)")
+    p.add_argument("--horizon", type=float, help="window of the simulation-error fit [s] (default 1)")
     p.add_argument(
         "--long-horizon",
-        default="auto",
         metavar="S",
         help="windows of the long-window stage that refits the body's slow dynamics on open-loop "
         "logs [s] (default auto: one period of the logged oscillation; 0: no such stage)",
@@ -96,12 +95,31 @@ def register(sub) -> None:
     p.add_argument(
         "--bootstrap",
         type=int,
-        default=0,
         metavar="N",
         help="block-bootstrap replicates for the standard errors (default 0: Jacobian only)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    p.add_argument("--seed", type=int, help="seed of the bootstrap (default 0)")
     p.set_defaults(func=run)
+
+
+#: Options of a calibration (not of --validate), with their defaults: None on the command line = not given.
+CALIBRATION_DEFAULTS = {
+    "holdout": 0.5,
+    "horizon": 1.0,
+    "long_horizon": "auto",
+    "bootstrap": 0,
+    "seed": 0,
+    "free": None,
+    "fix": None,
+    "no_offset": False,
+}
+
+#: What the fit figures mean, printed under them.
+FIT_NOTE = (
+    "  (fit = 100 (1 - |error| / |angle - its mean|): 100 % = the model predicts the logged angle exactly, "
+    "0 % = no better than the angle's mean, below 0 worse; higher is better; n/a = that angle never moved; "
+    "docs/calibration.md)"
+)
 
 
 def _read(path: str, mapping):
@@ -122,6 +140,11 @@ def run(args) -> int:
             raise InputError("--validate needs --params FILE (the parameter file to score)")
         if args.out is not None:
             raise InputError("--out is for calibrating; --validate only reads --params")
+        for k in CALIBRATION_DEFAULTS:  # not given: None (store_true: False)
+            if getattr(args, k) not in (None, False):
+                raise InputError(f"--{k.replace('_', '-')} is an option of a calibration; --validate only scores")
+        if args.report is not None:
+            check_writable(args.report, "--report")
         params, meta = read_calibration(args.params)
         r = _read(args.validate, args.mapping)
         out = validate_params(
@@ -136,19 +159,29 @@ def run(args) -> int:
             print(json.dumps(json_safe(out)))
         else:
             f1, fr = out["fit_1s"], out["fit_free_run"]
+            p1, pr = out["models"]["paper"]["fit_1s"], out["models"]["paper"]["fit_free_run"]
             print(
                 f"{out['log']}: fit 1 s ahead pitch {_pc(f1['pitch'])}, yaw {_pc(f1['yaw'])}; "
                 f"free run pitch {_pc(fr['pitch'])}, yaw {_pc(fr['yaw'])} ({out['scored']})"
             )
+            print(
+                f"  paper model: 1 s ahead pitch {_pc(p1['pitch'])}, yaw {_pc(p1['yaw'])}; "
+                f"free run pitch {_pc(pr['pitch'])}, yaw {_pc(pr['yaw'])}"
+            )
+            print(FIT_NOTE)
         return 0
+    for k, default in CALIBRATION_DEFAULTS.items():
+        if getattr(args, k) is None:
+            setattr(args, k, default)
     if not args.logs:
         raise InputError("give at least one LOG to calibrate (or --validate LOG --params FILE)")
     if args.out is None:
         raise InputError("--out FILE is required: where to write the parameter file (YAML)")
     if args.out.suffix.lower() not in (".yaml", ".yml"):
         raise InputError(f"--out must end in .yaml or .yml; got {args.out.name!r}")
-    if args.out.is_dir():
-        raise InputError(f"--out {args.out} is a directory")
+    check_writable(args.out)
+    if args.report is not None:
+        check_writable(args.report, "--report")
     if not 0.0 <= args.holdout < 1.0:
         raise InputError(f"--holdout must be in [0, 1); got {args.holdout}")
     if args.horizon <= 0.05:
@@ -165,9 +198,14 @@ def run(args) -> int:
         raise InputError(f"--bootstrap must be >= 0; got {args.bootstrap}")
     free = _names(args.free, "--free")
     fix = _names(args.fix, "--fix") or []
+    both = sorted(set(free or []) & set(fix))
+    if both:
+        raise InputError(f"--free and --fix both name {', '.join(both)}; a parameter is either fitted or fixed")
     if free is None:
         free = list(FITTABLE)
     free = [n for n in free if n not in fix]
+    if not free:
+        raise InputError("--fix leaves no parameter to fit")
     prior = None
     if args.params is not None:
         prior, _ = read_calibration(args.params)
@@ -175,6 +213,7 @@ def run(args) -> int:
     names = [Path(p).stem for p in args.logs]
     if len(set(names)) != len(names):
         names = [f"{i}-{n}" for i, n in enumerate(names)]
+    t_start = time.perf_counter()
     cal = (
         RigCalibrator(
             holdout=args.holdout,
@@ -192,11 +231,12 @@ def run(args) -> int:
     )
     for lg, p in zip(cal.logs, args.logs):
         lg.source["file"] = str(p)
+    html = None if args.report is None else render_calibration_report(cal)  # before writing anything
     write_calibration(cal, args.out)
-    if args.report is not None:
-        html = render_calibration_report(cal)
+    if html is not None:
         with atomic_write(args.report, "w") as f:
             f.write(html)
+    total = time.perf_counter() - t_start
     summary = {
         "written": str(args.out),
         "report": None if args.report is None else str(args.report),
@@ -206,6 +246,7 @@ def run(args) -> int:
         "kept_prior": cal.result.kept_prior,
         "pitch_offset": {k: v["value"] for k, v in cal.result.offsets.items()},
         "elapsed_s": round(cal.result.elapsed, 3),
+        "total_s": round(total, 3),
     }
     for k, s in cal.scores.items():
         summary.setdefault("held_out", {})[k] = {f"fit_{h}": v for h, v in s.fits.items()}
@@ -216,7 +257,7 @@ def run(args) -> int:
     else:
         print(
             f"{args.out}: {len(cal.result.fitted)} parameter(s) fitted, {len(cal.result.kept_prior)} kept "
-            f"the prior ({cal.result.elapsed:.1f} s)"
+            f"the prior ({total:.1f} s: {cal.result.elapsed:.1f} s fitting, the rest scoring)"
         )
         if cal.scores:
             c, pp = cal.scores["calibrated"].fits["1s"], cal.scores["paper"].fits["1s"]
@@ -224,6 +265,7 @@ def run(args) -> int:
                 f"held-out fit 1 s ahead: calibrated pitch {_pc(c['pitch'])}, yaw {_pc(c['yaw'])}; "
                 f"paper model pitch {_pc(pp['pitch'])}, yaw {_pc(pp['yaw'])}"
             )
+            print(FIT_NOTE)
     return 0
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from aero2sim.params import PLANT_MODELS as MODELS
 
+from .._io import check_writable
 from ..errors import InputError
 from ._common import add_map_argument
 
@@ -29,9 +30,7 @@ def register(sub) -> None:
     )
     p.add_argument("logs", nargs="+", metavar="LOG|DIR", help="log files or directories of logs")
     p.add_argument("--out", type=Path, required=True, help="table to write (.parquet or .csv)")
-    p.add_argument(
-        "--model", choices=MODELS, default="hardware", help="plant model of the fault estimator (default hardware)"
-    )
+    p.add_argument("--model", choices=MODELS, help="plant model of the fault estimator (default hardware)")
     p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
     p.add_argument("--no-estimator", action="store_true", help="leave out the estimator features (faster)")
     p.add_argument(
@@ -53,8 +52,10 @@ def run(args) -> int:
     from ..rigfile import read_rig_file
 
     table_format(args.out, "--out")  # before the work, not after it
-    if args.out.is_dir():
-        raise InputError(f"--out {args.out} is a directory")
+    check_writable(args.out)
+    if args.no_estimator and args.model is not None:
+        raise InputError("--model is the fault estimator's plant model; --no-estimator leaves the estimator out")
+    model = args.model or "hardware"
     paths = collect_logs(args.logs)
     params = None
     if args.params is not None:
@@ -69,7 +70,7 @@ def run(args) -> int:
         mapping=args.mapping,
         workers=workers,
         estimator=not args.no_estimator,
-        model=args.model,
+        model=model,
         params=params,
         progress=len(paths) > 20 and not args.json,
     )

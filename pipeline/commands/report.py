@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .._io import atomic_write
+from .._io import atomic_write, check_writable
 from ..errors import InputError
 
 __all__ = ["register"]
@@ -39,6 +39,9 @@ def run(args) -> int:
 
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--out must end in .html; got {args.out.name!r}")
+    check_writable(args.out)
+    if args.metrics is not None:
+        check_writable(args.metrics, "--metrics")
     table = read_table(args.features, "FEATURES")
     open_loop = read_table(args.open_loop, "--open-loop") if args.open_loop is not None else None
     numbers = compare(table, open_loop)

@@ -14,22 +14,52 @@ from aero2sim.faults import LOE_PROFILES, PATTERNS, SENSOR_FAULT_KINDS, SensorFa
 from aero2sim.params import PLANT_MODELS as MODELS
 from aero2sim.scenarios import REFERENCES, SCENARIO_SETS
 
-__all__ = ["register", "run"]
+from .._io import check_writable
+from ..errors import InputError
+
+__all__ = ["register", "run", "check_arguments", "DEFAULTS", "SET_FIXES"]
+
+DEFAULT_RUNS = 20
 
 
-def _pair(kind):
+def _pair(kind, lo, hi, what: str, example: str):
+    """Type of ``--gamma`` / ``--blades``: exactly one value per motor (motor0, motor1), each in ``lo..hi``."""
+
     def parse(text: str):
         parts = [p.strip() for p in text.split(",")]
-        if len(parts) == 1:
-            parts = parts * 2
         if len(parts) != 2:
-            raise argparse.ArgumentTypeError(f"expected one value or two separated by a comma, got {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"give one value per motor, motor0,motor1 (e.g. {example} for motor0 only); got {text!r}"
+            )
         try:
-            return tuple(kind(p) for p in parts)
+            vals = tuple(kind(p) for p in parts)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {kind.__name__} values, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected two {what}, got {text!r}") from None
+        if not all(lo <= v <= hi for v in vals):
+            raise argparse.ArgumentTypeError(f"each value must lie in {lo:g}..{hi:g}; got {text!r}")
+        return vals
 
     parse.__name__ = f"{kind.__name__} pair"
+    return parse
+
+
+def _number(kind, lo: float | None = None, hi: float | None = None, *, open_lo: bool = False):
+    """Type of a number option in ``lo..hi`` (``open_lo``: greater than ``lo``)."""
+
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected a {'whole ' if kind is int else ''}number, got {text!r}"
+            ) from None
+        if lo is not None and (v <= lo if open_lo else v < lo):
+            raise argparse.ArgumentTypeError(f"must be {'>' if open_lo else '>='} {lo:g}; got {text!r}")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"must be <= {hi:g}; got {text!r}")
+        return v
+
+    parse.__name__ = kind.__name__
     return parse
 
 
@@ -62,14 +92,13 @@ def register(sub) -> None:
         "faulty/healthy runs for training; 'fig7' = the paper's Fig. 7 (Gamma = [0.7, 0.7] at "
         "10 s on the paper model, square wave) without and with accommodation, plus fig7.png",
     )
-    p.add_argument("--runs", type=int, default=20, help="number of runs of --scenario random (default 20)")
+    p.add_argument("--runs", type=_number(int, 1), help=f"number of runs of --scenario random (default {DEFAULT_RUNS})")
     p.add_argument(
         "--format",
         choices=("mcap", "parquet", "csv"),
-        default="mcap",
-        help="log format of the files a --scenario set writes (default mcap)",
+        help="log format of the files a --scenario set writes (default mcap; one run's follows --out's suffix)",
     )
-    p.add_argument("--duration", type=float, default=60.0, help="seconds (default 60)")
+    p.add_argument("--duration", type=_number(float, 0.0, open_lo=True), default=60.0, help="seconds (default 60)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
     p.add_argument("--model", choices=MODELS, help="plant model (default hardware; paper for --scenario fig7)")
     p.add_argument(
@@ -82,22 +111,34 @@ def register(sub) -> None:
     p.add_argument(
         "--reference",
         choices=REFERENCES,
-        default="square",
         help="square: pitch +-20 deg every 10 s, yaw +-45 deg every 12.5 s (default); freedecay: open loop release",
     )
     p.add_argument(
-        "--gamma", type=_pair(float), default=(0.0, 0.0), metavar="G0,G1", help="loss of effectiveness per motor, 0..1"
+        "--gamma",
+        type=_pair(float, 0.0, 1.0, "numbers", "0.5,0"),
+        metavar="G0,G1",
+        help="loss of effectiveness of motor0,motor1, each 0..1 (e.g. 0.5,0)",
     )
-    p.add_argument("--onset", type=float, default=0.0, help="fault start [s] (default 0)")
-    p.add_argument("--profile", choices=LOE_PROFILES, default="abrupt", help="time shape of --gamma")
-    p.add_argument("--blades", type=_pair(int), default=(0, 0), metavar="N0,N1", help="broken blades per motor, 0..8")
+    p.add_argument(
+        "--onset", type=_number(float, 0.0), help="start of the --gamma fault [s] (default 0), before --duration"
+    )
+    p.add_argument("--profile", choices=LOE_PROFILES, help="time shape of --gamma (default abrupt)")
+    p.add_argument(
+        "--blades",
+        type=_pair(int, 0, 8, "whole numbers (broken-blade counts)", "1,0"),
+        metavar="N0,N1",
+        help="broken blades of motor0,motor1, each 0..8 (e.g. 1,0); present from t = 0",
+    )
     p.add_argument(
         "--pattern",
         choices=PATTERNS,
-        default="spread",
-        help="spread = as evenly round the rotor as the count allows; adjacent = side by side",
+        help="spread = as evenly round the rotor as the count allows (default); adjacent = side by side",
     )
-    p.add_argument("--break-fraction", type=float, default=0.5, help="share of each broken blade's span lost")
+    p.add_argument(
+        "--break-fraction",
+        type=_number(float, 0.0, 1.0),
+        help="share of each broken blade's span lost, 0..1 (default 0.5)",
+    )
     p.add_argument(
         "--sensor-fault",
         type=_sensor_fault,
@@ -106,9 +147,13 @@ def register(sub) -> None:
         metavar="SIGNAL:KIND:VALUE[:ONSET]",
         help="e.g. pitch:bias:0.02:30 (repeatable)",
     )
-    p.add_argument("--variation", type=float, default=0.0, help="relative spread of plant parameters (0.1 = 10%%)")
-    p.add_argument("--noise", type=float, default=1.0, help="sensor noise multiplier (default 1)")
-    p.add_argument("--gust", type=float, default=0.0, help="disturbance torque SD [N m] (default 0)")
+    p.add_argument(
+        "--variation", type=_number(float, 0.0, 0.9), help="relative spread of plant parameters (0.1 = 10%%; default 0)"
+    )
+    p.add_argument("--noise", type=_number(float, 0.0), help="sensor noise multiplier (default 1)")
+    p.add_argument(
+        "--gust", type=_number(float, 0.0, 10.0), default=0.0, help="disturbance torque SD [N m] (default 0)"
+    )
     p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
     p.add_argument("--no-saturate", action="store_true", help="do not saturate commands at +-24 V")
     p.add_argument(
@@ -129,7 +174,10 @@ def register(sub) -> None:
         "differs from the model, e.g. --variation > 0); default none",
     )
     p.add_argument(
-        "--workers", type=int, default=0, help="processes for a batch (default: up to the CPU count, at most 4)"
+        "--workers",
+        type=_number(int, 0),
+        default=0,
+        help="processes for a batch (default: up to the CPU count, at most 4)",
     )
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
@@ -145,17 +193,109 @@ def _window(text: str) -> tuple[float, float]:
     return vals
 
 
+#: Defaults of the options that apply to some runs only: None on the command line means "not given",
+#: so that giving one where it does not apply is an error instead of being silently ignored.
+DEFAULTS = {
+    "runs": DEFAULT_RUNS,
+    "format": "mcap",
+    "reference": "square",
+    "variation": 0.0,
+    "noise": 1.0,
+    "gamma": (0.0, 0.0),
+    "onset": 0.0,
+    "profile": "abrupt",
+    "blades": (0, 0),
+    "pattern": "spread",
+    "break_fraction": 0.5,
+}
+#: Options each named set fixes itself (see pipeline.simulation.scenarios), and why.
+SET_FIXES = {
+    "paper": (("gamma", "onset", "profile", "blades", "sensor_fault"), "its five propeller conditions fix the faults"),
+    "fig7": (
+        ("gamma", "onset", "profile", "blades", "pattern", "break_fraction", "sensor_fault"),
+        "Fig. 7 fixes Gamma = [0.7, 0.7] at 10 s",
+    ),
+    "random": (
+        ("gamma", "onset", "profile", "blades", "pattern", "break_fraction", "sensor_fault", "reference")
+        + ("variation", "noise"),
+        "it draws each run's faults, reference, parameter variation and noise",
+    ),
+}
+
+
+def _flag(dest: str) -> str:
+    return "--" + dest.replace("_", "-")
+
+
+def check_arguments(args: argparse.Namespace) -> dict:
+    """The simulation's settings from ``args``, after refusing every inconsistent combination.
+
+    An option that would be ignored (a fault option with a named ``--scenario`` set, ``--runs``
+    without ``--scenario random``, ``--onset`` without ``--gamma``...) or that contradicts another
+    (a fault starting after the run ends, which would label a healthy run faulty) is an
+    :class:`~pipeline.errors.InputError`: one line, exit 2. Returns the options with their defaults.
+    """
+    given = {k for k in DEFAULTS if getattr(args, k) is not None}
+    if args.sensor_fault:
+        given.add("sensor_fault")
+    v = {k: (getattr(args, k) if k in given else d) for k, d in DEFAULTS.items()}
+    s = args.scenario
+    if s is None:
+        for k in ("runs", "format"):
+            if k in given:
+                why = "--scenario random only" if k == "runs" else "--scenario sets; one run's follows --out's suffix"
+                raise InputError(f"{_flag(k)} applies to {why}")
+        if not any(g > 0 for g in v["gamma"]):
+            for k in ("onset", "profile"):
+                if k in given:
+                    raise InputError(
+                        f"{_flag(k)} shapes the loss of effectiveness of --gamma, and no --gamma > 0 is given "
+                        "(broken blades, --blades, are present from t = 0)"
+                    )
+        elif v["onset"] >= args.duration:
+            raise InputError(
+                f"--onset {v['onset']:g} s is not before the end of the run (--duration {args.duration:g} s): "
+                "the fault would never start, yet the run would be labelled faulty"
+            )
+        if not any(v["blades"]) and {"pattern", "break_fraction"} & given:
+            k = "pattern" if "pattern" in given else "break_fraction"
+            raise InputError(f"{_flag(k)} describes broken blades, and no --blades > 0 is given")
+        for f in args.sensor_fault:
+            if f.onset >= args.duration:
+                raise InputError(
+                    f"--sensor-fault {f.signal}:{f.kind} starts at {f.onset:g} s, not before the end of the run "
+                    f"(--duration {args.duration:g} s)"
+                )
+    else:
+        fixed, why = SET_FIXES.get(s, ((), ""))
+        for k in fixed:
+            if k in given:
+                raise InputError(f"{_flag(k)} does not apply to --scenario {s}: {why}")
+        if "runs" in given and s != "random":
+            raise InputError(f"--runs applies to --scenario random only; --scenario {s} has its own runs")
+    if args.baseline is not None and not (args.estimate or args.accommodate or s == "fig7"):
+        raise InputError("--baseline is the online estimator's window: add --estimate or --accommodate")
+    model = args.model or ("paper" if s == "fig7" else "hardware")
+    if args.params is not None and model != "hardware":
+        raise InputError(f"--params describe the hardware plant; --model {model} does not use them")
+    if v["reference"] == "freedecay" and args.controller not in (None, "off"):
+        raise InputError(f"--reference freedecay runs open loop; --controller {args.controller} would be ignored")
+    return v
+
+
 def run(args) -> int:
     from ..rigfile import read_params
     from ..simulation import check_output, simulate_logs
 
     out = check_output(args.out, args.scenario)
+    v = check_arguments(args)
+    check_writable(out if args.scenario is None else out / f"run.{v['format']}", "--out")
     params = read_params(args.params)
     result = simulate_logs(
         out,
         args.scenario,
         duration=args.duration,
-        fmt=args.format,
+        fmt=v["format"],
         model=args.model,
         controller=args.controller,
         params=params,
@@ -164,18 +304,18 @@ def run(args) -> int:
         estimate=args.estimate,
         baseline=args.baseline,
         workers=args.workers,
-        runs=args.runs,
+        runs=v["runs"],
         seed=args.seed,
-        reference=args.reference,
-        variation=args.variation,
-        noise=args.noise,
+        reference=v["reference"],
+        variation=v["variation"],
+        noise=v["noise"],
         gust=args.gust,
-        gamma=args.gamma,
-        onset=args.onset,
-        profile=args.profile,
-        blades=args.blades,
-        pattern=args.pattern,
-        break_fraction=args.break_fraction,
+        gamma=v["gamma"],
+        onset=v["onset"],
+        profile=v["profile"],
+        blades=v["blades"],
+        pattern=v["pattern"],
+        break_fraction=v["break_fraction"],
         sensor_faults=args.sensor_fault,
     )
     summary = result.summary()
