@@ -3,9 +3,10 @@
 A Run is uniformly sampled signals -- a :class:`pandas.DataFrame` indexed by time
 in seconds (index name ``"time"``), one column per canonical signal in SI units
 and radians (the schema: :mod:`pipeline.signals`) -- plus typed metadata
-(:class:`RunMeta`) and fault labels (:class:`FaultLabels`). Everything in the
-pipeline produces or consumes Runs; file formats live at the edges
-(:mod:`pipeline.logs`).
+(:class:`RunMeta`) and fault labels (:class:`FaultLabels`, or None for an unlabelled
+run: a real rig's log says nothing about its propellers, and must not pass for a healthy
+one). Everything in the pipeline produces or consumes Runs; file formats live at the
+edges (:mod:`pipeline.logs`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from .signals import COMMAND_SIGNALS, STATE_SIGNALS  # noqa: F401
 
 __all__ = [
     "RUN_RECORD",
+    "UNLABELLED",
     "FaultLabels",
     "RunMeta",
     "Run",
@@ -35,6 +37,8 @@ __all__ = [
 #: Name of the run-metadata record (:meth:`Run.metadata_record`) in every native log format: the MCAP
 #: metadata record, the Parquet key-value metadata key and the CSV comment keys' prefix.
 RUN_RECORD = "aero2.run"
+#: ``location`` of an unlabelled run in the ``aero2.run`` record and in summaries.
+UNLABELLED = "unlabelled"
 
 
 @dataclass
@@ -83,14 +87,16 @@ class Run:
     data : pandas.DataFrame
         Index: time [s] named ``"time"``; columns: canonical signal names.
     meta : RunMeta
-    labels : FaultLabels
+    labels : FaultLabels or None
+        What is wrong with each rotor (simulated runs, logs labelled at ingest); None: unlabelled
+        (the default; a real log read without labels). Never healthy by default.
     warnings : list of str
         Recoverable problems met while reading or building the run.
     """
 
     data: pd.DataFrame
     meta: RunMeta
-    labels: FaultLabels = field(default_factory=FaultLabels)
+    labels: FaultLabels | None = None
     warnings: list[str] = field(default_factory=list)
 
     def __post_init__(self):
@@ -99,6 +105,16 @@ class Run:
         self.data.index.name = "time"
 
     # ---- convenience -------------------------------------------------
+    @property
+    def labelled(self) -> bool:
+        """Whether the run carries fault labels (False: nothing is known about its faults)."""
+        return self.labels is not None
+
+    @property
+    def location(self) -> str:
+        """The labels' fault location (``none``, ``motor0``, ``motor1``, ``both``) or :data:`UNLABELLED`."""
+        return UNLABELLED if self.labels is None else self.labels.location
+
     @property
     def t(self) -> np.ndarray:
         """Sample times [s], shape (T,)."""
@@ -132,7 +148,12 @@ class Run:
         return self.data.loc[:, list(names)].to_numpy(dtype=float)
 
     def metadata_record(self) -> dict[str, str]:
-        """The ``aero2.run`` MCAP metadata record: string values, JSON where structured."""
+        """The ``aero2.run`` MCAP metadata record: string values, JSON where structured.
+
+        An unlabelled run has ``labels`` ``""`` and ``location`` :data:`UNLABELLED`; readers before
+        this distinction read that as healthy, as they did every unlabelled log (the record's keys
+        and types are unchanged, so files stay readable both ways).
+        """
         m = self.meta
         return {
             "format_version": "1",
@@ -142,14 +163,14 @@ class Run:
             "scenario": m.scenario or "",
             "controller": m.controller or "",
             "model": m.model or "",
-            "labels": json.dumps(self.labels.to_dict(), sort_keys=True),
-            "location": self.labels.location,
+            "labels": "" if self.labels is None else json.dumps(self.labels.to_dict(), sort_keys=True),
+            "location": self.location,
             "extra": json.dumps(m.extra, sort_keys=True, default=_json_default),
         }
 
     @staticmethod
-    def parse_metadata_record(rec: dict[str, str]) -> tuple[RunMeta, FaultLabels]:
-        """Inverse of :meth:`metadata_record` (tolerant of missing keys)."""
+    def parse_metadata_record(rec: dict[str, str]) -> tuple[RunMeta, FaultLabels | None]:
+        """Inverse of :meth:`metadata_record` (tolerant of missing keys; no or empty ``labels``: None)."""
 
         def opt(k):
             v = rec.get(k, "")
@@ -165,7 +186,10 @@ class Run:
             model=opt("model"),
             extra=json.loads(rec["extra"]) if rec.get("extra") else {},
         )
-        labels = FaultLabels.from_dict(json.loads(rec["labels"])) if rec.get("labels") else FaultLabels()
+        raw = json.loads(rec["labels"]) if rec.get("labels") else None
+        if raw is not None and not isinstance(raw, dict):
+            raise InputError(f"labels must be a JSON object; got {type(raw).__name__}")
+        labels = None if raw is None else FaultLabels.from_dict(raw)
         return meta, labels
 
 

@@ -442,7 +442,7 @@ def test_plain_csv_without_metadata(tmp_path):
     df.to_csv(p, index=False)
     r = read_csv(p)
     assert r.meta.source == "csv" and r.meta.sample_rate == pytest.approx(500.0)
-    assert r.labels == FaultLabels()
+    assert r.labels is None and not r.labelled and r.location == "unlabelled"  # not healthy: unknown
     assert any("has no aero2" in w and "metadata" in w for w in r.warnings)
 
 

@@ -9,6 +9,7 @@ import argparse
 import json
 import logging
 
+from .._io import check_writable
 from ..labels import LABEL_KEYS
 from ._common import add_map_argument
 
@@ -42,6 +43,7 @@ def register(sub) -> None:
 def _main(args: argparse.Namespace) -> int:
     from ..logs.ingest import ingest
 
+    check_writable(args.out)
     result = ingest(args.file, args.out, args.mapping, args.labels)
     run, written = result.run, result.written
     for w in run.warnings:
@@ -54,6 +56,7 @@ def _main(args: argparse.Namespace) -> int:
         print(
             f"wrote {written}: {summary['samples']} samples x {len(run.signals)} signals at "
             f"{run.meta.sample_rate:g} Hz ({run.duration:.6g} s) from {args.file} [{run.meta.source}{via}]; "
-            f"{len(run.warnings)} warning(s)"
+            f"{len(run.warnings)} warning(s); "
+            + (f"labels: location {run.location}" if run.labelled else "unlabelled (--labels sets what is known)")
         )
     return 0

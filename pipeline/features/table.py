@@ -226,8 +226,10 @@ def _vibration_features(run: Run, m: int, fs: float) -> dict[str, float]:
 
 
 def label_columns(run: Run) -> dict:
-    """``label_*`` values of a run's fault labels (:data:`LABEL_COLUMNS`)."""
+    """``label_*`` values of a run's fault labels (:data:`LABEL_COLUMNS`); missing (None, NaN) if unlabelled."""
     lab = run.labels
+    if lab is None:  # a log without labels is not a healthy one
+        return {c: (None if c == "label_location" else float("nan")) for c in LABEL_COLUMNS}
     return {
         "label_location": lab.location,
         "label_blades0": int(lab.blades[0]),

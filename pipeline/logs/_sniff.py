@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError, LogFormatError
-from ..run import FaultLabels, Run, RunMeta
+from ..run import Run, RunMeta
 
 log = logging.getLogger("pipeline")
 
@@ -137,7 +137,7 @@ def finish_run(
 ) -> Run:
     """Build the :class:`Run` of a native log from its signals and ``aero2.run`` record.
 
-    ``what`` names the metadata in messages. Without a record the labels are empty and
+    ``what`` names the metadata in messages. Without a record the run is unlabelled (labels None) and
     the sample rate is estimated from the time axis. Warnings saved at ingest time
     (``extra["ingest_warnings"]``) are listed again, after the reader's own.
     """
@@ -147,8 +147,8 @@ def finish_run(
         except (ValueError, TypeError, KeyError, InputError) as e:
             raise LogFormatError(f"{name}: the {what} is malformed ({e})") from None
     else:
-        meta, labels = RunMeta(sample_rate=float("nan"), source=source), FaultLabels()
-        warnings.append(f"{name} has no {what}: no labels, sample rate estimated")
+        meta, labels = RunMeta(sample_rate=float("nan"), source=source), None
+        warnings.append(f"{name} has no {what}: unlabelled, sample rate estimated")
     if meta.source in ("", "unknown"):
         meta.source = source
     if not np.isfinite(meta.sample_rate):

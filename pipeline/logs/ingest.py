@@ -43,7 +43,8 @@ class IngestResult:
 
     def summary(self) -> dict:
         """JSON-ready summary: ``file, out, source, samples, sample_rate_hz, duration_s, signals, mapping,
-        location, warnings`` (``mapping`` is the origin of the mapping used, or None)."""
+        location, warnings`` (``mapping`` is the origin of the mapping used, or None; ``location`` is
+        ``"unlabelled"`` for a log without labels)."""
         run = self.run
         mapping = run.meta.extra.get("mapping")
         return {
@@ -55,7 +56,7 @@ class IngestResult:
             "duration_s": float(run.duration),
             "signals": list(run.signals),
             "mapping": mapping.get("origin") if isinstance(mapping, dict) else None,
-            "location": run.labels.location,
+            "location": run.location,
             "warnings": list(run.warnings),
         }
 

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..run import Run
+from ..run import UNLABELLED, Run
 from ..signals import GROUPS, is_canonical, signal
 from ._sniff import detect_format
 from .dispatch import read_run
@@ -72,8 +72,9 @@ class LogSummary:
         Per signal group, in canonical order.
     other_signals : list of str
         Columns that are not canonical signals.
-    labels : dict
-        ``location, blades, break_fraction, gamma, onset_s, pattern, profile, sensor_fault``.
+    labels : dict or None
+        ``location, blades, break_fraction, gamma, onset_s, pattern, profile, sensor_fault``;
+        None for an unlabelled log (nothing is known about its faults; not "healthy").
     metadata : dict
         ``seed, scenario, model, controller, extra``.
     ranges : dict of str to SignalRange
@@ -91,7 +92,7 @@ class LogSummary:
     start_s: float | None
     signals: dict[str, GroupPresence]
     other_signals: list[str]
-    labels: dict
+    labels: dict | None
     metadata: dict
     ranges: dict[str, SignalRange]
     warnings: list[str] = field(default_factory=list)
@@ -121,11 +122,17 @@ class LogSummary:
             lines.append(f"  {'other':<11} {' '.join(self.other_signals)}")
         lab = self.labels
         pair = lambda v: ", ".join(f"{x:g}" for x in v)  # noqa: E731
-        lines.append(
-            f"labels      location {lab['location']}; blades {pair(lab['blades'])}; "
-            f"gamma {pair(lab['gamma'])}; onset {_g(lab['onset_s'], 's')}"
-            + (f"; sensor fault {json.dumps(lab['sensor_fault'])}" if lab["sensor_fault"] else "")
-        )
+        if lab is None:
+            lines.append(
+                f"labels      {UNLABELLED}: the log records no fault labels (it may be healthy or not; "
+                "'aero2 ingest --labels' sets them)"
+            )
+        else:
+            lines.append(
+                f"labels      location {lab['location']}; blades {pair(lab['blades'])}; "
+                f"gamma {pair(lab['gamma'])}; onset {_g(lab['onset_s'], 's')}"
+                + (f"; sensor fault {json.dumps(lab['sensor_fault'])}" if lab["sensor_fault"] else "")
+            )
         m = self.metadata
         lines.append(
             "metadata    "
@@ -186,7 +193,9 @@ def summarize_run(run: Run, name: str, fmt: str) -> LogSummary:
         start_s=_num(t[0]) if t.size else None,
         signals=signals,
         other_signals=[str(c) for c in cols if not is_canonical(c)],
-        labels={
+        labels=None
+        if lab is None
+        else {
             "location": lab.location,
             "blades": list(lab.blades),
             "break_fraction": list(lab.break_fraction),

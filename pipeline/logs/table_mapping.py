@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError, MissingSignalError
-from ..run import FaultLabels, Run, RunMeta
+from ..run import Run, RunMeta
 from ._hints import did_you_mean
 from .mapping import parse_mapping
 from .tabular import read_csv_table, read_parquet_table
@@ -47,7 +47,7 @@ def read_mapped_table(path: Path, fmt: str, mapping: Any) -> Run:
     if record is not None:
         meta, labels = Run.parse_metadata_record(record)
     else:
-        meta, labels = RunMeta(sample_rate=float("nan"), source=fmt), FaultLabels()
+        meta, labels = RunMeta(sample_rate=float("nan"), source=fmt), None
     if meta.source in ("", "unknown"):
         meta.source = fmt
     meta.extra = {**meta.extra, "file": str(p), **({"mapping": mapping_info} if mapping_info else {})}
