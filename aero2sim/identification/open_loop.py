@@ -15,6 +15,9 @@ from ..params import HardwareParams
 
 __all__ = ["steady_pitch", "natural_frequency", "measured_natural_frequency"]
 
+#: Largest log-growth of the damped-sinusoid envelope ``e^{-s t}`` the fit evaluates (see the model there).
+_MAX_LOG_GROWTH = 50.0
+
 
 def steady_pitch(params: HardwareParams, V: np.ndarray, offset: float = 0.0) -> float:
     """Equilibrium pitch [rad, log frame] of the plant for constant voltages ``V`` (2,) (no friction)."""
@@ -63,7 +66,12 @@ def measured_natural_frequency(
     amp0 = 2 * X[k] / np.hanning(n).sum()
 
     def model(tt, c, a, s, w, ph, d):
-        return c + a * np.exp(-s * tt) * np.cos(w * tt + ph) + d * tt
+        # On a log that does not oscillate (a slow drift) the optimiser's trial steps try steeply
+        # growing envelopes (s << 0) whose e^{-s t} overflowed float64, printing RuntimeWarnings.
+        # The envelope's growth is capped at e^50: such a trial is rejected as hugely wrong either
+        # way and no oscillation this fit looks for comes near it. Fits that never overflowed are
+        # bit-identical; those that did moved in the sixth digit (the rejected trial is now finite).
+        return c + a * np.exp(np.minimum(-s * tt, _MAX_LOG_GROWTH)) * np.cos(w * tt + ph) + d * tt
 
     best = None
     for ph0 in (0.0, np.pi / 2, np.pi, 3 * np.pi / 2):
