@@ -11,7 +11,9 @@ digit (``--gamma -0.1,0``, ``--signs -1,1``) is a value, never an option.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import os
 import re
 import sys
 
@@ -101,6 +103,11 @@ def _configure_logging(verbose: int, quiet: bool, command: str) -> None:
     progress.addHandler(_StderrHandler(f"aero2 {command}: %(message)s"))
 
 
+def _one_line(message: str) -> str:
+    """``message`` on one line (a library's text may carry newlines: a parser's context, a trailing one)."""
+    return " ".join(message.split())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 2 bad input)."""
     parser = build_parser()
@@ -117,11 +124,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (PipelineError, Aero2SimError) as e:
-        print(f"aero2 {args.command}: error: {e}", file=sys.stderr)
+        print(f"aero2 {args.command}: error: {_one_line(str(e))}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # stdout closed early (``aero2 info LOG | head``): stop quietly, as Unix tools do
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE
     except OSError as e:
         where = f": {e.filename}" if getattr(e, "filename", None) else ""
-        print(f"aero2 {args.command}: error: {e.strerror or e}{where}", file=sys.stderr)
+        print(f"aero2 {args.command}: error: {_one_line(str(e.strerror or e))}{where}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("aero2: interrupted", file=sys.stderr)

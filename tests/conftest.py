@@ -1,9 +1,9 @@
 """Shared fixtures: where the real Aero 2 logs are.
 
 Real logs (``../shared/real`` beside the project, or the folder named by the
-``AERO2_REAL_LOGS`` environment variable) are not part of the project: tests that
-need them ask for the ``real_logs`` or ``real_log`` fixture and skip,
-saying why, where the folder is absent -- a user's fresh clone.
+``AERO2_REAL_LOGS`` environment variable, which is then the only place looked at) are not part of
+the project: tests that need them ask for the ``real_logs`` or ``real_log`` fixture and skip,
+saying why, where the folder is absent -- a user's fresh clone (``tests/test_skips.py``).
 """
 
 from __future__ import annotations
@@ -17,9 +17,8 @@ _ROOT = Path(__file__).resolve().parents[1]
 
 
 def _find_real_dir() -> Path | None:
-    env = os.environ.get("AERO2_REAL_LOGS")
-    candidates = [Path(env)] if env else []
-    candidates += [p / "shared" / "real" for p in _ROOT.parents[:3]]
+    env = os.environ.get("AERO2_REAL_LOGS")  # when set, the only place looked at (a missing folder: a fresh clone)
+    candidates = [Path(env)] if env is not None else [p / "shared" / "real" for p in _ROOT.parents[:3]]
     return next((c for c in candidates if (c / "NO_WEIGHTS_4V.mat").is_file()), None)
 
 

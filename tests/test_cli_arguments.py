@@ -148,3 +148,39 @@ def test_features_model_without_the_estimator_is_refused(tmp_path, capsys):
         ],
     )
     assert "--no-estimator leaves the estimator out" in line
+
+
+def test_a_library_message_with_newlines_is_still_one_line(tmp_path, capsys):
+    """pandas' CSV parser ends its message with a newline; the user still gets one line (found by fuzzing)."""
+    table = tmp_path / "f.csv"
+    table.write_text("run,a,b\nx,1,2\ny,1,2,3\n")
+    line = _one_line_error(capsys, ["report", str(table), "--out", str(tmp_path / "r.html")])
+    assert "not a readable feature table" in line and line.endswith(")")
+    assert not (tmp_path / "r.html").exists()
+
+
+def test_a_closed_stdout_stops_quietly(tmp_path, monkeypatch, capsys):
+    """``aero2 info LOG | head``: the reader went away; no traceback, the exit status of a SIGPIPE."""
+    import io
+    import os
+
+    import pipeline.cli as cli
+
+    assert main(["simulate", "--out", str(tmp_path / "r.mcap"), "--duration", "1"]) == 0
+    capsys.readouterr()
+
+    class Closed(io.StringIO):
+        def write(self, s):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def fileno(self):
+            return fd
+
+    fd = os.open(tmp_path / "sink", os.O_WRONLY | os.O_CREAT)  # main points it at /dev/null
+    monkeypatch.setattr(cli.sys, "stdout", Closed())
+    try:
+        assert main(["info", str(tmp_path / "r.mcap")]) == 141
+    finally:
+        monkeypatch.undo()
+        os.close(fd)
+    assert "Traceback" not in capsys.readouterr().err

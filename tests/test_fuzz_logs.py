@@ -6,146 +6,23 @@ Every call runs under a SIGALRM watchdog, so a hang fails the test instead of st
 
 from __future__ import annotations
 
-import contextlib
-import io
-import signal
 import struct
-import tempfile
-from functools import cache
-from pathlib import Path
 
-import numpy as np
-import pandas as pd
 import pytest
-import scipy.io as sio
-from _log_data import RENAMED_MAP, mcap_bytes, pd_2dof, write_ros2
+from _fuzz import mutate, mutations, scratch, seeds, suffix, watchdog
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-from mcap.writer import CompressionType
 
 from pipeline.errors import PipelineError
-from pipeline.logs import read_run, write_csv, write_mcap
-from pipeline.run import Run, RunMeta
+from pipeline.logs import read_run
+from pipeline.run import Run
 
 WATCHDOG_S = 20
-
-
-@cache
-def _dir() -> Path:
-    return Path(tempfile.mkdtemp(prefix="aero2-fuzz-"))
-
-
-def _small_run(n: int = 150) -> Run:
-    t = np.arange(n) / 500.0
-    cols = {
-        "pitch": 0.1 * np.sin(t),
-        "yaw": 0.05 * t,
-        "pitch_rate": 0.1 * np.cos(t),
-        "yaw_rate": np.full(n, 0.05),
-        "voltage0": np.full(n, 4.0),
-        "voltage1": np.full(n, -1.0),
-        "speed0": np.full(n, 60.0),
-    }
-    return Run(pd.DataFrame(cols, index=pd.Index(t, name="time")), RunMeta(sample_rate=500.0, source="simulation"))
-
-
-@cache
-def seeds() -> dict[str, tuple[bytes, str | None]]:
-    """name -> (valid file bytes, mapping to read it with)."""
-    out: dict[str, tuple[bytes, str | None]] = {
-        "json-zstd-chunks": (mcap_bytes(n=120, chunk_size=2048), None),
-        "json-lz4-renamed": (
-            mcap_bytes(n=100, compression=CompressionType.LZ4, renamed=True, chunk_size=2048),
-            RENAMED_MAP,
-        ),
-        "json-unchunked-nosummary": (mcap_bytes(n=100, chunked=False, summary=False, shuffle=True), None),
-    }
-    p = _dir() / "seed_ros2.mcap"
-    write_ros2(p, n=60)
-    out["ros2-cdr"] = (p.read_bytes(), None)
-    buf = io.BytesIO()
-    write_mcap(_small_run(), buf, chunk_size=4096)
-    out["native-mcap"] = (buf.getvalue(), None)
-    for compress in (False, True):
-        buf = io.BytesIO()
-        sio.savemat(buf, {"DataPDControl": pd_2dof(150)}, do_compression=compress)
-        out[f"mat-{'z' if compress else 'raw'}"] = (buf.getvalue(), None)
-    X = pd_2dof(100)
-    buf = io.BytesIO()
-    sio.savemat(buf, {"S": {"time": X[0], "signals": {"values": X[1:].T, "label": ""}}})
-    out["mat-struct"] = (buf.getvalue(), None)
-    buf = io.StringIO()
-    write_csv(_small_run(), buf)
-    out["csv-native"] = (buf.getvalue().encode(), None)
-    foreign = pd.DataFrame(
-        {
-            "ms": np.arange(100) * 2.0,
-            "th": np.linspace(0, 10, 100),
-            "ps": np.zeros(100),
-            "u0": np.ones(100),
-            "u1": np.ones(100),
-        }
-    )
-    out["csv-foreign"] = (
-        foreign.to_csv(index=False).encode(),
-        "ms[ms]=time,th=pitch[deg],ps=yaw,u0=voltage0,u1=voltage1",
-    )
-    return out
-
-
-OPS = ("flip", "delete", "insert", "truncate", "u32")
-mutations = st.lists(
-    st.tuples(st.sampled_from(OPS), st.integers(0, 2**31 - 1), st.binary(min_size=1, max_size=12)),
-    min_size=1,
-    max_size=6,
-)
-
-
-def mutate(raw: bytes, ops) -> bytes:
-    b = bytearray(raw)
-    for op, pos, data in ops:
-        if not b:
-            break
-        i = pos % len(b)
-        if op == "flip":
-            b[i] ^= data[0] or 0x40
-        elif op == "delete":
-            del b[i : i + len(data) * (1 + data[0] % 64)]
-        elif op == "insert":
-            b[i:i] = data
-        elif op == "truncate":
-            del b[i:]
-        else:  # a size or count field gone wrong: plant a large 32-bit value
-            b[i : i + 4] = struct.pack("<I", int.from_bytes(data[:4].ljust(4, b"\xff"), "little") | 0x1000)
-    return bytes(b)
-
-
-class Hang(Exception):
-    pass
-
-
-@contextlib.contextmanager
-def watchdog(seconds: int):
-    if not hasattr(signal, "SIGALRM"):  # pragma: no cover - not on Windows
-        yield
-        return
-
-    def on_alarm(signum, frame):
-        raise Hang(f"reading took more than {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def check(name: str, ops, reader=read_run) -> None:
     raw, mapping = seeds()[name]
     data = mutate(raw, ops)
-    path = _dir() / f"fuzz-{name}{'.mat' if name.startswith('mat') else ''}"
+    path = scratch() / f"fuzz-{name}{suffix(name)}"
     path.write_bytes(data)
     with watchdog(WATCHDOG_S):
         try:
@@ -167,7 +44,7 @@ FUZZ = settings(
 
 def test_seeds_read_cleanly():
     for name, (raw, mapping) in seeds().items():
-        path = _dir() / f"seed-{name}{'.mat' if name.startswith('mat') else ''}"
+        path = scratch() / f"seed-{name}{suffix(name)}"
         path.write_bytes(raw)
         assert len(read_run(path, mapping=mapping).data) >= 60, name
 

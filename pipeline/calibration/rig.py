@@ -134,7 +134,7 @@ class RigCalibrator:
             sum(seg.n * seg.dt for seg in train),
             len(logs),
             self.horizon,
-            "" if self.long_horizon is None else ", then long windows on open-loop logs",
+            "" if self.long_horizon is None else " (and long windows on an open-loop log)",
         )
         self.calibrator_ = ident.Calibrator(
             prior,

@@ -45,4 +45,5 @@ def read_table(path, what: str = "a feature table") -> pd.DataFrame:
     try:
         return pd.read_parquet(path) if fmt == "parquet" else pd.read_csv(path, index_col=0)
     except (ValueError, OSError) as e:
-        raise InputError(f"{path}: not a readable feature table ({type(e).__name__}: {str(e)[:120]})") from None
+        why = " ".join(str(e).split())[:120]  # one line: pandas' parser messages end with a newline
+        raise InputError(f"{path}: not a readable feature table ({type(e).__name__}: {why})") from None
