@@ -89,6 +89,21 @@ def test_validate_prints_fits_for_another_log(calibrated, capsys):
     assert res["scored"].startswith("held-out part only")
 
 
+@pytest.mark.slow
+def test_validate_says_what_the_fit_figure_means_and_shows_progress(calibrated, capsys):
+    """A newcomer reads "pitch 85 %": the output says what 100 % and 0 % are; progress goes to stderr, -q hides it."""
+    d, log, other, out, rep = calibrated
+    if not out.exists():
+        assert main(["-q", "calibrate", str(log), "--out", str(out)]) == 0
+        capsys.readouterr()
+    assert main(["calibrate", "--validate", str(other), "--params", str(out)]) == 0
+    cap = capsys.readouterr()
+    assert "100 % = the model predicts the logged angle exactly" in cap.out and "higher is better" in cap.out
+    assert cap.err.startswith("aero2 calibrate: scoring the parameters")
+    assert main(["-q", "calibrate", "--validate", str(other), "--params", str(out)]) == 0
+    assert capsys.readouterr().err == ""
+
+
 @pytest.mark.parametrize(
     "argv, msg",
     [

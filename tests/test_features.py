@@ -125,6 +125,15 @@ def test_time_response_features_are_the_step_metrics(paper_runs, table):
         assert table.loc["healthy", f"pitch_{k}"] == pytest.approx(s[k])
 
 
+def test_a_step_in_the_last_sample_has_no_response_to_measure():
+    """Found by fuzzing: a reference that changes at the log's last sample (python-control needs two samples)."""
+    t = np.arange(50) / 500.0
+    ref = np.zeros(50)
+    ref[-1] = 0.3
+    (rec,) = step_metrics(t, np.zeros(50), ref)
+    assert np.isnan(rec["rise_time"]) and np.isnan(rec["overshoot"])
+
+
 def test_missing_signal_groups_give_nan_and_are_listed(paper_runs):
     run = paper_runs[0][1]
     keep = ["pitch", "yaw", "pitch_rate", "yaw_rate", "voltage0", "voltage1"]

@@ -52,6 +52,9 @@ def _run_page(page: Path, tmp_path, monkeypatch, capsys) -> list[str]:
                 assert rc == 0, f"{' '.join(argv)} -> exit {rc}: {err}"
                 assert "Traceback" not in err, err
                 assert not runtime, f"{' '.join(argv)}: {[str(w.message) for w in runtime]}"
+                if argv[1] == "calibrate" and "--validate" not in argv:  # never silent for half a minute
+                    assert "aero2 calibrate: fitting the plant on" in err and "fitted in" in err, err
+                    assert "higher is better" in out, out
                 ran.append(" ".join(argv))
             elif head == "pip":
                 assert argv[:3] == ["pip", "install", "-e"], argv

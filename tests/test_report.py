@@ -62,6 +62,27 @@ def test_missing_condition_is_a_clear_error(table, tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "damage, msg",
+    [
+        (
+            lambda df: df.astype({"pitch_rise_time": object}).assign(pitch_rise_time="both"),
+            "column pitch_rise_time holds",
+        ),
+        (lambda df: pd.concat([df, df.loc[["2-blade"]]]), "more than one row 2-blade"),
+    ],
+)
+def test_a_damaged_csv_table_is_a_clear_error(table, tmp_path, capsys, damage, msg):
+    """Found by fuzzing (tests/test_fuzz_commands.py): a CSV cell that is not a number, a row twice."""
+    p = tmp_path / "f.csv"
+    damage(table).to_csv(p)
+    out = tmp_path / "r.html"
+    assert main(["report", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert msg in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
 def test_cli_writes_html_and_metrics(table, tmp_path, capsys):
     p = tmp_path / "f.csv"
     table.to_csv(p)

@@ -97,6 +97,8 @@ def step_metrics(t, y, ref, other_ref=None, voltage=None, window: float = 1.0, m
         s = (y[sl] - seg.before) / d
         ts = t[sl] - t[seg.start]
         try:
+            if s.size < 2:  # a step in the last sample: no response to measure (step_info needs two)
+                raise ValueError
             info = ct.step_info(s, ts, yfinal=1.0)
         except (IndexError, ValueError):  # the response never reached 90 % of the step (an axis that did not follow)
             info = {"RiseTime": np.nan, "Overshoot": np.nan}

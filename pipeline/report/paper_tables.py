@@ -142,6 +142,23 @@ def _check_rows(table: pd.DataFrame, what: str) -> None:
             f"the {what} feature table has no row(s) {', '.join(missing)}: the report needs the paper's "
             "five conditions (aero2 simulate --scenario paper, then aero2 features)"
         )
+    twice = [c for c in CONDITIONS if int((table.index == c).sum()) > 1]
+    if twice:
+        raise InputError(f"the {what} feature table has more than one row {', '.join(twice)}")
+
+
+def _check_numbers(table: pd.DataFrame, columns, what: str) -> None:
+    """Each of ``columns`` holds numbers (or blanks): a hand-edited or damaged CSV may not."""
+    for c in columns:
+        col = table[c]
+        if pd.api.types.is_numeric_dtype(col):
+            continue
+        bad = col[pd.to_numeric(col, errors="coerce").isna() & col.notna()]
+        if len(bad):
+            raise InputError(
+                f"the {what} feature table's column {c} holds {bad.iloc[0]!r} (row {bad.index[0]!r}), not a number; "
+                "re-extract it with 'aero2 features'"
+            )
 
 
 def compare(features: pd.DataFrame, open_loop: pd.DataFrame | None = None) -> dict:
@@ -175,6 +192,11 @@ def compare(features: pd.DataFrame, open_loop: pd.DataFrame | None = None) -> di
         need = [c.feature for c in tab.columns if c.feature and c.feature not in src_table.columns]
         if need:
             raise InputError(f"the feature table lacks {', '.join(need)}; re-extract it with 'aero2 features'")
+        _check_numbers(
+            src_table,
+            [c.feature for c in tab.columns if c.feature],
+            "closed-loop" if src_table is features else "open-loop",
+        )
         rows = []
         for cond in CONDITIONS:
             cells = []
@@ -205,5 +227,6 @@ def render_report(
         for c in ("rotor0_1p_accel", "rotor1_1p_accel", "speed0_mean", "speed1_mean", "gamma0_median", "gamma1_median")
         if c in features.columns
     ]
+    _check_numbers(features, vib, "closed-loop")
     extra = [{"condition": cond, "values": [float(features.loc[cond, c]) for c in vib]} for cond in CONDITIONS]
     return render("paper_tables.html.j2", tables=tables.values(), labels=_LABEL, source=source, vib=vib, extra=extra)
