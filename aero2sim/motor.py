@@ -6,11 +6,14 @@ estimator's actuator model and the identification -- uses this module
 
     i          = clip((V - km Omega) / Rm, -i_max, i_max)     armature current [A]
     Jr Omega'  = km i - c Omega|Omega|                        rotor speed [rad/s]
-    g          = k_T Omega|Omega|,  k_T = v_op / Omega_op^2    thrust-equivalent voltage [V]
+    g          = k_T Omega|Omega| (rho where Omega < 0)         thrust-equivalent voltage [V]
+    k_T        = v_op / Omega_op^2
 
 Armature inductance is neglected (``Lm/Rm = 0.14 ms`` against a 50 ms mechanical
 lag). ``g`` is the voltage that makes the same thrust on the paper's linear model
-(thrust is matched to the paper's gains at the operating voltage ``v_op``).
+(thrust is matched to the paper's gains at the operating voltage ``v_op``). A propeller
+spun backwards makes less thrust than forwards: ``rho`` is the reverse/forward thrust ratio
+at equal speed (1 for a symmetric propeller; ``docs/model.md`` section 2.2).
 
 :class:`DCMotor` holds the constants of one motor or of a batch (arrays of any
 shape that broadcast against the speeds, e.g. (runs, 2)). The arithmetic is
@@ -49,9 +52,16 @@ def thrust_coefficient(v_op, omega_op):
     return v_op / omega_op**2
 
 
-def thrust(om, k_T) -> np.ndarray:
-    """Thrust-equivalent voltage ``k_T Omega|Omega|`` [V] of rotor speeds ``om`` [rad/s]."""
-    return k_T * (om * np.abs(om))
+def thrust(om, k_T, reverse=None) -> np.ndarray:
+    """Thrust-equivalent voltage ``k_T Omega|Omega|`` [V] of rotor speeds ``om`` [rad/s].
+
+    ``reverse`` (per motor, broadcast against ``om``): thrust share where ``Omega < 0``
+    (None: symmetric, 1 everywhere).
+    """
+    g = k_T * (om * np.abs(om))
+    if reverse is None:
+        return g
+    return np.where(om < 0, g * reverse, g)
 
 
 @dataclass(frozen=True, eq=False)

@@ -145,6 +145,9 @@ class HardwareParams:
     i_max: float = 2.0  # amplifier peak current limit [A]
     #: voltage at which thrust matches the paper's linear gains (secant) [V]
     v_op: float = 8.0
+    #: reverse / forward thrust of each propeller at equal speed (1 = symmetric): motor0, motor1
+    reverse_thrust0: float = 1.0
+    reverse_thrust1: float = 1.0
     # --- propellers (8 blades, 3D printed) ---
     n_blades: int = 8
     blade_mass: float = 1.0e-3  # mass of one blade [kg]
@@ -198,6 +201,12 @@ class HardwareParams:
     def thrust_coefficient(self) -> float:
         """``v_op / omega_op^2``: thrust-equivalent volts per ``Omega|Omega|`` (:func:`aero2sim.motor.thrust`)."""
         return thrust_coefficient(self.v_op, self.omega_op)
+
+    @property
+    def reverse_thrust(self) -> np.ndarray | None:
+        """``(rho0, rho1)`` of :func:`aero2sim.motor.thrust`, or None for symmetric propellers."""
+        rho = np.array([self.reverse_thrust0, self.reverse_thrust1])
+        return None if np.all(rho == 1.0) else rho
 
     @property
     def encoder_resolution(self) -> np.ndarray:

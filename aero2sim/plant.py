@@ -20,11 +20,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ParameterError
 from .faults import BladeBreakEffects
 from .friction import coulomb, dahl_advance, dahl_rate_constant, stick_slip
 from .linear import zoh
-from .motor import DCMotor, thrust_coefficient
+from .motor import DCMotor, thrust, thrust_coefficient
 from .params import CONTROL_RATE, PUBLISHED_A, PUBLISHED_B, G, HardwareParams
 
 __all__ = ["PaperPlant", "HardwarePlant"]
@@ -121,8 +120,10 @@ class HardwarePlant:
         self.Jr = self.motor.Jr  # (runs, 2)
         self.v_max = S("v_max")
         w_op = np.array([p.omega_op for p in params])[:, None]
-        # thrust-equivalent voltage g = k_T Omega|Omega| * eta_T * (1 - gamma)
+        # thrust-equivalent voltage g = k_T Omega|Omega| * eta_T * (1 - gamma) (* rho where Omega < 0)
         self.g_coef = thrust_coefficient(S("v_op"), w_op) * eta_t  # (runs, 2)
+        rho = np.concatenate([S("reverse_thrust0"), S("reverse_thrust1")], 1)
+        self.reverse = None if np.all(rho == 1.0) else rho
         Dt = S("Dt")
         # torque [pitch, yaw] = g * Kt_direct + g[::-1] * Kt_cross
         #   pitch = Dt (Kpp g0 + Kpy g1), yaw = Dt (Kyy g1 + Kyp g0)
@@ -140,14 +141,10 @@ class HardwarePlant:
         self.sigma = np.concatenate([S("presliding_pitch"), S("presliding_yaw")], 1)
         self.dahl = bool(np.any(self.sigma > 0))
         self.a_dahl, self.z_ss = dahl_rate_constant(self.sigma, self.coulomb)
-        # stick-slip (Karnopp) where a breakaway torque is given; exclusive with Dahl per axis
-        self.static = np.concatenate([S("static_pitch"), S("static_yaw")], 1)
+        # stick-slip (Karnopp) where a breakaway torque is given; an axis with a pre-sliding stiffness
+        # keeps Dahl friction (its breakaway torque is then not used)
+        self.static = np.where(self.sigma > 0, 0.0, np.concatenate([S("static_pitch"), S("static_yaw")], 1))
         self.stick = bool(np.any(self.static > 0))
-        if np.any((self.static > 0) & (self.sigma > 0)):
-            raise ParameterError(
-                "an axis has both a breakaway torque (static_*) and a pre-sliding stiffness "
-                "(presliding_*); give one friction model per axis"
-            )
         self._stuck = np.zeros((n, 2), bool)
         self.Ksp = S("Ksp")[:, 0]
         # front mass loss -> nose up: + dm0 g Dt cos(pitch); rear loss -> nose down
@@ -195,7 +192,7 @@ class HardwarePlant:
         ``z`` is the Dahl friction state (used where a pre-sliding stiffness is set).
         """
         dom = self.motor.rate(om, V)
-        g = geff * (om * np.abs(om))
+        g = thrust(om, geff, self.reverse)
         tau = g * self.Kt_direct + (g[..., ::-1] * self.Kt_cross + self.react * dom[..., ::-1])
         if self.stick:  # stick-slip: friction from the whole applied torque, below
             tau -= self.D * w

@@ -1,9 +1,19 @@
 """Model-based diagnosis of one :class:`~pipeline.run.Run`: the fault estimator and detector over a log.
 
 Used by ``aero2 diagnose`` and by the feature extraction (:mod:`pipeline.features`).
-Model uncertainty: a gain error of the model is indistinguishable from a fault, so on
-the hardware model without a calibrated rig the estimate can be taken relative to a
-healthy stretch at the start of the log (``baseline``); see ``docs/estimator.md``.
+A gain error of the model is indistinguishable from a fault, so the estimate is taken
+against a **healthy reference** (:mod:`aero2sim.estimation.reference`): a calibrated rig
+file (``--params``, its ``diagnosis`` section), or else a healthy window at the start of
+the log, with the rotors' lag fitted and the rig's healthy variability measured there.
+The verdict (``docs/estimator.md`` §8):
+
+* ``fault`` -- a driven motor's estimate exceeded its allowance (the healthy variability
+  of this rig, at least :data:`~aero2sim.estimation.reference.ALLOWANCE`) long enough;
+* ``unreliable`` -- the model does not explain the log well enough to judge a fault of a
+  useful size (healthy variability above
+  :data:`~aero2sim.estimation.reference.UNRELIABLE_SPREAD`, or a calibrated model that
+  pushes a rotor the wrong way): calibrate the rig first;
+* ``healthy`` -- otherwise.
 """
 
 from __future__ import annotations
@@ -17,17 +27,18 @@ from .errors import InputError
 from .signals import COMMAND_SIGNALS, STATE_SIGNALS
 
 if TYPE_CHECKING:  # the estimator is imported when a log is diagnosed, not when the CLI starts
-    from aero2sim.estimation import Diagnosis, FaultDetector
+    from aero2sim.estimation import Diagnosis, FaultDetector, HealthyReference
 
     from .run import Run
 
-__all__ = ["diagnose_run", "RunDiagnosis", "undriven_motors", "DEFAULT_BASELINE"]
+__all__ = ["diagnose_run", "RunDiagnosis", "undriven_motors", "VERDICTS"]
 
-#: Default healthy window [s]: the first 10 s of the log, at most a third of it
-DEFAULT_BASELINE = 10.0
+VERDICTS = ("healthy", "fault", "unreliable")
 #: A motor whose logged voltage exceeds this [V] while its logged speed and current stay below
 #: the next two limits was not driven by that voltage (the log's voltage row is wrong)
 _UNDRIVEN_V, _UNDRIVEN_SPEED, _UNDRIVEN_CURRENT = 1.0, 1.0, 0.05
+#: Effectiveness against the model below -0.2 (gamma > 1.2): the rotor pushes the other way
+_WRONG_SIGN = 1.2
 
 
 @dataclass
@@ -50,6 +61,11 @@ class RunDiagnosis:
     gamma_model : list of (float or None)
         Per motor, the median after the warm-up of the unclipped estimate against the model
         itself (no baseline window): whether the model fits the log at all (None: undriven).
+    verdict : {"healthy", "fault", "unreliable"}
+    reason : str
+        Why, in one sentence.
+    reference : HealthyReference or None
+        The healthy reference the estimate and the allowances came from (hardware model).
     """
 
     diagnosis: Diagnosis
@@ -58,6 +74,14 @@ class RunDiagnosis:
     undriven: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     gamma_model: list = field(default_factory=list)
+    verdict: str = "healthy"
+    reason: str = ""
+    reference: HealthyReference | None = None
+
+    @property
+    def faulty(self) -> bool:
+        """The verdict is ``fault``."""
+        return self.verdict == "fault"
 
 
 def undriven_motors(run: Run) -> list[int]:
@@ -73,9 +97,15 @@ def undriven_motors(run: Run) -> list[int]:
 
 
 def diagnose_run(
-    run: Run, *, model: str = "hardware", params=None, baseline="auto", detector: FaultDetector | None = None
+    run: Run,
+    *,
+    model: str = "hardware",
+    params=None,
+    baseline="auto",
+    detector: FaultDetector | None = None,
+    reference: HealthyReference | None = None,
 ) -> RunDiagnosis:
-    """Estimator and detector over one :class:`Run`.
+    """Estimator and detector over one :class:`Run`, against a healthy reference; a verdict.
 
     Parameters
     ----------
@@ -84,21 +114,101 @@ def diagnose_run(
     model : {"paper", "table1", "hardware"}
         Plant model of the estimator (:meth:`AugmentedKalmanFilter.for_model`).
     params : HardwareParams, optional
-        Rig constants (``hardware``).
+        Rig constants (``hardware``), e.g. from ``aero2 calibrate``.
     baseline : "auto", "none" or (float, float)
-        Healthy window [s from the first sample]; ``auto``: the first
-        :data:`DEFAULT_BASELINE` s (at most a third of the log) for the
-        ``hardware`` model without ``params`` (an uncalibrated rig), none otherwise.
+        Healthy window [s from the first sample] the estimate is relative to. ``auto``: on the
+        hardware model without ``params`` (an uncalibrated rig), the window of
+        :func:`~aero2sim.estimation.fit_reference` (a third to a half of the log, until both
+        rotors have worked); none otherwise. ``none``: against the model itself.
     detector : FaultDetector, optional
+        Default: the CUSUM detector with each motor's allowance from the reference.
+    reference : HealthyReference, optional
+        A rig file's reference (``--params``: the ``diagnosis`` section ``aero2 calibrate``
+        writes); default: fitted on this log's healthy window where there is one.
 
     Returns
     -------
     RunDiagnosis
-        The diagnosis, the window used, the undriven motors, the warnings and the
-        estimate against the model (one pass of the estimator gives both).
+        The diagnosis, the verdict and its reason, the window used, the undriven motors, the
+        warnings and the estimate against the model (from the same pass of the estimator).
     """
-    from aero2sim.estimation import AugmentedKalmanFilter, FaultDetector, diagnose
+    from aero2sim.estimation import AugmentedKalmanFilter, FaultDetector, HealthyReference, diagnose, fit_reference
+    from aero2sim.estimation.reference import UNRELIABLE_SPREAD
 
+    y, u, t, rate = _signals(run)
+    dt = 1.0 / rate
+    warnings: list[str] = []
+    undriven = undriven_motors(run)
+    for m in undriven:
+        u[:, m] = 0.0
+        warnings.append(
+            f"voltage{m} reads {np.median(np.abs(run.data[f'voltage{m}'])):.3g} V but motor "
+            f"{m} shows no speed and no current: it was not driven; its voltage is taken "
+            f"as 0 and its gamma cannot be estimated"
+        )
+    if model == "hardware" and reference is not None and reference.source == "rig file":
+        # a calibrated rig: its logs' conventions and pitch offset, as the calibration found them
+        for j, s in enumerate(reference.signs):
+            y[:, j] *= s
+            y[:, 2 + j] *= s
+        y[:, 0] += reference.pitch_offset
+    elif model == "hardware" and params is None:  # an unknown rig: its sign conventions are read from the log
+        from .calibration.prepare import detect_signs
+
+        signs, notes = detect_signs(y[:, :2], u, dt)
+        for j, s in enumerate(signs):
+            if s < 0:
+                y[:, j] *= -1.0
+                y[:, 2 + j] *= -1.0
+        warnings.extend(f"{n} (diagnosed in aero2's convention)" for n in notes)
+    duration = t.size * dt
+    if baseline not in ("auto", "none"):
+        b = (float(baseline[0]), float(baseline[1]))
+        if not b[1] > b[0] >= 0.0:
+            raise InputError(f"the healthy window must be T0,T1 with 0 <= T0 < T1; got {b[0]:g},{b[1]:g}")
+        if b[1] > duration:
+            raise InputError(
+                f"the healthy window {b[0]:g}-{b[1]:g} s ends after the log ({duration:.3g} s); give a window inside it"
+            )
+        if b[1] - b[0] < 2.0:
+            raise InputError(f"the healthy window {b[0]:g}-{b[1]:g} s is shorter than 2 s; the model needs more")
+        baseline = b
+    hardware = model == "hardware"
+    if reference is None and hardware and baseline != "none" and (params is None or baseline != "auto"):
+        reference = fit_reference(u, y, dt, params, window=None if baseline == "auto" else baseline)
+    elif reference is None:
+        reference = HealthyReference() if hardware else None
+    window = None if reference is None else reference.window
+    if baseline == "none":
+        window = None
+    kw = {} if window is None else {"baseline": window}
+    if hardware:
+        kw["rotor_inertia"] = reference.rotor_inertia
+    est = AugmentedKalmanFilter.for_model(model, params, dt=dt, **kw)
+    if detector is None:
+        detector = FaultDetector(dt=dt, **({} if reference is None else {"nu": reference.allowance}))
+    # one pass gives the estimate and, beside it, the one against the model itself (no baseline window):
+    # whether the model fits the log at all
+    diag = diagnose(u, y, t, estimator=est, detector=detector, against_model=True)
+    after = t - t[0] >= diag.warmup
+    gamma_model = [None if m in undriven else float(np.median(diag.gamma_model[0, after, m])) for m in range(2)]
+    driven = [m for m in range(2) if m not in undriven and np.abs(u[:, m]).max() > 0.5]
+    wrong = [m for m in driven if gamma_model[m] is not None and gamma_model[m] > _WRONG_SIGN]
+    for m in wrong:
+        warnings.append(
+            f"against the model, motor {m} acts with the wrong sign (effectiveness {1 - gamma_model[m]:+.2f}): the "
+            f"log's sign convention for {('pitch', 'yaw')[m]} or voltage{m} differs from aero2's "
+            f"(docs/model.md: positive voltage{m} {('raises the nose', 'turns yaw positive')[m]}); "
+            + ("the estimate is relative to this log's healthy window" if window is not None else "calibrate first")
+        )
+    if reference is not None:
+        warnings.extend(reference.notes)
+    verdict, reason = _verdict(diag, reference, driven, wrong if window is None else [], UNRELIABLE_SPREAD)
+    return RunDiagnosis(diag, model, window, undriven, warnings, gamma_model, verdict, reason, reference)
+
+
+def _signals(run: Run):
+    """``(y (T, 4), u (T, 2) copy, t (T,), rate)`` of a run, checked."""
     run.require(STATE_SIGNALS + COMMAND_SIGNALS, "diagnosing a log")
     t = run.t
     if t.size < 2:
@@ -114,40 +224,39 @@ def diagnose_run(
     rate = float(run.meta.sample_rate)
     if not np.isfinite(rate) or rate <= 0:
         raise InputError(f"the log's sample rate is not usable: {run.meta.sample_rate!r}")
-    y, u = arr[:, :4], arr[:, 4:].copy()
-    warnings: list[str] = []
-    undriven = undriven_motors(run)
-    for m in undriven:
-        u[:, m] = 0.0
-        warnings.append(
-            f"voltage{m} reads {np.median(np.abs(run.data[f'voltage{m}'])):.3g} V but motor "
-            f"{m} shows no speed and no current: it was not driven; its voltage is taken "
-            f"as 0 and its gamma cannot be estimated"
+    return arr[:, :4].copy(), arr[:, 4:].copy(), t, rate
+
+
+def _verdict(diag, reference, driven: list, wrong: list, unreliable_spread: float) -> tuple[str, str]:
+    """``(verdict, reason)`` from the decision, the reference and the motors that were driven."""
+    if wrong:
+        names = ", ".join(f"motor{m}" for m in wrong)
+        return "unreliable", (
+            f"the model pushes {names} the wrong way on this log: its sign conventions or rig differ "
+            f"from the model's; calibrate first (aero2 calibrate) or check the mapping"
         )
-    if baseline == "auto":  # an uncalibrated rig needs a healthy reference; the linear models are exact
-        baseline = (
-            None if (params is not None or model != "hardware") else (0.0, min(DEFAULT_BASELINE, t.size / rate / 3.0))
-        )
-    elif baseline == "none":
-        baseline = None
-    if baseline is not None and baseline[1] <= baseline[0]:
-        baseline = None
-    window = None if baseline is None else (float(baseline[0]), float(baseline[1]))
-    est = AugmentedKalmanFilter.for_model(
-        model, params, dt=1.0 / rate, **({} if baseline is None else {"baseline": baseline})
-    )
-    det = detector or FaultDetector(dt=1.0 / rate)
-    # one pass gives the estimate and, beside it, the one against the model itself (no baseline window):
-    # whether the model fits the log at all
-    diag = diagnose(u, y, t, estimator=est, detector=det, against_model=True)
-    after = t - t[0] >= diag.warmup
-    gamma_model = [None if m in undriven else float(np.median(diag.gamma_model[0, after, m])) for m in range(2)]
-    for m, g in enumerate(gamma_model):
-        if g is not None and g > 1.2:  # effectiveness below -0.2: the rotor pushes the other way
-            warnings.append(
-                f"against the model, motor {m} acts with the wrong sign (effectiveness {1 - g:+.2f}): the log's "
-                f"sign convention for {('pitch', 'yaw')[m]} or voltage{m} differs from aero2's "
-                f"(docs/model.md: positive voltage{m} {('raises the nose', 'turns yaw positive')[m]}); "
-                f"the relative estimate is only as good as the baseline window"
+    if reference is not None:
+        loose = [m for m in driven if reference.spread[m] is not None and reference.spread[m] > unreliable_spread]
+        if loose:
+            spread = ", ".join(f"motor{m} +-{reference.spread[m]:.2f}" for m in loose)
+            where = (
+                f"calibrated on half of the healthy window, its estimate wanders {spread} on the other half"
+                if reference.source == "log"
+                else f"on the calibration's own held-out healthy data its estimate wandered {spread}"
             )
-    return RunDiagnosis(diag, model, window, undriven, warnings, gamma_model)
+            advice = (
+                "calibrate first (aero2 calibrate) on a healthy log of this rig"
+                if reference.source == "log"
+                else "recalibrate on longer or more varied healthy logs of this rig"
+            )
+            return "unreliable", (
+                f"the model does not explain this rig well enough to judge: {where} (above "
+                f"{unreliable_spread:g}); {advice}"
+            )
+    det = diag.detection
+    hit = [m for m in driven if det.detected[0, m]]
+    if hit:
+        when = ", ".join(f"motor{m} at {det.detection_time[0, m]:.2f} s" for m in hit)
+        return "fault", f"loss of effectiveness beyond this rig's healthy variability: {when}"
+    allow = "" if reference is None else " (allowance " + ", ".join(f"{a:.2f}" for a in reference.allowance) + ")"
+    return "healthy", f"no driven motor's estimate left its healthy range{allow}"

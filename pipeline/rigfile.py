@@ -15,7 +15,7 @@ from aero2sim.params import HardwareParams
 from ._io import atomic_write, json_safe
 from .errors import InputError
 
-__all__ = ["read_params", "read_rig_file", "write_rig_file"]
+__all__ = ["read_params", "read_rig_file", "read_reference", "write_rig_file"]
 
 _HEADER = "# aero2 calibrate: hardware-plant parameters (params) and how they were obtained (calibration)\n"
 
@@ -48,18 +48,37 @@ def read_rig_file(path) -> tuple[HardwareParams, dict]:
     return params, meta if isinstance(meta, dict) else {}
 
 
+def read_reference(path):
+    """The rig's healthy reference (``diagnosis`` section, :class:`aero2sim.estimation.HealthyReference`)
+    of a rig file, or None where the file has none (a plain parameter file)."""
+    from aero2sim.estimation import HealthyReference
+
+    doc = _load(path)
+    section = doc.get("diagnosis") if isinstance(doc, dict) else None
+    if not isinstance(section, dict):
+        return None
+    try:
+        return HealthyReference.from_dict(section)
+    except (TypeError, ValueError) as e:
+        raise InputError(f"{path}: its diagnosis section is not readable ({e})") from None
+
+
 def read_params(path) -> HardwareParams | None:
     """Hardware parameters of a rig file (``{params: {...}}`` or a flat mapping); None for ``path=None``."""
     return None if path is None else read_rig_file(path)[0]
 
 
-def write_rig_file(params: HardwareParams, path, calibration: dict | None = None, fmt: str | None = None) -> Path:
-    """Write a rig file atomically: ``format`` (if given), ``params`` and ``calibration`` (if given)."""
+def write_rig_file(
+    params: HardwareParams, path, calibration: dict | None = None, fmt: str | None = None, diagnosis: dict | None = None
+) -> Path:
+    """Write a rig file atomically: ``format`` (if given), ``params``, ``diagnosis`` (the healthy reference,
+    if given) and ``calibration`` (if given)."""
     import yaml
 
     doc = {
         **({"format": fmt} if fmt else {}),
         "params": params.to_dict(),
+        **({"diagnosis": diagnosis} if diagnosis is not None else {}),
         **({"calibration": calibration} if calibration is not None else {}),
     }
     text = yaml.safe_dump(json_safe(doc), sort_keys=False, default_flow_style=None, width=100)

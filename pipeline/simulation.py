@@ -183,15 +183,22 @@ def scenarios(
     ]
 
 
-def online_diagnosis(model: str, params: HardwareParams | None, baseline=None) -> dict:
+def online_diagnosis(model: str, params: HardwareParams | None, baseline=None, *, sticky: bool | None = None) -> dict:
     """Estimator (for the plant model) and online detector, as keywords of :func:`aero2sim.simulation.simulate`.
 
     ``baseline`` : (float, float), optional -- healthy window [s] the estimator calibrates its model in;
     the detector decides nothing before it ends (nor before 0.5 s).
+    ``sticky`` : bool, optional -- the simulated rig has stiction (hardware model): the estimator gates
+    held axes (``stick_gate``). Default: from ``params``. A simulated rig is known, so on one that cannot
+    stick the gate would only discard information (a regulated hold of a smooth rig is informative;
+    ``docs/estimator.md`` §14); logs of real rigs are always diagnosed with it (:func:`diagnose_run`).
     """
     from aero2sim.estimation import AugmentedKalmanFilter, FaultDetector
 
     kw = {} if baseline is None else {"baseline": baseline}
+    if model == "hardware":
+        p = params or HardwareParams()
+        kw["stick_gate"] = bool(p.static_pitch > 0 or p.static_yaw > 0) if sticky is None else bool(sticky)
     estimator = AugmentedKalmanFilter.for_model(model, params, **kw)
     # no decision while the estimator calibrates its model in the baseline window
     detector = FaultDetector(ignore_before=max(0.5, baseline[1] if baseline else 0.0))
@@ -252,6 +259,10 @@ def simulate_logs(
     model = model or ("paper" if fig7 else "hardware")
     controller = controller or ("lqr_ff" if fig7 else "lqi")
     scs = scenarios(scenario_set, duration=duration, **scenario_kw)
+    p = params or HardwareParams()
+    sticky = any(
+        max(sc.rig.get("static_pitch", p.static_pitch), sc.rig.get("static_yaw", p.static_yaw)) > 0 for sc in scs
+    )
     workers = workers if workers else min(len(scs), os.cpu_count() or 1, 4)
     if progress is None:
         progress = workers == 1 and len(scs) > 1 and sys.stderr.isatty()
@@ -260,14 +271,14 @@ def simulate_logs(
     )
     if fig7:  # the same run without and with accommodation, the estimator and detector online in both
         results = [
-            simulate(scs, **online_diagnosis(model, params, baseline), accommodate=acc, **common)
+            simulate(scs, **online_diagnosis(model, params, baseline, sticky=sticky), accommodate=acc, **common)
             for acc in (False, True)
         ]
         runs = [r for res in results for r in runs_from_simulation(res)]
         scs = [sc.replace(name=f"fig7-{tag}") for tag in ("no-accommodation", "accommodation") for sc in scs]
         res = results[0]
     else:
-        diag = online_diagnosis(model, params, baseline) if (accommodate or estimate) else {}
+        diag = online_diagnosis(model, params, baseline, sticky=sticky) if (accommodate or estimate) else {}
         res = simulate(scs, **diag, accommodate=accommodate, **common)
         runs = runs_from_simulation(res)
     written = []

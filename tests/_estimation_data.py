@@ -65,7 +65,9 @@ def mismatch_runs():
         Scenario(duration=40.0, seed=i, variation=0.1, gamma=tuple(g), onset=ONSET, name="mismatch")
         for i, g in enumerate(MISMATCH_GAMMAS)
     ]
-    est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
+    # a stiction-free plant: the stuck-axis gate would only discard the information of its regulated
+    # holds (docs/estimator.md §14 measures that cost); real logs are always diagnosed with it
+    est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET), stick_gate=False)
     return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
 
 

@@ -64,7 +64,9 @@ def test_diagnose_json_finds_the_faulty_motor(fault_log, capsys):
     # the healthy motor: no alarm; a transient cross-talk while gamma1 converges stays below the allowance
     assert m0["detected"] is False and m0["detection_time"] is None and m0["gamma"] < 0.05
     assert m0["gamma_max"] < 0.25
-    assert out["model"] == "hardware" and out["baseline"] == [0.0, 10.0] and out["faulty"] is True
+    # the healthy window is chosen from the log (a third to a half of it until both rotors worked): before the fault
+    assert out["model"] == "hardware" and out["baseline"][0] == 0.0 and 10.0 <= out["baseline"][1] <= 12.0
+    assert out["verdict"] == "fault" and out["faulty"] is True and "motor1" in out["reason"]
 
 
 @pytest.mark.slow
@@ -123,7 +125,7 @@ def test_real_open_loop_logs_are_not_flagged(name, capsys, real_log):
     path = real_log(name)
     assert main(["diagnose", str(path), "--json"]) == 0
     out = _json(capsys)
-    assert out["faulty"] is False
+    assert out["faulty"] is False and out["verdict"] == "healthy"
     assert out["motor1"]["driven"] is False and out["motor1"]["gamma"] == 0.0  # no estimate: a warning says so
     assert out["motor0"]["driven"] is True and not out["motor0"]["detected"]
     assert any("not driven" in w for w in out["warnings"])

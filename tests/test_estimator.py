@@ -301,7 +301,8 @@ def test_hardware_model_is_the_plant():
     u, y = logs(res)
     late = res.t >= ONSET + 3.0
     for i in range(len(MISMATCH_GAMMAS)):
-        g = AugmentedKalmanFilter.for_model("hardware", true_params(res, i)).run(u[i], y[i]).gamma_hat
+        est = AugmentedKalmanFilter.for_model("hardware", true_params(res, i), stick_gate=False)  # no stiction
+        g = est.run(u[i], y[i]).gamma_hat
         assert np.abs(g[late] - MISMATCH_GAMMAS[i]).max() <= 0.025, i
 
 

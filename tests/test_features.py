@@ -223,7 +223,8 @@ def test_real_open_loop_log(real_log):
     assert f["speed0_mean"] == pytest.approx(108.3, rel=0.02)
     assert np.isnan(f["yaw_peak_freq"])  # yaw locked
     assert np.isnan(f["pitch_rise_time"])  # no reference: open loop
-    assert any("wrong sign" in w for w in warn)  # this lab's pitch goes down with positive voltage0
+    # this lab's pitch goes down with positive voltage0: read from the log, diagnosed in aero2's convention
+    assert any("pitch sign flipped" in w for w in warn)
 
 
 @pytest.mark.slow

@@ -1,9 +1,7 @@
 """Friction of the bearings: Karnopp stick-slip in the hardware plant (aero2sim.friction)."""
 
 import numpy as np
-import pytest
 
-from aero2sim.errors import ParameterError
 from aero2sim.friction import STICK_SPEED, stick_slip
 from aero2sim.params import HardwareParams
 from aero2sim.plant import HardwarePlant
@@ -51,6 +49,7 @@ def test_sliding_axis_comes_to_rest_and_stays():
     assert plant.q[0, 1] == stop
 
 
-def test_one_friction_model_per_axis():
-    with pytest.raises(ParameterError, match="one friction model per axis"):
-        HardwarePlant([HardwareParams(static_yaw=0.01, presliding_yaw=0.01)])
+def test_presliding_stiffness_takes_precedence_over_a_breakaway_torque():
+    """An axis with both keeps Dahl friction: the calibration may search both without a conflict."""
+    both = HardwarePlant([HardwareParams(static_yaw=0.01, presliding_yaw=0.01, coulomb_yaw=0.004)])
+    assert both.static[0, 1] == 0.0 and both.dahl and not both.stick

@@ -47,6 +47,8 @@ _PUBLIC = {
     "Diagnosis": "diagnosis",
     "diagnose": "diagnosis",
     "accommodate": "accommodation",
+    "HealthyReference": "reference",
+    "fit_reference": "reference",
     "ACCOMMODATION_SPACES": "accommodation",
 }
 __getattr__, __dir__ = attach(__name__, _PUBLIC)

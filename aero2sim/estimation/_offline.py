@@ -14,7 +14,10 @@ import numpy as np
 
 from ._recursions import affine_scan2, forget, holdoff, inv2, lmul, mv, quad, tv_filter, tvec
 
-__all__ = ["run_two_stage"]
+__all__ = ["ROW_AXIS", "run_two_stage"]
+
+#: the axis of each measurement row ``[pitch, yaw, pitch_rate, yaw_rate]``
+ROW_AXIS = [0, 1, 0, 1]
 
 
 def _fast_stage(d, Mf: np.ndarray, bf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -60,11 +63,12 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
     Ad, Bd, Dd, Kx = d.Ad, d.Bd, d.Dd, d.Kx
     t = np.arange(T) * dt
     sens = None
+    om0 = f.initial_rotor_speed(u[:, 0])
     if tm.needs_sensitivities:
-        g, a, dg, da = f.actuator.apply_with_sensitivities(u, dt)
+        g, a, dg, da = f.actuator.apply_with_sensitivities(u, dt, om0)
         sens = (dg, da)
     else:
-        g, a = f.actuator.apply(u, dt)
+        g, a = f.actuator.apply(u, dt, om0)
     ak = d.known_accel(a, y)
     # stage 1: xp_{k+1} = F xp_k + Ad Kx y_k + Bd g_k + Dd a_k,  xp_0 = y_0
     h = np.empty((n, T, 4, 1))
@@ -83,7 +87,11 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
     raw = d.gated(np.concatenate([np.zeros((n, 1, 2)), u[:, :-1]], 1), y)
     w = holdoff(raw, d.hold_n)
     w[:, 0] = 0.0
-    Ur, rr = U[..., :p], r  # the parameters' columns (no shadows), the innovations
+    # the nominal model's accelerations at sample k under what acted up to it (g, a of sample k - 1)
+    shift = lambda x: np.concatenate([np.zeros_like(x[:, :1]), x[:, :-1]], 1)  # noqa: E731
+    aw = d.axis_weights(y, d.model_acceleration(xf, shift(g), shift(ak)))  # (n, T, 2): 0 where stuck
+    rows = aw[..., ROW_AXIS]  # (n, T, 4)
+    Ur, rr = U[..., :p] * rows[..., None], r * rows  # the parameters' columns (no shadows), the innovations
     wv = w[..., None]
     if d.slow:
         SUt = np.swapaxes(lmul(d.Sinv, Ur), -1, -2)
@@ -103,7 +111,7 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
             Ls = forget(M, d.lam_d, tm.prior)
             th_s = np.linalg.solve(Ls, forget(b, d.lam_d, None)[..., None])[..., 0]
         # fast stage: gamma alone, on the innovations less the slow stage's model
-        Ug = tm.gamma_columns(U, th_s)
+        Ug = tm.gamma_columns(U, th_s) * rows[..., None]
         SUg = lmul(d.Sinv, Ug)
         Mf = quad(SUg, Ug) * wv[..., None]
         bf = tvec(SUg, rr - mv(Ur, tm.slow_effective(th_s))) * wv
@@ -123,6 +131,7 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
         "state_hat": xhat,
         "innovation": innov,
         "weight": w,
+        "axis_weight": aw,
         "extras": th_s[..., 2:],
         "baseline": None if c is None else c[:, -1],
         "gamma_model": None,
@@ -132,6 +141,6 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
         out["gamma_model"] = (
             out["gamma_raw"]
             if h_model is None
-            else _fast_stage(d, *_plain_information(d, d.modal.solve(h_model), rr, wv))[0]
+            else _fast_stage(d, *_plain_information(d, d.modal.solve(h_model) * rows[..., None], rr, wv))[0]
         )
     return out

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._offline import ROW_AXIS
 from ._recursions import inv2
 
 __all__ = ["OnlineState", "Sample", "gate_weight", "step_two_stage"]
@@ -40,6 +41,9 @@ class OnlineState:
     base_sum: np.ndarray | None = None  # augmented method: sum of 1 - gamma over the window
     base_n: int = 0
     th_s: np.ndarray | None = None  # last slow-stage solution (runs, p)
+    qbuf: np.ndarray | None = None  # the last stick_n angles (runs, stick_n, 2), a ring buffer
+    abuf: np.ndarray | None = None  # the last stick_n model accelerations (runs, stick_n, 2)
+    since_held: np.ndarray | None = None  # samples since each axis was last held (runs, 2)
 
 
 @dataclass
@@ -54,6 +58,7 @@ class Sample:
     weight: np.ndarray  # (runs,)
     extras: np.ndarray  # (runs, e)
     baseline: np.ndarray | None  # (runs, 2)
+    axis_weight: np.ndarray | None = None  # (runs, 2)
 
 
 def gate_weight(design, st: OnlineState, u: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -63,6 +68,24 @@ def gate_weight(design, st: OnlineState, u: np.ndarray, y: np.ndarray) -> np.nda
         st.since_gate = np.full(st.n, np.iinfo(np.int64).max // 4)
     st.since_gate = np.where(raw, 0, st.since_gate + 1)
     return (st.since_gate > design.hold_n).astype(float)
+
+
+def axis_weight(design, st: OnlineState, y: np.ndarray, accel: np.ndarray) -> np.ndarray:
+    """Per-axis weights (runs, 2) of the pitch and yaw rows (:meth:`FilterDesign.axis_weights`, per sample),
+    ``accel`` (runs, 2) the nominal model's accelerations at this sample."""
+    q = y[:, :2]
+    if design.stick_n is None:
+        return np.ones_like(q)
+    if st.qbuf is None:  # the first sample: the window holds it alone, as the offline padding does
+        st.qbuf = np.repeat(q[:, None, :], design.stick_n, axis=1)
+        st.abuf = np.repeat(accel[:, None, :], design.stick_n, axis=1)
+        st.since_held = np.full(q.shape, np.iinfo(np.int64).max // 4)
+    st.qbuf[:, st.k % design.stick_n] = q
+    st.abuf[:, st.k % design.stick_n] = accel
+    load = np.abs(st.abuf.mean(axis=1)) >= design.stick_load
+    held = ((st.qbuf.max(axis=1) - st.qbuf.min(axis=1)) <= design.stick_tol) & load
+    st.since_held = np.where(held, 0, st.since_held + 1)
+    return (st.since_held > design.hold_n).astype(float)
 
 
 def _solve_slow(design, st: OnlineState) -> np.ndarray:
@@ -91,6 +114,7 @@ def step_two_stage(f, st: OnlineState, u_prev: np.ndarray, y: np.ndarray) -> Sam
         st.xi_s = np.zeros((n, p))
         st.theta = np.zeros((n, tm.n_cols))
         gate_weight(d, st, np.zeros((n, 2)), y)  # the gate's memory starts here
+        aw = axis_weight(d, st, y, d.model_acceleration(y, np.zeros((n, 2)), np.zeros((n, 2))))
         innov = np.zeros((n, 4))
         w = np.zeros(n)
         th_s = _solve_slow(d, st)
@@ -98,23 +122,30 @@ def step_two_stage(f, st: OnlineState, u_prev: np.ndarray, y: np.ndarray) -> Sam
         gam = np.zeros((n, 2))
     else:
         sens = None
+        if st.k == 1:  # the rotors at the first sample (the first command is known only now)
+            om0 = f.initial_rotor_speed(u_prev)
+            st.om = np.zeros((n, 2)) if om0 is None else om0
         if tm.needs_sensitivities:
             st.msens, dg, da = f.actuator.step_sensitivities(st.om, st.msens, u_prev, d.dt)
             sens = (dg, da)
         st.om, g, a = f.actuator.step(st.om, u_prev, d.dt)
-        xp = st.x @ Ad.T + g @ Bd.T + d.known_accel(a, st.y_prev) @ Dd.T
+        ak = d.known_accel(a, st.y_prev)
+        xp = st.x @ Ad.T + g @ Bd.T + ak @ Dd.T
         U = np.matmul(Ad, st.V) + tm.regressors(g, st.x, a, sens)
         r = y - xp
         innov = r - np.matmul(U, st.theta[:, :, None])[:, :, 0]
         st.x = xp + r @ d.Kx.T
         st.V = np.matmul(d.IK, U)
-        Up = U[:, :, :p]  # the parameters' columns (no shadows)
+        w = gate_weight(d, st, u_prev, y)
+        aw = axis_weight(d, st, y, d.model_acceleration(st.x, g, ak))
+        rows = aw[:, ROW_AXIS]  # (runs, 4): 0 on the rows of a held axis
+        Up = U[:, :, :p] * rows[:, :, None]  # the parameters' columns (no shadows)
+        rm = r * rows
         SU = np.matmul(d.Sinv, Up)
         SUt = SU.transpose(0, 2, 1)
         M = np.matmul(SUt, Up)
-        w = gate_weight(d, st, u_prev, y)
         M = M * w[:, None, None]
-        b = np.matmul(SUt, r[:, :, None])[:, :, 0] * w[:, None]
+        b = np.matmul(SUt, rm[:, :, None])[:, :, 0] * w[:, None]
         if d.slow:
             if d.baseline is not None:
                 win = float(d.in_window(st.k * d.dt))
@@ -127,10 +158,10 @@ def step_two_stage(f, st: OnlineState, u_prev: np.ndarray, y: np.ndarray) -> Sam
         th_s = _solve_slow(d, st)
         if d.slow:  # fast stage: gamma alone, on the innovations less the slow stage's model
             th_e = tm.slow_effective(th_s)
-            Ug = tm.gamma_columns(U, th_s)
+            Ug = tm.gamma_columns(U, th_s) * rows[:, :, None]
             SUg = np.matmul(d.Sinv, Ug)
             M = np.matmul(SUg.transpose(0, 2, 1), Ug) * w[:, None, None]
-            rf = r - np.matmul(Up, th_e[:, :, None])[:, :, 0]
+            rf = rm - np.matmul(Up, th_e[:, :, None])[:, :, 0]
             b = np.matmul(SUg.transpose(0, 2, 1), rf[:, :, None])[:, :, 0] * w[:, None]
         lam = d.forgetting(M)  # (runs, 2)
         sq = np.sqrt(lam)
@@ -145,4 +176,4 @@ def step_two_stage(f, st: OnlineState, u_prev: np.ndarray, y: np.ndarray) -> Sam
     xhat = st.x + np.matmul(st.V, st.theta[:, :, None])[:, :, 0]
     std = np.sqrt(np.clip(np.diagonal(cov, axis1=1, axis2=2), 0.0, f.gamma_prior_std**2))
     c = 1.0 - th_s[:, :2] if d.baseline is not None else None
-    return Sample(np.clip(gam, 0.0, 1.0), st.theta[:, :2].copy(), std, xhat, innov, w, th_s[:, 2:].copy(), c)
+    return Sample(np.clip(gam, 0.0, 1.0), st.theta[:, :2].copy(), std, xhat, innov, w, th_s[:, 2:].copy(), c, aw)

@@ -12,7 +12,20 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-__all__ = ["lmul", "quad", "tvec", "mv", "tv_filter", "affine_scan2", "affine_scan_hs", "forget", "inv2", "holdoff"]
+__all__ = [
+    "lmul",
+    "quad",
+    "tvec",
+    "mv",
+    "tv_filter",
+    "affine_scan2",
+    "affine_scan_hs",
+    "forget",
+    "inv2",
+    "holdoff",
+    "causal_span",
+    "causal_mean",
+]
 
 
 def lmul(Mat: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -163,3 +176,24 @@ def holdoff(raw: np.ndarray, n_hold: int) -> np.ndarray:
     idx = np.where(raw, np.arange(T)[None, :], -(10**12))
     last = np.maximum.accumulate(idx, axis=1)
     return ((np.arange(T)[None, :] - last) > n_hold).astype(float)
+
+
+def causal_span(x: np.ndarray, n: int) -> np.ndarray:
+    """``max - min`` of ``x`` (runs, T, ...) over the last ``n`` samples, sample k included (fewer at the start)."""
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+
+    pad = np.concatenate([np.repeat(x[:, :1], n - 1, axis=1), x], axis=1)
+    org = (n - 1) // 2  # the window [k - n + 1, k] of the padded record ends at its sample k + n - 1
+    hi = maximum_filter1d(pad, n, axis=1, origin=org)[:, n - 1 :]
+    lo = minimum_filter1d(pad, n, axis=1, origin=org)[:, n - 1 :]
+    return hi - lo
+
+
+def causal_mean(x: np.ndarray, n: int) -> np.ndarray:
+    """Mean of ``x`` (runs, T, ...) over the last ``n`` samples, sample k included (the first sample
+    repeated before the start, as :func:`causal_span` does)."""
+    pad = np.concatenate([np.repeat(x[:, :1], n - 1, axis=1), x], axis=1)
+    c = np.cumsum(pad, axis=1)
+    out = c[:, n - 1 :].copy()
+    out[:, 1:] -= c[:, :-n]
+    return out / n

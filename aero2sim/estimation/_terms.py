@@ -14,13 +14,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..friction import coulomb as coulomb_friction
+
 __all__ = ["EXTRA_TERMS", "MOTOR_TERMS", "ParameterTerms", "extra_names"]
 
 #: Extra parameters the slow stage can estimate besides gamma: name -> (axis the
 #: acceleration acts on, regressor signal). Signals: g0/g1 thrust-equivalent
 #: voltages, x0..x3 filtered states, "one" a constant, r0/r1 the actuator's
 #: reaction accelerations of pitch / yaw (the react_* terms are used only when
-#: the actuator has reaction torques).
+#: the actuator has reaction torques), f0/f1 the Coulomb shape ``-sat(rate / speed)`` of
+#: the filtered pitch / yaw rate.
 EXTRA_TERMS = {
     "b_pitch_u1": (0, "g1"),  # pitch acceleration per volt of motor 1 (B[2, 1] error)
     "b_yaw_u0": (1, "g0"),  # yaw acceleration per volt of motor 0 (B[3, 0] error)
@@ -31,6 +34,8 @@ EXTRA_TERMS = {
     "d_yaw": (1, "one"),  # additive yaw acceleration [rad/s^2]
     "react_pitch": (0, "r0"),  # relative error of rotor 1's reaction torque on pitch (Jr/Jp)
     "react_yaw": (1, "r1"),  # relative error of rotor 0's reaction torque on yaw (Jr/Jy)
+    "c_pitch": (0, "f0"),  # Coulomb friction of the pitch bearing beyond the model's [rad/s^2]
+    "c_yaw": (1, "f1"),  # Coulomb friction of the yaw bearing (slip ring) beyond the model's [rad/s^2]
 }
 #: Motor constants the ``model`` calibration fits when the actuator integrates the
 #: DC-motor ODE: name -> (motor, parameter of :meth:`ActuatorModel.apply_with_sensitivities`); each a
@@ -39,18 +44,28 @@ MOTOR_TERMS = {"km0": (0, 0), "km1": (1, 0), "Jr0": (0, 1), "Jr1": (1, 1)}
 
 
 def extra_names(
-    *, model_calibration: bool, disturbance: bool, baseline: bool, has_motor: bool, has_reaction: bool
+    *,
+    model_calibration: bool,
+    disturbance: bool,
+    baseline: bool,
+    has_motor: bool,
+    has_reaction: bool,
+    rig_terms: bool = False,
 ) -> tuple[str, ...]:
     """Names of the slow stage's extra parameters (after gamma0, gamma1).
 
     ``model_calibration``: a baseline window with ``calibrate="model"`` on the two-stage
     filter (every :data:`EXTRA_TERMS` entry, the ``react_*`` ones only with reaction
-    torques); else ``disturbance``: the two offsets. With a baseline window and a
-    DC-motor actuator the :data:`MOTOR_TERMS` follow.
+    torques, the ``c_*`` friction ones only with ``rig_terms``); else ``disturbance``: the two
+    offsets. With a baseline window and a DC-motor actuator the :data:`MOTOR_TERMS` follow.
     """
     names = []
     if model_calibration:
-        names += [k for k in EXTRA_TERMS if not k.startswith("react_") or has_reaction]
+        names += [
+            k
+            for k in EXTRA_TERMS
+            if (not k.startswith("react_") or has_reaction) and (not k.startswith("c_") or rig_terms)
+        ]
     elif disturbance:
         names += ["d_pitch", "d_yaw"]
     if names and baseline and has_motor:
@@ -84,6 +99,8 @@ class ParameterTerms:
         Prior information (diagonal) of the parameters.
     needs_sensitivities : bool
         Some term uses the actuator's motor sensitivities.
+    friction_speed : float
+        Rate over which the Coulomb shapes ``f0``/``f1`` saturate [rad/s].
     """
 
     names: tuple
@@ -95,6 +112,7 @@ class ParameterTerms:
     relative: bool
     prior: np.ndarray
     needs_sensitivities: bool
+    friction_speed: float = 0.02
 
     @classmethod
     def build(
@@ -109,6 +127,8 @@ class ParameterTerms:
         gamma_prior_std: float,
         calibration_prior: float,
         offset_prior: float,
+        friction_prior: float = 0.3,
+        friction_speed: float = 0.02,
     ) -> ParameterTerms:
         """The terms of parameters ``names`` on the model ``A`` (4, 4), ``B`` (4, 2) discretised to
         ``Bd`` (4, 2), ``Dd`` (4, 2), with the prior SDs of the filter's constructor."""
@@ -142,6 +162,8 @@ class ParameterTerms:
             }.get(name)
             if name.startswith("d_"):
                 sd = offset_prior
+            elif name.startswith("c_"):
+                sd = friction_prior
             elif name.startswith("react_"):  # relative already
                 sd = calibration_prior
             else:  # relative to the nominal entry (or to the largest input gain if it is zero)
@@ -162,6 +184,7 @@ class ParameterTerms:
             relative=relative,
             prior=np.diag(prior),
             needs_sensitivities=any(t[2].startswith("d") and t[2][1] in "ga" for t in terms),
+            friction_speed=float(friction_speed),
         )
 
     def regressors(self, g, xf, a, sens=None) -> np.ndarray:
@@ -181,6 +204,8 @@ class ParameterTerms:
                 v = a[..., int(sname[1])]
             elif sname[0] == "d":  # dg{i}{q} / da{i}{q}: motor sensitivities
                 v = sens[0 if sname[1] == "g" else 1][..., int(sname[2]), int(sname[3])]
+            elif sname[0] == "f":  # Coulomb shape of the filtered rate of axis f{j}
+                v = -coulomb_friction(xf[..., 2 + int(sname[1])], 1.0, speed=self.friction_speed)
             else:
                 v = xf[..., int(sname[1])]
             sig[sname] = v

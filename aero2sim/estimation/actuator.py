@@ -59,12 +59,15 @@ class ActuatorModel:
         drag included): what :meth:`hardware` uses, because the reaction
         torque ``Jr Omega'`` of a current-limited step is the largest single
         torque on the yaw axis.
+    reverse_thrust : (float, float), optional
+        Reverse/forward thrust ratio per propeller (:func:`aero2sim.motor.thrust`); None: symmetric.
     """
 
     v_max: float = 24.0
     thrust_coefficient: float | None = None
     reaction: tuple[float, float] = (0.0, 0.0)
     motor: DCMotor | None = None
+    reverse_thrust: tuple | None = None
 
     #: parameters of :meth:`apply_with_sensitivities` (relative changes of each motor's constants)
     SENSITIVITY_PARAMETERS = ("km", "Jr")
@@ -87,7 +90,7 @@ class ActuatorModel:
         check_range("thrust_coefficient", self.thrust_coefficient, 0.0, np.inf, inclusive=False)
 
     @classmethod
-    def hardware(cls, params: HardwareParams | None = None) -> ActuatorModel:
+    def hardware(cls, params: HardwareParams | None = None, rotor_inertia=(1.0, 1.0)) -> ActuatorModel:
         """The hardware plant's actuator (``docs/model.md`` §2): thrust ``~ Omega|Omega|``.
 
         The rotor speed follows the plant's DC-motor ODE (:class:`DCMotor`,
@@ -95,11 +98,25 @@ class ActuatorModel:
         ``k_T Omega|Omega|`` with ``k_T = v_op / Omega_op^2``
         (:attr:`HardwareParams.thrust_coefficient`: equal to the linear model at
         ``v_op``), and the reaction gains are ``sign(K) Jr / J`` of the rotor's
-        drag reaction.
+        drag reaction. ``rotor_inertia`` scales ``Jr`` per motor (motor0, motor1): the
+        rotors of real rigs differ, and their lag is what a log without speed
+        channels shows of them (``docs/estimator.md`` §7).
         """
         p = params or HardwareParams()
-        react = (float(np.sign(p.Kyp) * p.Jr / p.Jy), float(np.sign(p.Kpy) * p.Jr / p.Jp))
-        return cls(v_max=p.v_max, thrust_coefficient=p.thrust_coefficient, reaction=react, motor=DCMotor.from_params(p))
+        s = check_range("rotor_inertia", rotor_inertia, 0.0, np.inf, inclusive=False).reshape(-1)
+        if s.shape != (2,):
+            raise ParameterError(f"rotor_inertia needs one scale per motor; got {rotor_inertia!r}")
+        Jr = p.Jr * s
+        react = (float(np.sign(p.Kyp) * Jr[0] / p.Jy), float(np.sign(p.Kpy) * Jr[1] / p.Jp))
+        motor = DCMotor.from_params(p) if np.all(s == 1.0) else DCMotor(p.km, p.Rm, Jr, p.motor_drag, p.i_max)
+        rho = p.reverse_thrust
+        return cls(
+            v_max=p.v_max,
+            thrust_coefficient=p.thrust_coefficient,
+            reaction=react,
+            motor=motor,
+            reverse_thrust=None if rho is None else tuple(float(x) for x in rho),
+        )
 
     @property
     def is_linear(self) -> bool:
@@ -113,7 +130,9 @@ class ActuatorModel:
 
     # -- one sample (online) and whole records (offline) are the same algebra
     def _thrust(self, om):
-        return thrust(om, self.thrust_coefficient)
+        return thrust(
+            om, self.thrust_coefficient, None if self.reverse_thrust is None else np.asarray(self.reverse_thrust)
+        )
 
     def _react(self, dom):
         """(runs, [T,] 2) rotor accelerations -> (pitch, yaw) reaction accelerations."""
@@ -276,7 +295,7 @@ class ActuatorModel:
         # first guess: each sample's steady speed (back-EMF and drag, no current limit) through the
         # small-signal lag at the record's mean speed (a Wiener model of the motor)
         steady = m.steady_speed(v)
-        alpha = float(np.exp(-dt / m.time_constant(float(np.mean(np.abs(steady))))))
+        alpha = float(np.exp(-dt / np.mean(m.time_constant(float(np.mean(np.abs(steady)))))))
         guess = lfilter([1.0 - alpha], [1.0, -alpha], steady, axis=1, zi=(alpha * z0)[:, None, :])[0]
         om = np.concatenate([z0[:, None], guess], 1)
         h, hh = dt, 0.5 * dt

@@ -11,6 +11,7 @@ Array convention: runs x time x signals, SI units, radians (``aero2sim``).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,7 @@ from ..friction import coulomb as coulomb_friction
 from ..linear import ACCEL_INPUT, zoh
 from ..params import CONTROL_RATE, HardwareParams
 from ._modal import ModalForm
+from ._recursions import causal_mean, causal_span, holdoff
 from ._terms import ParameterTerms, extra_names
 
 __all__ = ["discretise", "measurement_noise", "FilterDesign"]
@@ -68,6 +70,44 @@ def measurement_noise(
     return np.sqrt(var), np.sqrt(var * 2 * (1 - a) ** 2 / ((1 + a) * dt**2))
 
 
+def _key(a) -> tuple:
+    """A hashable copy of an array (the cache key of :func:`_first_stage`)."""
+    return tuple(np.asarray(a, float).ravel().tolist()) + (np.shape(a),)
+
+
+def _array(key: tuple) -> np.ndarray:
+    return np.array(key[:-1], float).reshape(key[-1])
+
+
+@functools.lru_cache(maxsize=64)
+def _first_stage(A, B, dt, angle_noise, rate_noise, accel_noise):
+    """The first stage of a filter: discrete model, covariances, steady-state gain and modes.
+
+    Cached: a diagnosis builds many filters on one model (a grid of rotor lags, folds of a
+    window) and only the actuator differs; the Riccati equation and the matrix exponential
+    are solved once. Arguments are :func:`_key` tuples.
+    """
+    Ad, Bd, Dd = discretise(_array(A), _array(B), dt)
+    R = np.diag(np.r_[_array(angle_noise), _array(rate_noise)] ** 2)
+    Q = accel_noise**2 * Dd @ Dd.T + 1e-14 * np.eye(4)
+    P = solve_discrete_are(Ad.T, np.eye(4), Q, R)  # a-priori steady covariance
+    S = P + R
+    Kx = np.linalg.solve(S, P).T  # P S^-1 (both symmetric)
+    Sinv = np.linalg.inv(S)
+    IK = np.eye(4) - Kx
+    F = Ad @ IK
+    mu, W = np.linalg.eig(F)
+    if np.any(np.abs(mu) >= 1.0) or np.linalg.cond(W) > 1e8:
+        raise ParameterError(
+            "accel_noise/angle_noise/rate_noise give a first-stage filter that is "
+            "unstable or not diagonalisable; change them"
+        )
+    modal = ModalForm.from_eig(mu, W, np.linalg.inv(W))
+    for a in (Ad, Bd, Dd, Q, R, Kx, Sinv, IK, F):
+        a.setflags(write=False)  # shared between filters: read-only
+    return Ad, Bd, Dd, Q, R, Kx, Sinv, IK, F, modal
+
+
 @dataclass(frozen=True, eq=False)
 class FilterDesign:
     """The fixed algebra of one filter (:meth:`build` from its settings).
@@ -94,6 +134,15 @@ class FilterDesign:
         Forgetting factor of the slow stage without a baseline window.
     hold_n : int
         Gate hold-off [samples].
+    stick_n : int or None
+        Stuck-axis gate (:meth:`axis_weights`): window [samples] over which an axis whose angle
+        spans no more than ``stick_tol`` counts as held (by stiction, or at rest); None: off.
+    stick_tol : ndarray (2,)
+        Span of a held axis' angle [rad] (pitch, yaw).
+    stick_load : float
+        Acceleration the model must predict on a held axis for it to count as stuck [rad/s^2].
+    A_rate, B_rate : ndarray (2, 4), (2, 2)
+        The rate rows of the continuous model (the accelerations it predicts).
     info_ref : ndarray (2,)
         Information of a steady sample at the excitation knee, per motor.
     """
@@ -122,27 +171,19 @@ class FilterDesign:
     coulomb_speed: float
     pitch_stop: float | None
     saturation_gate: float | None
+    stick_n: int | None = None
+    stick_tol: np.ndarray | None = None
+    stick_load: float = 0.0
+    A_rate: np.ndarray | None = None
+    B_rate: np.ndarray | None = None
 
     @classmethod
     def build(cls, f) -> FilterDesign:
         """The design of an :class:`~aero2sim.estimation.AugmentedKalmanFilter` ``f`` (its settings)."""
         dt = f.dt
-        Ad, Bd, Dd = discretise(f.A, f.B, dt)
-        R = np.diag(np.r_[f.angle_noise, f.rate_noise] ** 2)
-        Q = f.accel_noise**2 * Dd @ Dd.T + 1e-14 * np.eye(4)
-        P = solve_discrete_are(Ad.T, np.eye(4), Q, R)  # a-priori steady covariance
-        S = P + R
-        Kx = np.linalg.solve(S, P).T  # P S^-1 (both symmetric)
-        Sinv = np.linalg.inv(S)
-        IK = np.eye(4) - Kx
-        F = Ad @ IK
-        mu, W = np.linalg.eig(F)
-        if np.any(np.abs(mu) >= 1.0) or np.linalg.cond(W) > 1e8:
-            raise ParameterError(
-                "accel_noise/angle_noise/rate_noise give a first-stage filter that is "
-                "unstable or not diagonalisable; change them"
-            )
-        modal = ModalForm.from_eig(mu, W, np.linalg.inv(W))
+        Ad, Bd, Dd, Q, R, Kx, Sinv, IK, F, modal = _first_stage(
+            _key(f.A), _key(f.B), dt, _key(f.angle_noise), _key(f.rate_noise), float(f.accel_noise)
+        )
         two_stage = f.method == "two-stage"
         slow = two_stage and (f.baseline is not None or f.disturbance)
         names = extra_names(
@@ -151,6 +192,7 @@ class FilterDesign:
             baseline=f.baseline is not None,
             has_motor=f.actuator.motor is not None,
             has_reaction=f.actuator.has_reaction,
+            rig_terms=f.rig_terms,
         )
         terms = ParameterTerms.build(
             names,
@@ -162,6 +204,8 @@ class FilterDesign:
             gamma_prior_std=f.gamma_prior_std,
             calibration_prior=f.calibration_prior,
             offset_prior=f.offset_prior,
+            friction_prior=f.friction_prior,
+            friction_speed=f.coulomb_speed,
         )
         # information of a steady sample at excitation_knee volts, per motor
         Uss = np.linalg.solve(np.eye(4) - F, -Bd * f.excitation_knee)
@@ -189,6 +233,11 @@ class FilterDesign:
             coulomb_speed=f.coulomb_speed,
             pitch_stop=f.pitch_stop,
             saturation_gate=0.98 * f.actuator.v_max if f.gate_saturation else None,
+            stick_n=max(2, int(round(f.stick_window / dt))) if f.stick_gate else None,
+            stick_tol=f.stick_counts * 2 * np.pi / np.asarray(f.counts, float),
+            stick_load=f.stick_load,
+            A_rate=np.asarray(f.A, float)[2:].copy(),
+            B_rate=np.asarray(f.B, float)[2:].copy(),
         )
 
     # ------------------------------------------------------------------ per-sample rules
@@ -215,6 +264,29 @@ class FilterDesign:
         if self.saturation_gate is not None:
             raw |= np.any(np.abs(u) >= self.saturation_gate, axis=-1)
         return raw
+
+    def model_acceleration(self, x: np.ndarray, g: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Pitch and yaw accelerations (..., 2) [rad/s^2] the nominal model predicts at state ``x``
+        (..., 4) under thrust-equivalent voltages ``g`` (..., 2) and known accelerations ``a`` (..., 2)."""
+        return x @ self.A_rate.T + g @ self.B_rate.T + a
+
+    def stuck(self, q: np.ndarray, accel: np.ndarray) -> np.ndarray:
+        """(runs, T, 2) True where an axis is stuck: its angle ``q`` (runs, T, 2) spanned no more than
+        ``stick_tol`` over the last ``stick_n`` samples (causal; the first samples compare with what
+        there is) while the model's acceleration ``accel`` (runs, T, 2), averaged over the same
+        samples, is at least ``stick_load``. Such an axis is held by something the model lacks
+        (stiction): its rows say nothing of the thrust on it. An axis at rest where the model
+        predicts rest is informative and not stuck."""
+        if self.stick_n is None:
+            return np.zeros(q.shape, bool)
+        load = np.abs(causal_mean(accel, self.stick_n)) >= self.stick_load
+        return (causal_span(q, self.stick_n) <= self.stick_tol) & load
+
+    def axis_weights(self, y: np.ndarray, accel: np.ndarray) -> np.ndarray:
+        """Per-axis weights (runs, T, 2) of the pitch and yaw measurement rows in the fault update:
+        0 while an axis is stuck (:meth:`stuck`) and for the hold-off after, else 1."""
+        stuck = self.stuck(y[..., :2], accel)
+        return np.stack([holdoff(stuck[..., j], self.hold_n) for j in range(2)], -1)
 
     def forgetting(self, Mf: np.ndarray) -> np.ndarray:
         """Per-motor forgetting factors (..., 2) from the fast-stage information (..., 2, 2)."""

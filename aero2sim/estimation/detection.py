@@ -84,6 +84,16 @@ class Detection:
         return out
 
 
+def _per_motor(name: str, value) -> float | tuple[float, float]:
+    """A level in [0, 1]: one number, or one per motor (a tuple, broadcast over (..., 2))."""
+    arr = check_range(name, value, 0.0, 1.0)
+    if arr.ndim == 0:
+        return float(arr)
+    if arr.shape != (2,):
+        raise ParameterError(f"{name} must be a number or one per motor (2); got {value!r}")
+    return (float(arr[0]), float(arr[1]))
+
+
 class FaultDetector:
     """Batched per-motor fault decision on ``gamma_hat`` time series.
 
@@ -130,9 +140,9 @@ class FaultDetector:
         ignore_before: float = 0.5,
     ):
         self.rule = check_option("rule", rule, RULES)
-        self.nu = float(check_range("nu", nu, 0.0, 1.0))
-        self.nu_off = float(check_range("nu_off", nu_off, 0.0, 1.0))
-        if self.nu_off > self.nu:
+        self.nu = _per_motor("nu", nu)
+        self.nu_off = _per_motor("nu_off", nu_off)
+        if np.any(np.asarray(self.nu_off) > np.asarray(self.nu)):
             raise ParameterError(f"nu_off must not exceed nu ({self.nu}); got {nu_off!r}")
         self.h = float(check_range("h", h, 0.0, np.inf, inclusive=False))
         self.on = float(check_range("on", on, 0.0, 1.0))

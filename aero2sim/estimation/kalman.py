@@ -66,6 +66,7 @@ METHODS = ("two-stage", "augmented")
 MODELS = LINEAR_MODELS
 SPRINGS = ("linear", "sin")
 CALIBRATIONS = ("model", "gain")
+ROTOR_STARTS = ("rest", "steady")
 #: constructor defaults of :meth:`AugmentedKalmanFilter.for_model` on the hardware model (besides the
 #: plant's own constants): a longer fault memory, measured in docs/estimator.md section 6
 _HARDWARE_DEFAULTS: dict = {"gamma_memory": 3.0}
@@ -183,6 +184,39 @@ class AugmentedKalmanFilter:
         about 2 % of the acceleration 8 V makes on pitch): offsets are nearly
         collinear with ``gamma u`` and the stiffness at steady state, so they
         are only allowed where the data insist.
+    stick_gate : bool
+        Drop the measurement rows of an axis that is stuck -- its angle spans no more than
+        ``stick_counts`` encoder counts over the last ``stick_window`` seconds while the nominal
+        model predicts an acceleration of at least ``stick_load`` on it -- from the fault update
+        (slow and fast stage), and for ``holdoff`` after it moves again. A real
+        rig's yaw (and pitch) is held by stiction against a torque of several volts of
+        thrust while the model, which has no static friction, predicts motion: without the
+        gate that torque reads as lost effectiveness (Quanser's healthy PD log flagged both
+        motors). A held axis carries no information on the thrust acting on it; the other
+        axis' rows still do (``docs/estimator.md`` §7). ``for_model("hardware")`` turns it on.
+    stick_window : float
+        [s] (default 0.2).
+    stick_counts : float
+        Span of a held axis in encoder counts (default 2.5: quantisation flicker of one count
+        plus a margin).
+    stick_load : float
+        Mean acceleration over the window [rad/s^2] the nominal model must predict on a held axis
+        for the gate to close (default 0: every held axis). Measured (``docs/estimator.md`` §7):
+        a held axis under a small predicted acceleration still biases the estimate over a long
+        hold -- 0.05 rad/s^2 left a false alarm in 24 simulated stiction runs, 0 left none -- while
+        on a rig without stiction the gate costs accuracy for a fault that starts during a hold.
+    rig_terms : bool
+        With ``calibrate="model"``, also calibrate in the baseline window what real rigs show
+        beyond the plant model: a Coulomb friction per axis (terms ``c_pitch``, ``c_yaw``:
+        ``-c sat(rate/coulomb_speed)`` at the filtered rate, prior SD ``friction_prior``
+        [rad/s^2]). ``for_model("hardware")`` turns it on. (A propeller's reverse thrust is a
+        rig parameter, ``HardwareParams.reverse_thrust0/1``, fitted by ``aero2 calibrate``.)
+    friction_prior : float
+        Default 0.3 rad/s^2 (7 mN m on the yaw axis, the friction of the real PD rig's yaw).
+    rotor_start : {"rest", "steady"}
+        Rotor speeds at the first sample: at rest (a log that starts with the experiment), or the
+        settled speeds of the first command (a log cut from a running experiment). The error of a
+        wrong start decays with the rotor's time constant (0.04-0.2 s).
     excitation_knee : float
         Forgetting follows excitation [V]: a sample forgets old information on
         motor ``i`` in proportion to the information it brings, relative to a
@@ -244,6 +278,13 @@ class AugmentedKalmanFilter:
         excitation_knee: float = 0.3,
         calibration_prior: float = 0.1,
         offset_prior: float = 0.003,
+        stick_gate: bool = False,
+        stick_window: float = 0.2,
+        stick_counts: float = 2.5,
+        stick_load: float = 0.0,
+        rig_terms: bool = False,
+        friction_prior: float = 0.3,
+        rotor_start: str = "rest",
     ):
         self.method = check_option("method", method, METHODS)
         A = PUBLISHED_A if A is None else A
@@ -277,6 +318,14 @@ class AugmentedKalmanFilter:
             check_range("calibration_prior", calibration_prior, 0.0, np.inf, inclusive=False)
         )
         self.offset_prior = float(check_range("offset_prior", offset_prior, 0.0, np.inf, inclusive=False))
+        self.stick_gate = bool(stick_gate)
+        self.stick_window = float(check_range("stick_window", stick_window, 0.0, 10.0, inclusive=False))
+        self.stick_counts = float(check_range("stick_counts", stick_counts, 0.0, 1e3))
+        self.stick_load = float(check_range("stick_load", stick_load, 0.0, np.inf))
+        self.rig_terms = bool(rig_terms)
+        self.friction_prior = float(check_range("friction_prior", friction_prior, 0.0, np.inf, inclusive=False))
+        self.rotor_start = check_option("rotor_start", rotor_start, ROTOR_STARTS)
+        self.counts = tuple(int(c) for c in check_range("counts", counts, 1.0, np.inf).reshape(2))
         if self.method == "augmented" and baseline is not None and calibrate == "model":
             raise ParameterError(
                 "method='augmented' supports only calibrate='gain' with a baseline window; "
@@ -307,7 +356,7 @@ class AugmentedKalmanFilter:
 
     @classmethod
     def for_model(
-        cls, model: str = "paper", params: HardwareParams | None = None, **overrides
+        cls, model: str = "paper", params: HardwareParams | None = None, *, rotor_inertia=(1.0, 1.0), **overrides
     ) -> AugmentedKalmanFilter:
         """The estimator configured for one plant model (what ``aero2 simulate`` / ``diagnose`` use).
 
@@ -326,6 +375,9 @@ class AugmentedKalmanFilter:
             is a lagged function of the encoder angle, no extra information).
         params : HardwareParams, optional
             Rig constants (e.g. from ``aero2 calibrate``); ``hardware`` only.
+        rotor_inertia : (float, float)
+            Scale of each motor's ``Jr`` in the actuator model (``hardware`` only;
+            :meth:`ActuatorModel.hardware`).
         **overrides
             Any constructor argument (e.g. ``baseline=(0, 10)``).
 
@@ -341,12 +393,14 @@ class AugmentedKalmanFilter:
         p = params or HardwareParams()
         if model == "hardware":
             kw.update(
-                actuator=ActuatorModel.hardware(p),
+                actuator=ActuatorModel.hardware(p, rotor_inertia),
                 use_rates=False,
                 spring="sin",
                 coulomb=(p.coulomb_pitch / p.Jp, p.coulomb_yaw / p.Jy),
                 counts=(p.pitch_counts, p.yaw_counts),
                 tach_cutoff=p.tach_cutoff,
+                stick_gate=True,
+                rig_terms=True,
                 **_HARDWARE_DEFAULTS,
             )
         else:
@@ -395,6 +449,13 @@ class AugmentedKalmanFilter:
         """Names of the slow stage's extra parameters."""
         return self.design_.terms.names
 
+    def initial_rotor_speed(self, u0: np.ndarray) -> np.ndarray | None:
+        """Rotor speeds (runs, 2) [rad/s] at the first sample, from the first command ``u0`` (runs, 2)
+        (``rotor_start``); None for rotors at rest (or no motor model)."""
+        if self.rotor_start == "rest" or self.actuator.motor is None:
+            return None
+        return self.actuator.motor.steady_speed(np.clip(u0, -self.actuator.v_max, self.actuator.v_max))
+
     # ------------------------------------------------------------------ online
     def reset(self, n_runs: int) -> None:
         """Start a new batch of ``n_runs`` runs (the next :meth:`step` initialises from ``y``)."""
@@ -426,6 +487,7 @@ class AugmentedKalmanFilter:
         s = (step_two_stage if self.method == "two-stage" else step_augmented)(self, st, u_prev, y)
         self.gamma_raw_, self.gamma_std_, self.state_hat_ = s.gamma_raw, s.gamma_std, s.state_hat
         self.innovation_, self.weight_, self.extras_, self.baseline_ = s.innovation, s.weight, s.extras, s.baseline
+        self.axis_weight_ = s.axis_weight
         st.y_prev = y
         st.k += 1
         return s.gamma_hat
@@ -478,6 +540,7 @@ class AugmentedKalmanFilter:
             "extras",
             "baseline",
             "gamma_model",
+            "axis_weight",
         )
         cat = {f: None if parts[0][f] is None else np.concatenate([q[f] for q in parts], 0) for f in fields_}
         if single:
@@ -513,6 +576,7 @@ class AugmentedKalmanFilter:
             self._st = saved
         out["baseline"] = self.baseline_
         out["gamma_model"] = None
+        out["axis_weight"] = None
         return out
 
     def __repr__(self) -> str:

@@ -41,6 +41,9 @@ class EstimatorResult:
         Names of the ``extras`` columns (:data:`EXTRA_TERMS`).
     dt : float
         Sample period [s].
+    axis_weight : ndarray (runs, T, 2) or None
+        Weight of the pitch and yaw measurement rows: 0 while the axis was held
+        (``stick_gate``), else 1 (two-stage filter only).
     gamma_model : ndarray (runs, T, 2) or None
         Unclipped estimates against the model itself -- the filter without its
         slow stage (no baseline window, no disturbance) -- with
@@ -58,6 +61,7 @@ class EstimatorResult:
     extra_names: tuple = ()
     dt: float = 1.0 / CONTROL_RATE
     gamma_model: np.ndarray | None = None
+    axis_weight: np.ndarray | None = None
 
     @property
     def t(self) -> np.ndarray:

@@ -124,7 +124,7 @@ def equation_error(
             keep = np.ones(s.n, bool)
             if j == 0:  # not at the stop
                 keep &= np.abs(q) < 0.98 * p.pitch_limit
-            g = thrust(om, p.thrust_coefficient)
+            g = thrust(om, p.thrust_coefficient, p.reverse_thrust)
             cols = [g[:, 0], g[:, 1], -w, -coulomb(w, 1.0)]
             if j == 0:
                 cols.append(-np.sin(q))

@@ -19,7 +19,8 @@ def excitation(segments: list[Segment], angle_min: float = 0.02, volt_min: float
     """Which parts of the model the data excite.
 
     ``pitch``/``yaw``: the angle spans more than ``angle_min`` rad; ``m0``/``m1``:
-    the motor's voltage exceeds ``volt_min`` V somewhere; ``speed``/``current``: a
+    the motor's voltage exceeds ``volt_min`` V somewhere; ``m0rev``/``m1rev``: in both
+    directions, each on at least 5 % of the samples; ``speed``/``current``: a
     driven motor has that channel logged; ``motor``: some motor is driven.
     """
     out = {}
@@ -27,6 +28,10 @@ def excitation(segments: list[Segment], angle_min: float = 0.02, volt_min: float
         out[name] = any(np.ptp(s.q[:, j]) > angle_min for s in segments)
     for m in range(2):
         out[f"m{m}"] = any(np.abs(s.V[:, m]).max() > volt_min for s in segments)
+        # both directions, each on at least 5 % of the samples (a reverse thrust is seen)
+        out[f"m{m}rev"] = out[f"m{m}"] and all(
+            any(np.mean(sgn * s.V[:, m] > volt_min) > 0.05 for s in segments) for sgn in (1.0, -1.0)
+        )
     driven = [m for m in range(2) if out[f"m{m}"]]
     out["speed"] = any(s.has_speed(m) and np.ptp(s.speed[:, m]) > 5.0 for s in segments for m in driven)
     out["current"] = out["speed"] and any(
@@ -42,6 +47,8 @@ EXCITATION_REASONS = {
     "yaw": "the yaw never moved in the calibration data (axis locked or not excited)",
     "m0": "motor 0 was never driven",
     "m1": "motor 1 was never driven (or its voltage was unreliable and replaced by 0)",
+    "m0rev": "motor 0 did not run both ways (its reverse thrust is not seen)",
+    "m1rev": "motor 1 did not run both ways (its reverse thrust is not seen)",
     "speed": "no usable rotor-speed channel (the speed scale is not observable from angles)",
     "current": "no usable motor-current channel (Rm is not observable without current)",
     "motor": "no motor was driven",

@@ -20,7 +20,7 @@ def steady_pitch(params: HardwareParams, V: np.ndarray, offset: float = 0.0) -> 
     """Equilibrium pitch [rad, log frame] of the plant for constant voltages ``V`` (2,) (no friction)."""
     p = params
     om = p.steady_speed(np.asarray(V, float))
-    g = thrust(om, p.thrust_coefficient)
+    g = thrust(om, p.thrust_coefficient, p.reverse_thrust)
     tau = p.Dt * (p.Kpp * g[0] + p.Kpy * g[1])
     s = np.clip(tau / p.Ksp, -1.0, 1.0)
     return float(np.clip(np.arcsin(s), -p.pitch_limit, p.pitch_limit) - offset)

@@ -63,6 +63,9 @@ PARAM_SPECS: dict[str, ParamSpec] = {
     "Dy": ParamSpec("log", 0.01, 100.0, needs=("yaw",)),
     "coulomb_pitch": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("pitch",)),
     "coulomb_yaw": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("yaw",)),
+    # breakaway torque of stick-slip friction [N m]: prior 0 = off (no static friction)
+    "static_pitch": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("pitch",)),
+    "static_yaw": ParamSpec("lin", 0.0, 0.05, 1e-3, needs=("yaw",)),
     # Dahl pre-sliding stiffness [N m/rad]: prior 0 = off (smoothed Coulomb friction); searched on a
     # log scale in [1e-4, 0.2] (at 0.2 the pre-sliding zone C/sigma is below an encoder count: Coulomb)
     "presliding_pitch": ParamSpec("logabs", 1e-4, 0.2, 0.01, needs=("pitch",)),
@@ -71,6 +74,9 @@ PARAM_SPECS: dict[str, ParamSpec] = {
     "Rm": ParamSpec("log", 0.2, 5.0, needs=("current",)),
     "Jr": ParamSpec("log", 0.05, 50.0, needs=("motor",)),
     "motor_drag": ParamSpec("log", 0.05, 50.0, needs=("motor",)),
+    # reverse / forward thrust of each propeller: seen only where the motor runs both ways
+    "reverse_thrust0": ParamSpec("log", 0.3, 2.0, needs=("pitch", "m0rev")),
+    "reverse_thrust1": ParamSpec("log", 0.3, 2.0, needs=("yaw", "m1rev")),
 }
 #: Parameters :class:`~aero2sim.identification.Calibrator` may fit (all others keep the prior).
 FITTABLE = tuple(PARAM_SPECS)

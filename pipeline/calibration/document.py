@@ -84,7 +84,14 @@ def calibration_document(cal: Calibration) -> dict:
 def write_calibration(cal: Calibration, path) -> Path:
     """Write the YAML parameter file atomically (:func:`pipeline.rigfile.write_rig_file`)."""
     doc = calibration_document(cal)
-    return write_rig_file(cal.result.params, path, calibration=doc["calibration"], fmt=doc["format"])
+    ref = getattr(cal, "reference", None)
+    return write_rig_file(
+        cal.result.params,
+        path,
+        calibration=doc["calibration"],
+        fmt=doc["format"],
+        diagnosis=None if ref is None else ref.to_dict(),
+    )
 
 
 #: Parameters and the ``calibration:`` metadata of a parameter file (:func:`pipeline.rigfile.read_rig_file`).

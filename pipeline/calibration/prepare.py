@@ -190,8 +190,10 @@ def detect_signs(q: np.ndarray, V: np.ndarray, dt: float, speed=None) -> tuple[t
     speed, else from the motor model), its rate and, for pitch, ``sin(pitch)``.
     Yaw without motor-1 drive uses the main rotor's reaction (``Kyp < 0``).
     """
+    from aero2sim.estimation import ActuatorModel
+
     p0 = HardwareParams()
-    om = ident.estimate_speed(p0, V, dt)
+    om = ActuatorModel.hardware(p0).rotor_speeds(np.asarray(V, float)[None], dt)[0][0, :-1]
     if speed is not None:
         om = np.where(np.isfinite(speed), speed, om)
     g = om * np.abs(om)

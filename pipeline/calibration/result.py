@@ -27,6 +27,9 @@ class Calibration:
         The options of the fit (written to the parameter file).
     test_segments : dict name -> Segment
         The held-out part of each log.
+    reference : aero2sim.estimation.HealthyReference or None
+        The diagnosis' healthy reference measured on the held-out parts (the rig file's
+        ``diagnosis`` section; :func:`pipeline.calibration.reference.calibration_reference`).
     """
 
     result: ident.CalibrationResult
@@ -38,6 +41,7 @@ class Calibration:
     open_loop: dict
     settings: dict
     test_segments: dict = field(default_factory=dict)
+    reference: object = None
 
     @property
     def params(self) -> HardwareParams:

@@ -17,6 +17,7 @@ from ..run import Run
 from .document import calibration_document
 from .errors import CalibrationError
 from .prepare import PreparedLog, prepare_run
+from .reference import calibration_reference
 from .result import Calibration
 from .scoring import score_models
 from .validate import open_loop_check, validate_params
@@ -163,6 +164,7 @@ class RigCalibrator:
             "signs": self.signs if self.signs == "auto" else list(self.signs),
         }
         self.calibration_ = Calibration(res, logs, holdout, splits, scores, per_log, open_loop, settings, test)
+        self.calibration_.reference = calibration_reference(self.calibration_)
         return self
 
     def score(self, run: Run, name: str | None = None, *, score_step: float | None = None) -> dict:

@@ -24,7 +24,6 @@ from pathlib import Path
 
 from aero2sim.params import PLANT_MODELS as MODELS
 
-from ..diagnosis import DEFAULT_BASELINE
 from ..errors import InputError
 from ._common import add_map_argument
 
@@ -59,8 +58,9 @@ def register(sub) -> None:
     p.add_argument(
         "--json",
         action="store_true",
-        help='print one JSON object: {"motor0": {"gamma", "gamma_mean", "gamma_max", "detected", '
-        '"detection_time", "driven", "gamma_model"}, "motor1": {...}, "faulty", "baseline", ...}',
+        help='print one JSON object: {"verdict": "healthy"|"fault"|"unreliable", "reason", "faulty", '
+        '"motor0": {"gamma", "gamma_mean", "gamma_max", "detected", "detection_time", "driven", "gamma_model", '
+        '"allowance"}, "motor1": {...}, "baseline", "reference", ...}',
     )
     p.add_argument(
         "--write",
@@ -75,15 +75,19 @@ def register(sub) -> None:
         help="plant model the estimator assumes (default: the log's own model if it names one, "
         "else hardware, i.e. a real rig)",
     )
-    p.add_argument("--params", type=Path, help="hardware parameter file (YAML) from 'aero2 calibrate'")
+    p.add_argument(
+        "--params",
+        type=Path,
+        help="rig file (YAML) from 'aero2 calibrate': the rig's constants and its healthy reference",
+    )
     p.add_argument(
         "--baseline",
         type=_baseline,
         default="auto",
         metavar="auto|none|T0,T1",
-        help="healthy window [s from the log's start] the estimate is relative to: auto = the first "
-        f"{DEFAULT_BASELINE:g} s (at most a third of the log) for the hardware model without "
-        "--params, else none; none = relative to the model",
+        help="healthy window [s from the log's start] the estimate is relative to: auto = a third to a half "
+        "of the log (until both rotors have worked) for the hardware model without --params, else none; "
+        "none = relative to the model",
     )
     add_map_argument(p)
     p.set_defaults(func=run)
@@ -98,31 +102,37 @@ def _model_of(run, requested: str | None) -> str:
 def run(args) -> int:
     from ..diagnosis import diagnose_run
     from ..logs import read_run, write_run
-    from ..rigfile import read_params
+    from ..rigfile import read_reference, read_rig_file
     from ..run import Run
 
     if args.write is not None and args.write.suffix.lower() not in (".mcap", ".csv", ".parquet", ".pq"):
         raise InputError(f"--write must end in .mcap, .csv or .parquet; got {args.write.name!r}")
-    params = read_params(args.params)
+    params, reference = (None, None) if args.params is None else (read_rig_file(args.params)[0], None)
+    if args.params is not None:
+        reference = read_reference(args.params)
     r = read_run(args.log, args.mapping) if args.mapping else read_run(args.log)
     model = _model_of(r, args.model)
     if params is not None and model != "hardware":
         log.warning("--params describe the hardware plant; model %r does not use them", model)
-    rd = diagnose_run(r, model=model, params=params, baseline=args.baseline)
+    rd = diagnose_run(r, model=model, params=params, baseline=args.baseline, reference=reference)
     diag = rd.diagnosis
     summary = diag.summary(0)
     for m in range(2):  # an undriven motor keeps its prior (0): nothing was learned about it
         summary[f"motor{m}"]["driven"] = m not in rd.undriven
         summary[f"motor{m}"]["gamma_model"] = rd.gamma_model[m]
+        summary[f"motor{m}"]["allowance"] = None if rd.reference is None else rd.reference.allowance[m]
     out = {
+        "verdict": rd.verdict,
+        "reason": rd.reason,
+        "faulty": rd.faulty,
         **summary,
         "file": str(args.log),
         "model": model,
         "baseline": rd.baseline,
+        "reference": None if rd.reference is None else rd.reference.to_dict(),
         "warmup_s": diag.warmup,
         "duration_s": float(r.t[-1] - r.t[0]),
         "sample_rate_hz": r.meta.sample_rate,
-        "faulty": any(summary[f"motor{m}"]["detected"] for m in range(2)),
         "warnings": list(r.warnings) + rd.warnings,
     }
     if args.write is not None:
@@ -139,7 +149,8 @@ def run(args) -> int:
         if out["baseline"] is None
         else f"the healthy window {out['baseline'][0]:g}-{out['baseline'][1]:g} s"
     )
-    print(f"{args.log}: model {model}, gamma relative to {base}, summary after {diag.warmup:g} s")
+    print(f"{args.log}: {rd.verdict.upper()} -- {rd.reason}")
+    print(f"  model {model}, gamma relative to {base}, summary after {diag.warmup:g} s")
     for m in range(2):
         s = out[f"motor{m}"]
         if not s["driven"]:
@@ -152,6 +163,12 @@ def run(args) -> int:
         )
     for w in rd.warnings:
         print(f"  note: {w}")
+    if rd.verdict == "healthy":
+        print(
+            "  note: the estimator sees a loss of effectiveness from about 0.3 on a real rig; a broken blade "
+            "costs a rotor about a tenth of its thrust and shows as vibration: 'aero2 predict' (the classifier) "
+            "is the tool for blade breaks"
+        )
     if "written" in out:
         print(f"  wrote {out['written']}")
     return 0

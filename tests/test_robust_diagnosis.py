@@ -1,0 +1,91 @@
+"""Diagnosis that holds on real rigs (docs/estimator.md §14): the PD false alarm reproduced in
+simulation and removed, faults still found under stiction, real healthy logs never a fault."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from aero2sim.estimation import AugmentedKalmanFilter, FaultDetector, diagnose
+from aero2sim.scenarios import Scenario
+from aero2sim.simulation import simulate
+from pipeline.cli import main
+from pipeline.diagnosis import diagnose_run
+from pipeline.run import Run, RunMeta, runs_from_simulation
+
+LOGGED = ["pitch", "yaw", "pitch_rate", "yaw_rate", "pitch_ref", "yaw_ref", "voltage0", "voltage1"]
+#: the real PD rig as far as the log shows it: a yaw held by friction against a few volts, slow rotors
+STICKY = {"static_pitch": 0.0015, "static_yaw": 0.008, "coulomb_pitch": 0.001, "coulomb_yaw": 0.005, "Jr": 3.3e-5}
+
+
+def _pd_runs(gamma=(0.0, 0.0), onset=0.0, seed=3, **fault):
+    """Quanser's PD loop on a sticky rig, the PD log's square wave (+-20 deg / +-45 deg, 57.6 s)."""
+    sc = Scenario(
+        duration=57.6,
+        pitch_amp=-np.deg2rad(20),
+        yaw_amp=-np.deg2rad(45),
+        variation=0.1,
+        gamma=gamma,
+        onset=onset,
+        rig=STICKY,
+        seed=seed,
+        **fault,
+    )
+    (r,) = runs_from_simulation(simulate([sc], model="hardware", controller="pd"))
+    return Run(r.data[LOGGED].copy(), RunMeta(sample_rate=r.meta.sample_rate, source="lab"))
+
+
+@pytest.fixture(scope="module")
+def healthy_pd():
+    return _pd_runs()
+
+
+@pytest.mark.slow
+def test_the_pd_false_alarm_is_reproduced_without_the_gate_and_gone_with_it(healthy_pd):
+    run = healthy_pd
+    u = run.array(["voltage0", "voltage1"])
+    y = run.array(LOGGED[:4])
+    dt = 1.0 / run.meta.sample_rate
+    # the estimator as it was: a healthy first 10 s, no stuck-axis gate, no friction terms
+    old = AugmentedKalmanFilter.for_model("hardware", dt=dt, baseline=(0.0, 10.0), stick_gate=False, rig_terms=False)
+    d_old = diagnose(u, y, run.t, estimator=old, detector=FaultDetector(dt=dt))
+    assert d_old.detection.detected[0].any()  # the real log's false alarm, in simulation
+    d = diagnose_run(run)
+    assert d.verdict == "healthy", d.reason
+    assert not d.diagnosis.detection.detected[0].any()
+    assert d.diagnosis.gamma_hat[0].max() < d.reference.allowance[0] + 0.05
+
+
+@pytest.mark.slow
+def test_a_fault_under_stiction_is_found_on_the_right_motor():
+    d = diagnose_run(_pd_runs(gamma=(0.0, 0.5), onset=35.0))
+    assert d.verdict == "fault" and "motor1" in d.reason
+    det = d.diagnosis.detection
+    assert det.detected[0, 1] and not det.detected[0, 0]
+    assert 35.0 < det.detection_time[0, 1] < 47.0  # a fault that starts in a hold waits for motion
+    assert abs(d.diagnosis.gamma_hat[0, -1, 1] - 0.5) < 0.1
+
+
+@pytest.mark.slow
+def test_the_verdict_is_unreliable_where_the_healthy_window_is_not_steady():
+    """Motor1 losing half its thrust every other 3 s from the start: no stretch of the log is a
+    steady healthy rig, the cross-validated spread says so, and nothing is judged."""
+    d = diagnose_run(_pd_runs(gamma=(0.0, 0.5), onset=0.0, profile="intermittent", period=6.0, duty=0.5))
+    assert d.verdict == "unreliable", (d.verdict, d.reason, d.reference.spread)
+    assert "motor1" in d.reason and "calibrate" in d.reason
+
+
+@pytest.mark.slow
+def test_real_healthy_logs_are_never_a_fault(real_logs, capsys):
+    """Every real log here is healthy: no verdict 'fault', no motor detected, whatever the rig."""
+    logs = sorted(real_logs.glob("*.mat"))
+    assert logs
+    for path in logs:
+        capsys.readouterr()
+        assert main(["diagnose", str(path), "--json"]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out["verdict"] in ("healthy", "unreliable"), (path.name, out["reason"])
+        assert out["faulty"] is False and not out["motor0"]["detected"] and not out["motor1"]["detected"]
+        assert out["reason"]
