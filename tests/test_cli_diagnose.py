@@ -119,6 +119,7 @@ def test_healthy_saturating_pd_log_with_state_and_voltages_only_is_not_flagged(t
         assert max(abs(g) for g in (out["motor0"]["gamma_model"], out["motor1"]["gamma_model"])) < 0.2
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["NO_WEIGHTS_4V.mat", "WEIGHT_11_74_4V.mat", "SATURATION_ANGLE.mat"])
 def test_real_open_loop_logs_are_not_flagged(name, capsys, real_log):
     """Another lab's rig, open loop, only motor 0 driven (the voltage1 row is a constant 16 V)."""

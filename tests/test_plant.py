@@ -89,6 +89,7 @@ def test_free_decay_frequency_is_sqrt_ksp_over_jp():
     assert wd == pytest.approx(wn * np.sqrt(1 - zeta**2), rel=0.01)
 
 
+@pytest.mark.slow
 def test_substeps_converge():
     p = HardwareParams()
     brk = [(blade_break_effects([0], 0.6, p), BladeBreakEffects())]

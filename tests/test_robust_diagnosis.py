@@ -89,3 +89,18 @@ def test_real_healthy_logs_are_never_a_fault(real_logs, capsys):
         assert out["verdict"] in ("healthy", "unreliable"), (path.name, out["reason"])
         assert out["faulty"] is False and not out["motor0"]["detected"] and not out["motor1"]["detected"]
         assert out["reason"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cut", [(0.0, 28.8), (28.8, 57.7), (0.0, 20.0), (20.0, 40.0), (37.6, 57.7)])
+def test_cuts_of_the_real_pd_log_are_never_a_fault(real_log, cut):
+    """Quanser's healthy PD log, each half and 20 s windows, each diagnosed as a log of its own."""
+    from pipeline.logs import read_run
+
+    r = read_run(real_log("DataPDControlRef.mat"))
+    t = r.t - r.t[0]
+    part = r.data[(t >= cut[0]) & (t < cut[1])]
+    part.index = part.index - part.index[0]
+    d = diagnose_run(Run(part, r.meta, r.labels))
+    assert d.verdict in ("healthy", "unreliable"), d.reason
+    assert not d.diagnosis.detection.detected[0].any()
