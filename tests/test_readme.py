@@ -40,8 +40,9 @@ def _extras() -> set[str]:
     return set(re.findall(r"^(\w+)\s*=", section, re.M))
 
 
-def _run_page(page: Path, tmp_path, monkeypatch, capsys) -> list[str]:
-    """Run the page's commands; return the aero2 lines run. pip lines are checked, not run (no network)."""
+def _run_page(page: Path, tmp_path, monkeypatch, capsys) -> list[tuple[str, str]]:
+    """Run the page's commands; return (aero2 line, its stdout) per line run. pip lines are checked, not
+    run (no network)."""
     monkeypatch.chdir(fresh_clone(tmp_path))
     ran = []
     for line in commands(page):
@@ -55,7 +56,7 @@ def _run_page(page: Path, tmp_path, monkeypatch, capsys) -> list[str]:
                 if argv[1] == "calibrate" and "--validate" not in argv:  # never silent for half a minute
                     assert "aero2 calibrate: fitting the plant on" in err and "fitted in" in err, err
                     assert "higher is better" in out, out
-                ran.append(" ".join(argv))
+                ran.append((" ".join(argv), out))
             elif head == "pip":
                 assert argv[:3] == ["pip", "install", "-e"], argv
                 extras = re.fullmatch(r"\.(?:\[([\w,]+)\])?", argv[3])
@@ -81,8 +82,10 @@ def test_readme_commands_run_as_written(tmp_path, monkeypatch, capsys):
 def test_quickstart_is_five_commands_that_run(tmp_path, monkeypatch, capsys):
     cmds = [c for line in commands(QUICKSTART) for c in _split_and(line) if c[0] not in ("git", "cd")]
     assert len(cmds) == 5, cmds
-    ran = _run_page(QUICKSTART, tmp_path, monkeypatch, capsys)
-    assert ran[-1].startswith("aero2 diagnose")
+    ran = dict(_run_page(QUICKSTART, tmp_path, monkeypatch, capsys))
+    assert list(ran)[-1].startswith("aero2 diagnose")
+    quoted = re.search(r"```text\n(.*?)\n```", QUICKSTART.read_text(encoding="utf-8"), re.S).group(1)
+    assert ran["aero2 diagnose quanser.mcap"].splitlines()[0] == quoted  # the page says what it prints
 
 
 def test_readme_examples_read_the_committed_samples():

@@ -83,6 +83,23 @@ def test_a_damaged_csv_table_is_a_clear_error(table, tmp_path, capsys, damage, m
     assert not out.exists()
 
 
+def test_a_parquet_table_with_damaged_metadata_is_a_clear_error(table, tmp_path, capsys):
+    """Found by fuzzing: pandas' metadata naming a dtype that does not exist raised TypeError."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    t = pa.Table.from_pandas(table)
+    meta = json.loads(t.schema.metadata[b"pandas"])
+    meta["columns"][0]["numpy_type"] = "float65"
+    p = tmp_path / "f.parquet"
+    pq.write_table(t.replace_schema_metadata({b"pandas": json.dumps(meta).encode()}), p)
+    out = tmp_path / "r.html"
+    assert main(["report", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "not a readable feature table" in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
 def test_cli_writes_html_and_metrics(table, tmp_path, capsys):
     p = tmp_path / "f.csv"
     table.to_csv(p)

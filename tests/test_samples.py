@@ -30,12 +30,12 @@ def test_the_real_sample_carries_its_licence():
 
 
 def test_the_real_sample_is_an_untouched_cut(real_log):
-    """quanser_pd_2dof.mat is the first 30 s of Quanser's file, every value as recorded."""
+    """quanser_pd_2dof.mat is the first 20 s of Quanser's file, every value as recorded."""
     full = sio.loadmat(real_log("DataPDControlRef.mat"))["DataPDControl"]
     cut = sio.loadmat(SAMPLES / "quanser_pd_2dof.mat")["DataPDControl"]
-    assert cut.shape == (7, 15001)
+    assert cut.shape == (7, 10001)
     np.testing.assert_array_equal(cut, full[:, : cut.shape[1]])
-    assert cut[0, -1] - cut[0, 0] == pytest.approx(30.0)
+    assert cut[0, -1] - cut[0, 0] == pytest.approx(20.0)
 
 
 @pytest.mark.slow

@@ -13,7 +13,7 @@
 * ``lab_logger.csv`` -- a simulated run as a lab's own logger might write it: milliseconds,
   degrees, volts (``t_ms, pitch_deg, yaw_deg, u_front, u_back``), 10 s at 500 Hz; motor0 loses
   50 % of its effectiveness at 5 s (loss of effectiveness, ``gamma`` 0.5,0).
-* ``quanser_pd_2dof.mat`` -- the first 30 s of Quanser's own healthy closed-loop Aero 2 log
+* ``quanser_pd_2dof.mat`` -- the first 20 s of Quanser's own healthy closed-loop Aero 2 log
   (``DataPDControlRef.mat``, BSD 3-Clause, see ``LICENSE-Quanser.txt``), cut from the copy in
   ``--real``, its values untouched; skipped when that folder is absent.
 
@@ -81,7 +81,7 @@ def lab_logger_csv(path: Path) -> None:
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def quanser_cut(real: Path, path: Path, seconds: float = 30.0) -> bool:
+def quanser_cut(real: Path, path: Path, seconds: float = 20.0) -> bool:
     src = real / "DataPDControlRef.mat"
     if not src.is_file():
         return False

@@ -44,6 +44,6 @@ def read_table(path, what: str = "a feature table") -> pd.DataFrame:
         raise InputError(f"no such file: {path}")
     try:
         return pd.read_parquet(path) if fmt == "parquet" else pd.read_csv(path, index_col=0)
-    except (ValueError, OSError) as e:
+    except (ValueError, OSError, TypeError, KeyError) as e:  # TypeError, KeyError: damaged pandas metadata in Parquet
         why = " ".join(str(e).split())[:120]  # one line: pandas' parser messages end with a newline
         raise InputError(f"{path}: not a readable feature table ({type(e).__name__}: {why})") from None
