@@ -10,6 +10,7 @@ import pytest
 from aero2sim.identification import measured_natural_frequency
 
 
+@pytest.mark.slow
 def test_damped_sinusoid_fit_of_a_drift_does_not_overflow():
     """A slow drift (no oscillation; like WEIGHT_11_74_4V's pitch settling over 56 s) sent the fit's
     trial steps to growing envelopes whose exp overflowed: three RuntimeWarnings before the fix."""
