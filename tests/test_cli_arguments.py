@@ -4,6 +4,7 @@ argument (no usage block), negative numbers read as values, nothing written on r
 from __future__ import annotations
 
 import json
+import warnings
 
 import pytest
 
@@ -184,3 +185,33 @@ def test_a_closed_stdout_stops_quietly(tmp_path, monkeypatch, capsys):
         monkeypatch.undo()
         os.close(fd)
     assert "Traceback" not in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def blade_run(tmp_path_factory):
+    """The README's first example, 10 s long: one broken blade on motor0."""
+    p = tmp_path_factory.mktemp("blade") / "run.mcap"
+    assert main(["-q", "simulate", "--out", str(p), "--duration", "10", "--blades", "1,0"]) == 0
+    return p
+
+
+@pytest.mark.slow
+def test_diagnose_a_baseline_past_the_log_is_one_line(blade_run, capsys):
+    """Issue 14, item 1: '--baseline 20,30' on a 10 s log printed "summary after 30 s" and exit 0."""
+    capsys.readouterr()
+    line = _one_line_error(capsys, ["diagnose", str(blade_run), "--baseline", "20,30"])
+    assert "ends after the log" in line
+
+
+@pytest.mark.slow
+def test_diagnose_baseline_to_the_end_warns_nothing_and_says_what_blade_breaks_need(blade_run, capsys):
+    """Issue 14, items 2 and 4: '--baseline 0,9.9' printed "Mean of empty slice"; a blade break read as
+    "fault not detected" with no word on what the estimator can see."""
+    capsys.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["diagnose", str(blade_run), "--baseline", "0,9.9"]) == 0
+        assert main(["diagnose", str(blade_run)]) == 0
+    assert not [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    out = capsys.readouterr().out
+    assert "loss of effectiveness from about 0.3" in out and "blade" in out
