@@ -76,6 +76,8 @@ def diagnosed(pairs: list[tuple[Scenario, str]]) -> list[dict]:
                 "gamma": tuple(r.labels.gamma),
                 "onset": r.labels.onset,
                 "verdict": d.verdict,
+                "reason": d.reason,
+                "reference": pairs[i][0].reference,
                 "detected": [sm[f"motor{m}"]["detected"] for m in range(2)],
                 "time": [sm[f"motor{m}"]["detection_time"] for m in range(2)],
                 "gamma_max": [sm[f"motor{m}"]["gamma_max"] for m in range(2)],
@@ -101,6 +103,9 @@ def main() -> None:
         rate = verdicts["fault"] / hours
         print(f"healthy runs: {a.healthy} x {a.duration:g} s ({hours:.2f} h); verdicts {verdicts}")
         print(f"false alarms: {verdicts['fault']} ({rate:.1f} per hour); max healthy gamma-hat {gmax:.3f}")
+        for i, r in enumerate(healthy):
+            if r["verdict"] != "healthy":
+                print(f"  run {i} ({r['controller']}, {r['reference']}): {r['verdict']}, {r['reason']}")
     print()
     print(
         "| gamma | faulty motors | detected (right motor) | delay median [s] | delay max [s] "

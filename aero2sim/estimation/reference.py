@@ -38,6 +38,7 @@ __all__ = [
     "fit_rotor_inertia",
     "auto_window",
     "cross_validated_spread",
+    "allowance_from_spread",
     "fit_reference",
 ]
 
@@ -48,6 +49,14 @@ ROTOR_GRID = (1.0, 2.0, 3.0, 4.0, 6.0)
 ALLOWANCE = 0.25
 #: Margin added to the cross-validated spread for the allowance [-].
 SPREAD_MARGIN = 0.1
+#: Factor on the cross-validated spread for the allowance [-]: the spread is the largest excursion over
+#: half a window (10-15 s), the allowance must hold over the rest of the log (2-4x longer), and the
+#: largest excursion grows with the time watched (200 simulated sticky rigs: 1.0 left 2 false alarms).
+SPREAD_FACTOR = 1.5
+#: Allowance of a driven motor that hardly worked on a moving axis in the healthy window [-]: its
+#: calibration is the prior, so its estimate carries the nominal model's mismatch (up to ~0.4 on
+#: healthy +-10 % rigs, ``docs/estimator.md`` §5).
+UNINFORMED_ALLOWANCE = 0.5
 #: A motor whose healthy estimate wanders more than this cannot be judged: verdict "unreliable".
 UNRELIABLE_SPREAD = 0.5
 #: An estimate whose own SD is below this is informed (the cross-validation judges only those) [-].
@@ -212,6 +221,14 @@ def cross_validated_spread(u, y, params, dt: float, window, rotor_inertia) -> tu
     return tuple(None if np.all(np.isnan(folds[:, m])) else float(np.nanmin(folds[:, m])) for m in range(2))
 
 
+def allowance_from_spread(spread) -> tuple[float, float]:
+    """Per motor the detection allowance [-] for a measured healthy spread (None: not measured):
+    ``min(1, max(ALLOWANCE, SPREAD_FACTOR * spread + SPREAD_MARGIN))``, :data:`ALLOWANCE` unmeasured."""
+    return tuple(
+        ALLOWANCE if s is None else min(1.0, max(ALLOWANCE, SPREAD_FACTOR * s + SPREAD_MARGIN)) for s in spread
+    )
+
+
 def fit_reference(
     u, y, dt: float, params: HardwareParams | None = None, window=None, grid=ROTOR_GRID
 ) -> HealthyReference:
@@ -219,9 +236,10 @@ def fit_reference(
 
     ``window``: the healthy stretch [s] (default :func:`auto_window`). Returns the rotor scales,
     the window, the cross-validated spread and the allowance per motor: :data:`ALLOWANCE` for a
-    window the user gives (vouched healthy and representative), else the spread plus
-    :data:`SPREAD_MARGIN` (at least :data:`ALLOWANCE`) -- a window taken on trust gets the
-    threshold its own healthy variability asks for.
+    window the user gives (vouched healthy and representative), else :data:`SPREAD_FACTOR` times
+    the spread plus :data:`SPREAD_MARGIN` (at least :data:`ALLOWANCE`) -- a window taken on trust
+    gets the threshold its own healthy variability asks for; a motor not informed in the window
+    at least :data:`UNINFORMED_ALLOWANCE`.
     """
     u, y = np.asarray(u, float), np.asarray(y, float)
     notes = []
@@ -237,8 +255,12 @@ def fit_reference(
     if given:  # the user vouches for the window: the allowance of a healthy rig, the spread for the verdict
         allowance = (ALLOWANCE, ALLOWANCE)
     else:  # a window taken on trust: the allowance follows the healthy variability it shows
-        allowance = tuple(ALLOWANCE if s is None else min(1.0, max(ALLOWANCE, s + SPREAD_MARGIN)) for s in spread)
+        allowance = allowance_from_spread(spread)
+    allowance = tuple(a if informed[m] else max(a, UNINFORMED_ALLOWANCE) for m, a in enumerate(allowance))
     for m in range(2):
         if not informed[m]:
-            notes.append(f"motor{m} hardly worked on a moving axis in the healthy window: its estimate is weak")
+            notes.append(
+                f"motor{m} hardly worked on a moving axis in the healthy window: its estimate is weak and only "
+                f"a loss above {allowance[m]:.2f} is declared"
+            )
     return HealthyReference(rotor, window, spread, allowance, informed, "log", notes)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from aero2sim.estimation import AugmentedKalmanFilter, HealthyReference
-from aero2sim.estimation.reference import ALLOWANCE, SPREAD_MARGIN
+from aero2sim.estimation.reference import allowance_from_spread
 
 from .result import Calibration
 
@@ -47,7 +47,7 @@ def calibration_reference(cal: Calibration) -> HealthyReference | None:
         rotor_inertia=(1.0, 1.0),  # the calibration fitted Jr itself
         window=None,
         spread=tuple(s if k else None for s, k in zip(spread, seen)),
-        allowance=tuple(min(1.0, max(ALLOWANCE, s + SPREAD_MARGIN)) if k else ALLOWANCE for s, k in zip(spread, seen)),
+        allowance=allowance_from_spread([s if k else None for s, k in zip(spread, seen)]),
         informed=tuple(seen),
         source="rig file",
         signs=tuple(int(s) for s in lg.signs),
