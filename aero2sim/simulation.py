@@ -441,7 +441,7 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
     labels = [lab for part in parts for lab in part[1]]
     truth = {k: out[k] for k in shapes if k != "signals"}
     return SimulationResult(
-        t=np.arange(T) / kw["rate"],
+        t=np.arange(T) * (1.0 / kw["rate"]),  # as the one-process loop computes it (same bytes)
         signals=out["signals"],
         names=tuple(names),
         sample_rate=float(kw["rate"]),

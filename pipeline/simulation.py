@@ -21,6 +21,7 @@ from aero2sim.params import HardwareParams
 from aero2sim.scenarios import SCENARIO_SETS, Scenario, paper_scenarios, random_scenarios
 from aero2sim.simulation import simulate
 
+from .cluster import check_address
 from .errors import InputError
 from .logs import write_run
 from .run import Run, runs_from_simulation
@@ -36,6 +37,7 @@ __all__ = [
     "online_diagnosis",
     "simulate_logs",
     "run_estimates",
+    "run_item",
     "fig7_figure",
 ]
 
@@ -54,8 +56,11 @@ class SimulatedLogs:
     ----------
     written : list of pathlib.Path
         The files written: one log per run, then ``fig7.png`` for the ``fig7`` set.
+    items : list of dict
+        Per log written, its summary (:func:`run_item`), in the order of the logs.
     runs : list of Run
-        The simulated runs, in the order of their logs.
+        The simulated runs, in the order of their logs (empty when they ran on a Dask cluster:
+        there each worker writes its logs and sends back only their summaries).
     model, controller : str
         Plant model and controller simulated.
     duration : float
@@ -67,6 +72,7 @@ class SimulatedLogs:
     """
 
     written: list[Path]
+    items: list[dict]
     runs: list[Run]
     model: str
     controller: str
@@ -80,24 +86,27 @@ class SimulatedLogs:
         duration, sample_rate``."""
         return {
             "written": [str(p) for p in self.written],
-            "runs": [
-                {
-                    "file": str(p),
-                    "scenario": r.meta.scenario,
-                    "seed": r.meta.seed,
-                    "location": r.labels.location,
-                    "gamma": list(r.labels.gamma),
-                    "blades": list(r.labels.blades),
-                    "max_abs_voltage": float(np.abs(r.array(["voltage0", "voltage1"])).max()),
-                    **run_estimates(r),
-                }
-                for p, r in zip(self.written, self.runs)
-            ],
+            "runs": self.items,
             "model": self.model,
             "controller": self.controller,
             "duration": self.duration,
             "sample_rate": self.sample_rate,
         }
+
+
+def run_item(path, run: Run) -> dict:
+    """Summary of one written log: ``file, scenario, seed, location, gamma, blades, max_abs_voltage``
+    (and ``gamma_hat``, ``detection_time`` when estimated)."""
+    return {
+        "file": str(path),
+        "scenario": run.meta.scenario,
+        "seed": run.meta.seed,
+        "location": run.labels.location,
+        "gamma": list(run.labels.gamma),
+        "blades": list(run.labels.blades),
+        "max_abs_voltage": float(np.abs(run.array(["voltage0", "voltage1"])).max()),
+        **run_estimates(run),
+    }
 
 
 def check_output(out, scenario_set: str | None) -> Path:
@@ -213,6 +222,8 @@ def simulate_logs(
     baseline=None,
     workers: int = 0,
     progress: bool | None = None,
+    dask: str | None = None,
+    chunk: int = 32,
     **scenario_kw,
 ) -> SimulatedLogs:
     """Simulate one run (``out`` a log file) or a named scenario set (``out`` a directory) and write the logs.
@@ -242,6 +253,13 @@ def simulate_logs(
         Processes for a batch; 0: up to the CPU count, at most 4.
     progress : bool, optional
         Progress bar; default: for a batch in one process when stderr is a terminal.
+    dask : str, optional
+        ``local`` or a Dask scheduler address (:func:`pipeline.cluster.check_address`): the runs are
+        simulated in tasks of ``chunk`` runs on the cluster's workers, each writing its runs' logs
+        (``out`` must be on a file system the workers share); None (default): local processes. The
+        logs are the same bytes either way (a run's arithmetic does not depend on its batch).
+    chunk : int
+        Runs per Dask task (each steps its runs together as arrays; 32 runs of 60 s hold ~0.3 GB).
 
     Returns
     -------
@@ -252,38 +270,74 @@ def simulate_logs(
     model = model or ("paper" if fig7 else "hardware")
     controller = controller or ("lqr_ff" if fig7 else "lqi")
     scs = scenarios(scenario_set, duration=duration, **scenario_kw)
+    dask = check_address(dask)
     workers = workers if workers else min(len(scs), os.cpu_count() or 1, 4)
     if progress is None:
         progress = workers == 1 and len(scs) > 1 and sys.stderr.isatty()
-    common = dict(
-        model=model, controller=controller, params=params, saturate=saturate, progress=progress, workers=workers
-    )
+    common = dict(model=model, controller=controller, params=params, saturate=saturate)
+    online = dict(baseline=baseline, estimate=estimate or accommodate or fig7)
     if fig7:  # the same run without and with accommodation, the estimator and detector online in both
-        results = [
-            simulate(scs, **online_diagnosis(model, params, baseline), accommodate=acc, **common)
-            for acc in (False, True)
-        ]
-        runs = [r for res in results for r in runs_from_simulation(res)]
+        jobs = [([sc], acc) for acc in (False, True) for sc in scs]
         scs = [sc.replace(name=f"fig7-{tag}") for tag in ("no-accommodation", "accommodation") for sc in scs]
-        res = results[0]
     else:
-        diag = online_diagnosis(model, params, baseline) if (accommodate or estimate) else {}
-        res = simulate(scs, **diag, accommodate=accommodate, **common)
-        runs = runs_from_simulation(res)
-    written = []
+        jobs = [(scs, accommodate)]
     if scenario_set is None:
-        written.append(write_run(runs[0], out))
+        paths = [out]
     else:
         out.mkdir(parents=True, exist_ok=True)
-        width = len(str(len(runs)))
-        for i, (r, sc) in enumerate(zip(runs, scs)):
-            stem = sc.name if scenario_set in ("paper", "fig7") else f"run{i:0{width}d}-{sc.name}"
-            written.append(write_run(r, out / f"{stem}.{fmt}"))
+        width = len(str(len(scs)))
+        stems = [
+            sc.name if scenario_set in ("paper", "fig7") else f"run{i:0{width}d}-{sc.name}" for i, sc in enumerate(scs)
+        ]
+        paths = [out / f"{stem}.{fmt}" for stem in stems]
+    if dask is not None:  # each task simulates a chunk of runs and writes their logs; only summaries come back
+        from .cluster import dask_map
+
+        tasks, start = [], 0
+        for job_scs, acc in jobs:
+            for k in range(0, len(job_scs), chunk):
+                part = job_scs[k : k + chunk]
+                tasks.append((part, paths[start + k : start + k + len(part)], dict(common, accommodate=acc, **online)))
+            start += len(job_scs)
+        items = [it for part in dask_map(_simulate_and_write, tasks, dask, progress=progress) for it in part]
+        runs, rate = [], float(items[0]["sample_rate"]) if items else 0.0
+        for it in items:
+            it.pop("sample_rate")
+    else:
+        runs, rate = [], 0.0
+        for job_scs, acc in jobs:
+            res = _simulate_batch(job_scs, dict(common, accommodate=acc, **online), workers=workers, progress=progress)
+            runs += runs_from_simulation(res)
+            rate = res.sample_rate
+        items = [run_item(write_run(r, p), r) for r, p in zip(runs, paths)]
+    written = [Path(it["file"]) for it in items]
     figure = None
     if fig7:
-        figure = fig7_figure(runs[0], runs[1], out / "fig7.png")
+        from .logs import read_run
+
+        off, on = runs if runs else [read_run(p) for p in paths]
+        figure = fig7_figure(off, on, out / "fig7.png")
         written.append(figure)
-    return SimulatedLogs(written, runs, model, controller, duration, res.sample_rate, figure)
+    return SimulatedLogs(written, items, runs, model, controller, duration, rate, figure)
+
+
+def _simulate_batch(scs: list, kw: dict, *, workers: int = 1, progress: bool = False):
+    """:func:`aero2sim.simulation.simulate` of ``scs`` with ``kw`` (plant, controller, online estimation)."""
+    kw = dict(kw)
+    baseline, estimate = kw.pop("baseline"), kw.pop("estimate")
+    diag = online_diagnosis(kw["model"], kw["params"], baseline) if estimate else {}
+    return simulate(scs, **diag, **kw, workers=workers, progress=progress)
+
+
+def _simulate_and_write(task) -> list[dict]:
+    """One Dask task: simulate a chunk of runs in one process and write each run's log (:func:`run_item` each)."""
+    scs, paths, kw = task
+    res = _simulate_batch(scs, kw)
+    items = []
+    for r, p in zip(runs_from_simulation(res), paths):
+        Path(p).parent.mkdir(parents=True, exist_ok=True)
+        items.append({**run_item(write_run(r, p), r), "sample_rate": res.sample_rate})
+    return items
 
 
 def run_estimates(run: Run) -> dict:
@@ -299,41 +353,13 @@ def run_estimates(run: Run) -> dict:
 
 
 def fig7_figure(off: Run, on: Run, path) -> Path:
-    """The paper's Fig. 7: both rotors' estimates, pitch and yaw tracking without / with accommodation."""
-    import matplotlib
+    """The paper's Fig. 7 (:func:`pipeline.report.figures.fig7_figure`) written as a PNG file at ``path``."""
+    from .report.figures import fig7_figure as draw
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = on.t
-    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-    truth = np.where(t >= FIG7_ONSET, 1.0, 0.0)
-    for m, (name, c) in enumerate((("front rotor (motor0)", "C0"), ("back rotor (motor1)", "C1"))):
-        ax[0].plot(t, on.data[f"gamma{m}"], color=c, label=f"estimate, {name}")
-        ax[0].plot(t, FIG7_GAMMA[m] * truth, color=c, ls="--", lw=0.8, label=f"injected, {name}")
-    ax[0].set_ylabel("loss of effectiveness")
-    ax[0].set_ylim(-0.05, 1.05)
-    for k, (axis, unit) in enumerate((("pitch", "pitch [deg]"), ("yaw", "yaw [deg]")), start=1):
-        ax[k].plot(t, np.rad2deg(on.data[f"{axis}_ref"]), color="k", lw=0.8, label="reference")
-        ax[k].plot(t, np.rad2deg(off.data[axis]), color="C3", label="without accommodation")
-        ax[k].plot(t, np.rad2deg(on.data[axis]), color="C2", label="with accommodation")
-        ax[k].set_ylabel(unit)
-    ax[3].plot(t, off.data["voltage0"], color="C3", lw=0.6, label="V0 without")
-    ax[3].plot(t, on.data["voltage0"], color="C2", lw=0.6, label="V0 with")
-    ax[3].plot(t, on.data["voltage1"], color="C4", lw=0.6, label="V1 with")
-    ax[3].set_ylabel("command [V]")
-    ax[3].set_xlabel("time [s]")
-    for a in ax:
-        a.axvline(FIG7_ONSET, color="0.6", lw=0.8)
-        a.legend(fontsize=7, loc="upper right")
-        a.grid(alpha=0.3)
-    fig.suptitle(
-        f"Fig. 7: fault estimation and accommodation, Gamma = [{FIG7_GAMMA[0]:g}, {FIG7_GAMMA[1]:g}] "
-        f"at {FIG7_ONSET:g} s ({on.meta.model} model, {on.meta.controller})",
-        fontsize=10,
-    )
-    fig.tight_layout()
+    fig = draw(off, on, FIG7_GAMMA, FIG7_ONSET)
     path = Path(path)
     fig.savefig(path, dpi=110)
+    import matplotlib.pyplot as plt
+
     plt.close(fig)
     return path

@@ -11,8 +11,12 @@ import pytest
 from markupsafe import escape
 
 from pipeline.cli import main
+from pipeline.errors import InputError
 from pipeline.features import feature_names
 from pipeline.report import CONDITIONS, PAPER_TABLES, compare, render_report
+from pipeline.report.classifier import check_metrics
+from pipeline.report.findings import FINDINGS, check_findings
+from pipeline.report.paper_tables import shortfalls
 
 
 @pytest.fixture()
@@ -50,6 +54,8 @@ def test_html_shows_every_published_number_and_the_gap(table):
         assert pub in page
     assert "Not reproduced: no open-loop feature table" in page
     assert page.count("<table>") == 6  # five paper tables and the vibration table
+    assert 'id="findings-table"' in page and page.count("<img ") == 2  # paper-vs-ours and the 1P bars
+    assert "http://" not in page and "https://" not in page  # one offline file
 
 
 def test_missing_condition_is_a_clear_error(table, tmp_path, capsys):
@@ -68,7 +74,8 @@ def test_cli_writes_html_and_metrics(table, tmp_path, capsys):
     out, met = tmp_path / "r.html", tmp_path / "m.json"
     assert main(["report", str(p), "--out", str(out), "--metrics", str(met), "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
-    assert json.loads(met.read_text()) == printed
+    assert json.loads(met.read_text()) == printed["tables"]
+    assert {f["verdict"] for f in printed["findings"]} <= {"reproduced", "not reproduced", "not checked"}
     assert "<html" in out.read_text()
     assert main(["report", str(p), "--out", str(tmp_path / "r.txt")]) == 2
     assert main(["report", str(tmp_path / "nope.parquet"), "--out", str(out)]) == 2
@@ -83,3 +90,79 @@ def test_table6_from_the_open_loop_table(table):
     assert t["rows"][4]["cells"][0]["paper"] is None and t["rows"][4]["cells"][0]["diff"] is None  # not measured
     with pytest.raises(Exception, match="open-loop feature table has no row"):
         compare(table, ol.drop(index="healthy"))
+
+
+def test_empty_cells_say_why_and_short_runs_warn(table, tmp_path, caplog):
+    short = table.copy()
+    short[["pitch_steps", "yaw_steps"]] = 0.0  # runs too short to hold a step
+    short.loc[:, [c for c in short.columns if c.startswith(("pitch_", "yaw_")) and "steps" not in c]] = np.nan
+    short.loc["healthy", "yaw_steps"] = 2.0  # steps, none settled
+    t = compare(short)
+    cell = t["table2"]["rows"][0]["cells"][0]
+    assert cell["ours"] is None and "no reference step" in cell["why"] and cell["mark"] == 1
+    yaw = t["table3"]["rows"][0]["cells"]
+    assert "never reached 90 %" in yaw[1]["why"] and "no step settled" in yaw[0]["why"]
+    lines = shortfalls(t)
+    assert len(lines) == 4 and lines[0].startswith("Table 2: 15 of 15") and "too short" in lines[0]
+    p = tmp_path / "short.parquet"
+    short.to_parquet(p)
+    out = tmp_path / "r.html"
+    with caplog.at_level("WARNING", logger="pipeline"):
+        assert main(["report", str(p), "--out", str(out)]) == 0
+    assert any("Table 2: 15 of 15" in r.message for r in caplog.records)
+    page = out.read_text()
+    assert 'id="warnings"' in page and "no reference step in the run" in page and "<sup>1</sup>" in page
+    # a full table has no warning
+    assert shortfalls(compare(table.fillna(1.0))) == []
+
+
+def test_findings_are_computed_from_the_numbers(table):
+    tab = table.copy()
+    tab["pitch_sd"] = np.radians([0.05, 0.09, 0.05, 0.04, 0.04])  # 1-blade largest, as the paper
+    first = check_findings(compare(tab), tab)[0]
+    assert first["claim"].startswith("One broken blade gives the largest steady-state SD of the pitch")
+    assert first["paper"] is True and first["ours"] is True and first["verdict"] == "reproduced"
+    tab.loc["8-blade", "pitch_sd"] = np.radians(0.5)
+    first = check_findings(compare(tab), tab)[0]
+    assert first["verdict"] == "not reproduced" and "8-blade" in first["ours_detail"] and first["why"]
+    by_claim = {f["claim"]: f for f in check_findings(compare(tab), tab)}
+    sse = by_claim["Faults increase the steady-state error of the pitch"]
+    assert sse["paper"] is False and "1-blade" in sse["paper_detail"]  # the paper's own 0.00 % at 1 blade
+    fig7 = [f for f in by_claim.values() if f["source"] == "Fig. 7"]
+    assert fig7 and all(f["verdict"] == "not checked" and "--fig7" in f["why"] for f in fig7)
+    assert by_claim[FINDINGS[11].claim]["verdict"] == "not checked"  # Table 6 without a free-decay table
+
+
+def _metrics(k=3):
+    labels = ["none", "motor0", "motor1"][:k]
+    conf = (np.eye(k, dtype=int) * 8 + 1).tolist()
+    task = {"accuracy": 0.8, "macro_f1": 0.79, "labels": labels, "confusion": conf}
+    return {
+        "location": task,
+        "kind": {**task, "labels": ["healthy", "blade", "loe"][:k]},
+        "blades": {"motor0": {"exact": 0.7, "mae": 0.4}, "motor1": {"exact": 0.6, "mae": 0.5}},
+        "gamma": {"mae": 0.03},
+        "ranking": [{"feature": f"f{i}", "importance": 1.0 / (i + 1), "std": 0.01} for i in range(20)],
+        "n_train": 40,
+        "n_test": 10,
+    }
+
+
+def test_classifier_section_from_a_metrics_file(table, tmp_path, capsys):
+    feats, met = tmp_path / "f.parquet", tmp_path / "metrics.json"
+    table.to_parquet(feats)
+    met.write_text(json.dumps(_metrics()))
+    out = tmp_path / "r.html"
+    assert main(["report", str(feats), "--out", str(out), "--classifier", str(met)]) == 0
+    page = out.read_text()
+    assert 'id="classifier"' in page and page.count("<img ") == 4  # + confusion matrices and ranking
+    assert "0.79" in page and "40 training runs" in page
+    bad = _metrics()
+    bad["location"]["confusion"] = [[1, 2], [3, 4]]  # 2 x 2 for 3 labels
+    met.write_text(json.dumps(bad))
+    capsys.readouterr()
+    assert main(["report", str(feats), "--out", str(tmp_path / "b.html"), "--classifier", str(met)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "not 3 x 3" in err and len(err.splitlines()) == 1 and not (tmp_path / "b.html").exists()
+    with pytest.raises(InputError, match="non-negative integer"):
+        check_metrics({"kind": {"labels": ["a"], "confusion": [[-1]]}})

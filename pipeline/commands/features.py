@@ -10,7 +10,7 @@ from pathlib import Path
 from aero2sim.params import PLANT_MODELS as MODELS
 
 from ..errors import InputError
-from ._common import add_map_argument
+from ._common import add_dask_argument, add_map_argument
 
 __all__ = ["register"]
 
@@ -40,6 +40,7 @@ def register(sub) -> None:
         default=0,
         help="processes reading and extracting logs in parallel (default 0: one per CPU core)",
     )
+    add_dask_argument(p)
     p.add_argument(
         "--json", action="store_true", help='print {"out", "rows", "columns", "missing", "warnings"} as JSON'
     )
@@ -48,11 +49,13 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from ..cluster import check_address
     from ..features import feature_table_of_files, log_names, table_format, write_table
     from ..logs import collect_logs
     from ..rigfile import read_rig_file
 
     table_format(args.out, "--out")  # before the work, not after it
+    dask = check_address(args.dask)
     if args.out.is_dir():
         raise InputError(f"--out {args.out} is a directory")
     paths = collect_logs(args.logs)
@@ -72,6 +75,7 @@ def run(args) -> int:
         model=args.model,
         params=params,
         progress=len(paths) > 20 and not args.json,
+        dask=dask,
     )
     write_table(df, args.out, "--out")
     for name, gone in df.attrs["missing"].items():

@@ -1,14 +1,22 @@
-"""``aero2 report FEATURES --out report.html``: the paper's Tables 2-6 beside ours (HTML)."""
+"""``aero2 report FEATURES --out report.html``: the report beside the paper (HTML; pipeline.report.index)."""
 
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
 from .._io import atomic_write
 from ..errors import InputError
 
 __all__ = ["register"]
+
+log = logging.getLogger("pipeline")
+
+
+def _folder_or_none(text: str) -> Path | None:
+    """A folder argument; an empty string (a params.yaml entry left blank) means none."""
+    return Path(text) if text.strip() else None
 
 
 def register(sub) -> None:
@@ -28,6 +36,33 @@ def register(sub) -> None:
         help="feature table of the open-loop free decays of the five conditions (Table 6; from "
         "'aero2 simulate --scenario paper --reference freedecay', then 'aero2 features')",
     )
+    p.add_argument(
+        "--logs",
+        type=_folder_or_none,
+        metavar="DIR",
+        help="folder with the closed-loop logs of the five conditions (healthy.mcap, 1-blade.mcap, ...): Fig. 6 "
+        "and the rotor-order vibration spectra",
+    )
+    p.add_argument(
+        "--fig7",
+        type=_folder_or_none,
+        metavar="DIR",
+        help="folder with the Fig. 7 logs of 'aero2 simulate --scenario fig7': Fig. 7 and its findings",
+    )
+    p.add_argument(
+        "--real",
+        type=_folder_or_none,
+        metavar="DIR",
+        help="folder of real logs (MCAP, Quanser MAT, CSV, Parquet): their features and diagnosis beside the "
+        "simulated runs ('' = none)",
+    )
+    p.add_argument(
+        "--classifier",
+        type=_folder_or_none,
+        metavar="METRICS",
+        help="the classifier's metrics file (reports/metrics.json): confusion matrices and feature ranking",
+    )
+    p.add_argument("--dpi", type=int, default=80, help="resolution of the embedded figures (default 80)")
     p.add_argument("--metrics", type=Path, help="also write the compared numbers as JSON (e.g. for dvc metrics)")
     p.add_argument("--json", action="store_true", help="print the compared numbers as JSON")
     p.set_defaults(func=run)
@@ -35,21 +70,37 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..features.table_io import read_table
-    from ..report import compare, render_report
+    from ..report.index import build_report
 
     if args.out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"--out must end in .html; got {args.out.name!r}")
+    if not 20 <= args.dpi <= 300:
+        raise InputError(f"--dpi must be between 20 and 300; got {args.dpi}")
+    for opt, folder in (("--logs", args.logs), ("--fig7", args.fig7), ("--real", args.real)):
+        if folder is not None and not folder.is_dir():
+            raise InputError(f"{opt} {folder}: not a directory")
     table = read_table(args.features, "FEATURES")
     open_loop = read_table(args.open_loop, "--open-loop") if args.open_loop is not None else None
-    numbers = compare(table, open_loop)
-    page = render_report(table, open_loop, source=str(args.features), tables=numbers)
+    page = build_report(
+        table,
+        open_loop,
+        logs=args.logs,
+        fig7=args.fig7,
+        real=args.real,
+        classifier=args.classifier,
+        source=str(args.features),
+        dpi=args.dpi,
+    )
+    for w in page.warnings:
+        log.warning("%s", w)
     with atomic_write(args.out, "w") as f:
-        f.write(page)
+        f.write(page.html)
     if args.metrics is not None:
         with atomic_write(args.metrics, "w") as f:
-            json.dump(numbers, f, indent=1)
+            json.dump(page.tables, f, indent=1)
     if args.json:
-        print(json.dumps(numbers))
+        print(json.dumps({"tables": page.tables, "findings": page.findings, "warnings": page.warnings}))
     else:
-        print(f"report -> {args.out}")
+        done = sum(f["verdict"] == "reproduced" for f in page.findings)
+        print(f"report -> {args.out} ({page.n_figures} figures; {done} of {len(page.findings)} findings reproduced)")
     return 0

@@ -14,6 +14,9 @@ from aero2sim.faults import LOE_PROFILES, PATTERNS, SENSOR_FAULT_KINDS, SensorFa
 from aero2sim.params import PLANT_MODELS as MODELS
 from aero2sim.scenarios import REFERENCES, SCENARIO_SETS
 
+from ..errors import InputError
+from ._common import add_dask_argument
+
 __all__ = ["register", "run"]
 
 
@@ -131,6 +134,8 @@ def register(sub) -> None:
     p.add_argument(
         "--workers", type=int, default=0, help="processes for a batch (default: up to the CPU count, at most 4)"
     )
+    add_dask_argument(p)
+    p.add_argument("--chunk", type=int, default=32, help="runs per Dask task (with --dask; default 32)")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
 
@@ -150,6 +155,8 @@ def run(args) -> int:
     from ..simulation import check_output, simulate_logs
 
     out = check_output(args.out, args.scenario)
+    if args.chunk < 1:
+        raise InputError(f"--chunk must be at least 1; got {args.chunk}")
     params = read_params(args.params)
     result = simulate_logs(
         out,
@@ -164,6 +171,8 @@ def run(args) -> int:
         estimate=args.estimate,
         baseline=args.baseline,
         workers=args.workers,
+        dask=args.dask,
+        chunk=args.chunk,
         runs=args.runs,
         seed=args.seed,
         reference=args.reference,

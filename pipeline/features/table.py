@@ -310,17 +310,23 @@ def _file_row(job):
 
 
 def feature_table_of_files(
-    paths, names, *, mapping=None, workers: int = 1, progress: bool = False, **kw
+    paths, names, *, mapping=None, workers: int = 1, progress: bool = False, dask: str | None = None, **kw
 ) -> pd.DataFrame:
     """:func:`feature_table` of log files, each read and processed by one of ``workers`` processes.
 
     Rows keep the order of ``paths``; an unreadable log raises its error as in one process.
+    ``dask``: ``local`` or a Dask scheduler address (:mod:`pipeline.cluster`): one task per log on the
+    cluster's workers instead (they must see ``paths``); the same table either way.
     """
     paths, names = list(paths), list(names)
     if len(paths) != len(names):
         raise InputError(f"{len(names)} names for {len(paths)} logs")
     _unique_names(names, 0)
     jobs = [(p, mapping, kw) for p in paths]
+    if dask is not None:
+        from ..cluster import dask_map
+
+        return _assemble(names, dask_map(_file_row, jobs, dask, progress=progress))
     if workers <= 1 or len(paths) < 2:
         return _assemble(names, _progress(map(_file_row, jobs), len(jobs), progress))
     import multiprocessing as mp

@@ -18,13 +18,13 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from .toolkit import render
 
-__all__ = ["CONDITIONS", "PAPER_TABLES", "compare", "render_report"]
+__all__ = ["CONDITIONS", "LABELS", "PAPER_TABLES", "compare", "missing_reason", "shortfalls", "render_report"]
 
 #: The paper's fault conditions, as run names.
 CONDITIONS = ("healthy", "1-blade", "2-blade", "4-blade", "8-blade")
-_LABEL = {
+#: Row labels of the paper's tables, per condition.
+LABELS = {
     "healthy": "Healthy propellers",
     "1-blade": "1 blade break",
     "2-blade": "2-blade breaks",
@@ -135,6 +135,44 @@ _NOT_REPRODUCED = (
 )
 
 
+#: Why an "ours" cell is empty, by what the feature table shows (:func:`missing_reason`).
+_NO_STEP = (
+    "no reference step in the run: too short (the square waves first step at 10 s for the pitch, 12.5 s for the "
+    "yaw; runs of 60 s hold 5 and 4 steps)"
+)
+_NOT_SETTLED = (
+    "no step settled: a steady-state value needs 5 s without a change of either reference before its 1 s window "
+    "(docs/features.md); the run is too short or its steps too close"
+)
+_NEVER_ROSE = "the response never reached 90 % of a step (the axis did not follow its reference)"
+_NO_FREE = "no free oscillation to fit: the run is too short, or not an open-loop release (docs/features.md)"
+
+
+def missing_reason(table: pd.DataFrame, cond: str, feature: str) -> str:
+    """Why ``table``'s ``feature`` is NaN for the run ``cond``, from what else the table holds."""
+    axis = feature.split("_")[0]
+    if feature.startswith("pitch_free"):
+        return _NO_FREE
+    steps = table.loc[cond, f"{axis}_steps"] if f"{axis}_steps" in table.columns else np.nan
+    if axis in ("pitch", "yaw") and np.isfinite(steps):
+        if steps == 0:
+            return _NO_STEP
+        return _NEVER_ROSE if feature.endswith(("rise_time", "overshoot")) else _NOT_SETTLED
+    return "the log lacks the signals this feature needs"
+
+
+def shortfalls(tables: dict) -> list[str]:
+    """One line per compared table (:func:`compare`) with empty "ours" cells: how many, and why."""
+    out = []
+    for t in tables.values():
+        cells = [c for r in t["rows"] for c in r["cells"]]
+        empty = [c for c in cells if c["ours"] is None and c.get("why")]
+        if empty:
+            why = "; ".join(dict.fromkeys(c["why"] for c in empty))
+            out.append(f"{t['title'].split(' —')[0]}: {len(empty)} of {len(cells)} of our cells are empty — {why}")
+    return out
+
+
 def _check_rows(table: pd.DataFrame, what: str) -> None:
     missing = [c for c in CONDITIONS if c not in table.index]
     if missing:
@@ -179,31 +217,27 @@ def compare(features: pd.DataFrame, open_loop: pd.DataFrame | None = None) -> di
         for cond in CONDITIONS:
             cells = []
             for col, pub in zip(tab.columns, tab.published[cond]):
-                ours = None
+                ours, why = None, None
                 if col.feature is not None:
                     v = float(src_table.loc[cond, col.feature]) * col.scale
                     ours = v if np.isfinite(v) else None
+                    why = None if ours is not None else missing_reason(src_table, cond, col.feature)
                 diff = ours - pub if (ours is not None and pub is not None) else None
-                cells.append({"paper": pub, "ours": ours, "diff": diff})
+                cells.append({"paper": pub, "ours": ours, "diff": diff, "why": why})
             rows.append({"condition": cond, "cells": cells})
         out[tab.key] = {"title": tab.title, "note": tab.note, "headers": [c.header for c in tab.columns], "rows": rows}
+    for t in out.values():  # footnote numbers of the reasons for empty cells, per table
+        reasons = list(dict.fromkeys(c["why"] for r in t["rows"] for c in r["cells"] if c.get("why")))
+        t["reasons"] = reasons
+        for r in t["rows"]:
+            for c in r["cells"]:
+                c["mark"] = reasons.index(c["why"]) + 1 if c.get("why") else None
     return out
 
 
-def render_report(
-    features: pd.DataFrame, open_loop: pd.DataFrame | None = None, *, source: str = "", tables: dict | None = None
-) -> str:
-    """The report as one self-contained HTML page (no external files; ``templates/paper_tables.html.j2``);
-    see :func:`compare`.
+def render_report(features: pd.DataFrame, open_loop: pd.DataFrame | None = None, *, source: str = "") -> str:
+    """The report page of the two feature tables alone (no logs, no classifier): see
+    :func:`pipeline.report.index.build_report`, which takes everything."""
+    from .index import build_report
 
-    ``tables``: the result of ``compare(features, open_loop)`` if the caller already has it.
-    """
-    if tables is None:
-        tables = compare(features, open_loop)
-    vib = [
-        c
-        for c in ("rotor0_1p_accel", "rotor1_1p_accel", "speed0_mean", "speed1_mean", "gamma0_median", "gamma1_median")
-        if c in features.columns
-    ]
-    extra = [{"condition": cond, "values": [float(features.loc[cond, c]) for c in vib]} for cond in CONDITIONS]
-    return render("paper_tables.html.j2", tables=tables.values(), labels=_LABEL, source=source, vib=vib, extra=extra)
+    return build_report(features, open_loop, source=source).html
