@@ -2,13 +2,15 @@
 stages:
   simulate_paper:
     desc: The paper's five propeller conditions (healthy; 1 blade on motor0; 2, 4, 8 split per motor) as MCAP logs
-    cmd: aero2 simulate --scenario paper --out data/paper --duration ${simulate.duration} --seed ${simulate.seed} --model ${simulate.model}
+    cmd: aero2 simulate --scenario paper --out data/paper --duration ${simulate.duration} --seed ${simulate.seed} --model ${simulate.model} --dask ${cluster.dask}
     deps:
       - aero2sim
       - pipeline/simulation.py
+      - pipeline/cluster.py
       - pipeline/commands/simulate.py
     params:
       - simulate
+      - cluster
     outs:
       - data/paper
   fig7:
@@ -17,19 +19,22 @@ stages:
     deps:
       - aero2sim
       - pipeline/simulation.py
+      - pipeline/report/figures.py
       - pipeline/commands/simulate.py
     outs:
       - data/fig7
   features_paper:
     desc: Feature table (one row per log; time response, voltages, spectral peak, motors, rotor-harmonic vibration, estimator) of the paper's five conditions
-    cmd: aero2 features data/paper --out data/features/paper.parquet --model ${simulate.model}
+    cmd: aero2 features data/paper --out data/features/paper.parquet --model ${simulate.model} --dask ${cluster.dask}
     deps:
       - data/paper
       - pipeline/features
       - pipeline/diagnosis.py
+      - pipeline/cluster.py
       - pipeline/commands/features.py
     params:
       - simulate.model
+      - cluster
     outs:
       - data/features/paper.parquet
   simulate_freedecay:
@@ -53,16 +58,17 @@ stages:
     outs:
       - data/features/freedecay.parquet
   report:
-    desc: HTML report -- the paper's Tables 2-6 beside ours, with the differences
-    cmd: aero2 report data/features/paper.parquet --open-loop data/features/freedecay.parquet --out reports/index.html --metrics reports/paper_tables.json
+    desc: HTML report beside the paper -- Tables 2-6 with ours and the differences, the findings checked, Figs 6 and 7, vibration orders, real logs (report.real), one offline page
+    cmd: aero2 report data/features/paper.parquet --open-loop data/features/freedecay.parquet --logs data/paper --fig7 data/fig7 --real "${report.real}" --dpi ${report.dpi} --out reports/index.html --metrics reports/paper_tables.json
     deps:
       - data/features/paper.parquet
       - data/features/freedecay.parquet
-      - pipeline/report/paper_tables.py
-      - pipeline/report/toolkit.py
-      - pipeline/report/templates/base.html.j2
-      - pipeline/report/templates/paper_tables.html.j2
+      - data/paper
+      - data/fig7
+      - pipeline/report
       - pipeline/commands/report.py
+    params:
+      - report
     outs:
       - reports/index.html
     metrics:

@@ -6,14 +6,13 @@ import json
 import math
 
 import numpy as np
-import pandas as pd
 import pytest
+from _report_data import feature_table, metrics
 from markupsafe import escape
 
 from pipeline.cli import main
 from pipeline.errors import InputError
-from pipeline.features import feature_names
-from pipeline.report import CONDITIONS, PAPER_TABLES, compare, render_report
+from pipeline.report import PAPER_TABLES, compare, render_report
 from pipeline.report.classifier import check_metrics
 from pipeline.report.findings import FINDINGS, check_findings
 from pipeline.report.paper_tables import shortfalls
@@ -21,10 +20,7 @@ from pipeline.report.paper_tables import shortfalls
 
 @pytest.fixture()
 def table():
-    rng = np.random.default_rng(0)
-    df = pd.DataFrame(
-        rng.uniform(0.1, 2.0, (len(CONDITIONS), len(feature_names()))), index=CONDITIONS, columns=feature_names()
-    )
+    df = feature_table()
     df.loc["1-blade", "pitch_sd"] = math.radians(0.07)  # exactly the paper's 0.07 deg
     df.loc["8-blade", "yaw_rise_time"] = np.nan
     return df
@@ -133,31 +129,16 @@ def test_findings_are_computed_from_the_numbers(table):
     assert by_claim[FINDINGS[11].claim]["verdict"] == "not checked"  # Table 6 without a free-decay table
 
 
-def _metrics(k=3):
-    labels = ["none", "motor0", "motor1"][:k]
-    conf = (np.eye(k, dtype=int) * 8 + 1).tolist()
-    task = {"accuracy": 0.8, "macro_f1": 0.79, "labels": labels, "confusion": conf}
-    return {
-        "location": task,
-        "kind": {**task, "labels": ["healthy", "blade", "loe"][:k]},
-        "blades": {"motor0": {"exact": 0.7, "mae": 0.4}, "motor1": {"exact": 0.6, "mae": 0.5}},
-        "gamma": {"mae": 0.03},
-        "ranking": [{"feature": f"f{i}", "importance": 1.0 / (i + 1), "std": 0.01} for i in range(20)],
-        "n_train": 40,
-        "n_test": 10,
-    }
-
-
 def test_classifier_section_from_a_metrics_file(table, tmp_path, capsys):
     feats, met = tmp_path / "f.parquet", tmp_path / "metrics.json"
     table.to_parquet(feats)
-    met.write_text(json.dumps(_metrics()))
+    met.write_text(json.dumps(metrics()))
     out = tmp_path / "r.html"
     assert main(["report", str(feats), "--out", str(out), "--classifier", str(met)]) == 0
     page = out.read_text()
     assert 'id="classifier"' in page and page.count("<img ") == 4  # + confusion matrices and ranking
     assert "0.79" in page and "40 training runs" in page
-    bad = _metrics()
+    bad = metrics()
     bad["location"]["confusion"] = [[1, 2], [3, 4]]  # 2 x 2 for 3 labels
     met.write_text(json.dumps(bad))
     capsys.readouterr()
