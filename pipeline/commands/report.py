@@ -14,8 +14,8 @@ __all__ = ["register"]
 log = logging.getLogger("pipeline")
 
 
-def _folder_or_none(text: str) -> Path | None:
-    """A folder argument; an empty string (a params.yaml entry left blank) means none."""
+def _path_or_none(text: str) -> Path | None:
+    """A path argument; an empty string (a params.yaml entry left blank) means none."""
     return Path(text) if text.strip() else None
 
 
@@ -38,27 +38,27 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--logs",
-        type=_folder_or_none,
+        type=_path_or_none,
         metavar="DIR",
         help="folder with the closed-loop logs of the five conditions (healthy.mcap, 1-blade.mcap, ...): Fig. 6 "
         "and the rotor-order vibration spectra",
     )
     p.add_argument(
         "--fig7",
-        type=_folder_or_none,
+        type=_path_or_none,
         metavar="DIR",
         help="folder with the Fig. 7 logs of 'aero2 simulate --scenario fig7': Fig. 7 and its findings",
     )
     p.add_argument(
         "--real",
-        type=_folder_or_none,
+        type=_path_or_none,
         metavar="DIR",
         help="folder of real logs (MCAP, Quanser MAT, CSV, Parquet): their features and diagnosis beside the "
         "simulated runs ('' = none)",
     )
     p.add_argument(
         "--classifier",
-        type=_folder_or_none,
+        type=_path_or_none,
         metavar="METRICS",
         help="the classifier's metrics file (reports/metrics.json): confusion matrices and feature ranking",
     )
