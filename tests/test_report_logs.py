@@ -71,7 +71,7 @@ def test_strings_from_logs_are_escaped(tmp_path):
     assert "<b onmouseover" not in page.html and "&lt;b onmouseover=alert(1)&gt;x&amp;y.csv" in page.html
     assert "<img src=x" not in page.html and "&lt;img src=x onerror=alert(2)&gt;.mcap" in page.html
     assert any("unreadable" in w for w in page.warnings)
-    names = [r for r in re.findall(r"<h3>([^<]*): (?:healthy|fault|unreadable)</h3>", page.html)]
+    names = [r for r in re.findall(r"<h3>([^<]*): (?:healthy|fault|unreliable|unreadable)</h3>", page.html)]
     assert len(names) == 2
 
 
@@ -82,5 +82,5 @@ def test_real_log_beside_the_simulated(real_log, tmp_path):
     (real / "SATURATION_ANGLE.mat").symlink_to(real_log("SATURATION_ANGLE.mat"))  # a link, not a copy
     page = build_report(feature_table(), real=real)
     assert 'id="real"' in page.html and "SATURATION_ANGLE.mat" in page.html and "simulated: healthy" in page.html
-    assert re.search(r"SATURATION_ANGLE\.mat</td><td>5</td><td[^>]*>(healthy|fault)</td>", page.html)
+    assert re.search(r"SATURATION_ANGLE\.mat</td><td>5</td><td[^>]*>(healthy|fault|unreliable)</td>", page.html)
     assert "m1_voltage" in page.html  # the reader's warning about the unreliable row is shown

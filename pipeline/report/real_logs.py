@@ -56,9 +56,10 @@ class RealLog:
     values : list of (float or None)
         One per :data:`REAL_COLUMNS` (None: NaN, the log lacks what the feature needs).
     verdict : str
-        ``healthy``, ``fault`` or ``unreadable``.
+        :func:`~pipeline.diagnosis.diagnose_run`'s verdict (``healthy``, ``fault``, ``unreliable``: the model
+        does not explain the log well enough to judge), or ``unreadable``.
     detail : str
-        Per motor, what the estimator found.
+        The verdict's reason, then per motor what the estimator found.
     notes : list of str
         The reader's and the estimator's warnings, or the error of an unreadable log.
     figure : str or None
@@ -107,15 +108,14 @@ def real_log(path, *, model: str = "hardware", params=None, figure: bool = True)
         feats[f"gamma{m}_median"] = float(s["gamma"])
         when = "" if s["detection_time"] is None else f", detected at {s['detection_time']:.1f} s"
         parts.append(f"motor{m}: γ̂ {s['gamma']:.2f} (max {s['gamma_max']:.2f}){when}")
-    faulty = any(summary[f"motor{m}"]["detected"] for m in range(2) if m not in rd.undriven)
     notes += list(rd.warnings)
     fig = figure_data_uri(tracking_figure(run, path.name)) if figure else None
     return RealLog(
         path.name,
         float(run.t[-1] - run.t[0]),
         _row(feats),
-        "fault" if faulty else "healthy",
-        "; ".join(parts),
+        rd.verdict,
+        f"{rd.reason} — " + "; ".join(parts) if rd.reason else "; ".join(parts),
         notes,
         fig,
     )
