@@ -64,7 +64,11 @@ def register(sub) -> None:
     )
     p.add_argument("--dpi", type=int, default=80, help="resolution of the embedded figures (default 80)")
     p.add_argument("--metrics", type=Path, help="also write the compared numbers as JSON (e.g. for dvc metrics)")
-    p.add_argument("--json", action="store_true", help="print the compared numbers as JSON")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help='print {"tables", "findings", "warnings"} as JSON (the compared numbers, the checks)',
+    )
     p.set_defaults(func=run)
 
 

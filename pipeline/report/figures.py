@@ -70,7 +70,7 @@ def fig6_figure(runs: dict):
     ax[0, 0].legend(fontsize=7, loc="lower left")
     ax[2, 0].legend(fontsize=7, loc="lower left")
     fig.suptitle("Fig. 6 analogue: tracking of the ±20° pitch / ±45° yaw square waves and the motor voltages")
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.07, top=0.92, wspace=0.08, hspace=0.12)  # no layout pass
     return fig
 
 

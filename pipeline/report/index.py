@@ -117,8 +117,8 @@ def comparison_figure(tables: dict):
     for a in list(axes.flat)[n:]:
         a.axis("off")
     axes[0, 0].legend(fontsize=7)
-    fig.text(0.5, 0.0, "condition: H healthy, 1 / 2 / 4 / 8 broken blades", ha="center", fontsize=8)
-    fig.tight_layout()
+    fig.text(0.5, 0.01, "condition: H healthy, 1 / 2 / 4 / 8 broken blades", ha="center", fontsize=8)
+    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.08, top=0.95, wspace=0.22, hspace=0.45)  # fixed: no layout pass
     return fig
 
 
