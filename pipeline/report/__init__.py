@@ -1,8 +1,10 @@
 """HTML pages, one jinja toolkit for all of them (:mod:`.toolkit`: environment, filters, base template,
 figures as data URIs).
 
-* :mod:`.paper_tables` -- ``aero2 report``: the paper's Tables 2-6 beside ours
-  (:func:`compare`, :func:`render_report`);
+* :mod:`.index` -- ``aero2 report``: the report beside the paper (:func:`build_report`), built from
+  :mod:`.paper_tables` (the paper's Tables 2-6 beside ours, :func:`compare`), :mod:`.findings` (the
+  paper's claims checked, :func:`check_findings`), :mod:`.figures` (Figs. 6 and 7, vibration orders),
+  :mod:`.real_logs` (real logs, :func:`real_logs`) and :mod:`.classifier` (:func:`read_metrics`);
 * :mod:`.calibration` -- ``aero2 calibrate --report``: the calibration report
   (:func:`render_calibration_report`).
 
@@ -18,6 +20,11 @@ _PUBLIC = {
     "PAPER_TABLES": "paper_tables",
     "compare": "paper_tables",
     "render_report": "paper_tables",
+    "build_report": "index",
+    "ReportPage": "index",
+    "check_findings": "findings",
+    "real_logs": "real_logs",
+    "read_metrics": "classifier",
     "render_calibration_report": "calibration",
     "figure_data_uri": "toolkit",
 }

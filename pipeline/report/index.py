@@ -184,28 +184,17 @@ def build_report(
     """
     from .findings import check_findings, fig7_errors
 
+    # every input read and checked first: a bad one fails before any figure is drawn
     tables = compare(features, open_loop)
     warnings = shortfalls(tables)
-    uri = lambda fig: figure_data_uri(fig, dpi=dpi)  # noqa: E731
-    figs = {"comparison": uri(comparison_figure(tables))}
-    if all(f"rotor{m}_1p_accel" in features.columns for m in range(2)):
-        figs["one_p"] = uri(one_p_figure(features))
-    fig7_numbers = None
-    if logs is not None:
-        from .figures import fig6_figure, order_figure
+    runs = paper_runs(logs) if logs is not None else None
+    fig7_pair = fig7_runs(fig7) if fig7 is not None else None
+    metrics = None
+    if classifier is not None:
+        from .classifier import check_metrics, read_metrics
 
-        runs = paper_runs(logs)
-        figs["fig6"] = uri(fig6_figure(runs))
-        figs["orders"] = uri(order_figure(runs))
-    if fig7 is not None:
-        from .figures import fig7_figure
-
-        off, on = fig7_runs(fig7)
-        gamma, onset = on.labels.gamma, on.labels.onset or 0.0
-        figs["fig7"] = uri(fig7_figure(off, on, gamma, onset))
-        fig7_numbers = {"gamma": list(gamma), "onset": onset, **fig7_errors(off, on, gamma, onset)}
-    findings = check_findings(tables, features, fig7_numbers)
-    real_rows = None
+        metrics = check_metrics(classifier) if isinstance(classifier, dict) else read_metrics(classifier)
+    real_rows = real_sim = real_headers = None
     if real is not None:
         from .real_logs import REAL_COLUMNS, real_logs
 
@@ -213,14 +202,30 @@ def build_report(
         healthy = [features.loc["healthy", c] * s if c in features.columns else np.nan for c, _, s in REAL_COLUMNS]
         real_sim = [float(v) if np.isfinite(v) else None for v in healthy]
         real_headers = [h for _, h, _ in REAL_COLUMNS]
-        for r in real_rows:
-            if r.verdict == "unreadable":
-                warnings.append(f"real log {r.name}: unreadable ({'; '.join(r.notes)})")
-    metrics = None
-    if classifier is not None:
-        from .classifier import check_metrics, confusion_figure, ranking_figure, read_metrics
+        warnings += [
+            f"real log {r.name}: unreadable ({'; '.join(r.notes)})" for r in real_rows if r.verdict == "unreadable"
+        ]
+    uri = lambda fig: figure_data_uri(fig, dpi=dpi)  # noqa: E731
+    figs = {"comparison": uri(comparison_figure(tables))}
+    if all(f"rotor{m}_1p_accel" in features.columns for m in range(2)):
+        figs["one_p"] = uri(one_p_figure(features))
+    if runs is not None:
+        from .figures import fig6_figure, order_figure
 
-        metrics = check_metrics(classifier) if isinstance(classifier, dict) else read_metrics(classifier)
+        figs["fig6"] = uri(fig6_figure(runs))
+        figs["orders"] = uri(order_figure(runs))
+    fig7_numbers = None
+    if fig7_pair is not None:
+        from .figures import fig7_figure
+
+        off, on = fig7_pair
+        gamma, onset = on.labels.gamma, on.labels.onset or 0.0
+        figs["fig7"] = uri(fig7_figure(off, on, gamma, onset))
+        fig7_numbers = {"gamma": list(gamma), "onset": onset, **fig7_errors(off, on, gamma, onset)}
+    findings = check_findings(tables, features, fig7_numbers)
+    if metrics is not None:
+        from .classifier import confusion_figure, ranking_figure
+
         if any(t in metrics for t in ("location", "kind")):
             figs["confusion"] = uri(confusion_figure(metrics))
         if metrics.get("ranking"):
@@ -236,8 +241,8 @@ def build_report(
         fig7=fig7_numbers,
         vib=_vibration_rows(features),
         real=real_rows,
-        real_headers=real_headers if real is not None else None,
-        real_sim=real_sim if real is not None else None,
+        real_headers=real_headers,
+        real_sim=real_sim,
         real_folder=str(real) if real is not None else "",
         metrics=metrics,
         warnings=warnings,
