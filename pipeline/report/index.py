@@ -187,13 +187,13 @@ def build_report(
     # every input read and checked first: a bad one fails before any figure is drawn
     tables = compare(features, open_loop)
     warnings = shortfalls(tables)
-    runs = paper_runs(logs) if logs is not None else None
-    fig7_pair = fig7_runs(fig7) if fig7 is not None else None
     metrics = None
     if classifier is not None:
         from .classifier import check_metrics, read_metrics
 
         metrics = check_metrics(classifier) if isinstance(classifier, dict) else read_metrics(classifier)
+    runs = paper_runs(logs) if logs is not None else None
+    fig7_pair = fig7_runs(fig7) if fig7 is not None else None
     real_rows = real_sim = real_headers = None
     if real is not None:
         from .real_logs import REAL_COLUMNS, real_logs
