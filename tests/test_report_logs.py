@@ -39,7 +39,14 @@ def test_figures_from_the_logs_are_embedded(sim, tmp_path):
     srcs = re.findall(r'<img alt="([^"]*)" src="([^"]{0,30})', page)
     alts = [a for a, _ in srcs]
     assert len(srcs) >= 6 and all(s.startswith("data:image/png;base64,") for _, s in srcs)
-    for alt in ("Fig. 6 analogue", "Fig. 7", "rotor-order vibration spectra", "confusion matrices", "feature ranking"):
+    want = (
+        "Fig. 6 analogue",
+        "Fig. 7",
+        "accelerometer spectrum",
+        "rotor-order vibration spectra",
+        "confusion matrices",
+    )
+    for alt in (*want, "feature ranking"):
         assert alt in alts
     assert not re.search(r'(src|href)="(https?:)?//', page)  # nothing fetched: one offline file
     assert "Fig. 6 not drawn" not in page and "Fig. 7 not drawn" not in page

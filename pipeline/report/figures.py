@@ -12,7 +12,16 @@ import numpy as np
 
 from ..run import Run
 
-__all__ = ["CONDITION_COLORS", "pyplot", "thin", "fig6_figure", "fig7_figure", "order_figure", "tracking_figure"]
+__all__ = [
+    "CONDITION_COLORS",
+    "pyplot",
+    "thin",
+    "fig6_figure",
+    "fig7_figure",
+    "order_figure",
+    "spectrum_figure",
+    "tracking_figure",
+]
 
 #: One colour per paper condition, the same in every figure.
 CONDITION_COLORS = {"healthy": "k", "1-blade": "C3", "2-blade": "C1", "4-blade": "C2", "8-blade": "C0"}
@@ -136,6 +145,36 @@ def _accel_order_spectrum(run: Run, m: int):
     if k == 0:
         return np.zeros(0), np.zeros(0)
     return spectra[0][0][:k], np.sqrt(sum(a[:k] ** 2 for _, a in spectra))
+
+
+def spectrum_figure(runs: dict, fmax: float = 80.0):
+    """Plain accelerometer spectrum against frequency [Hz] (Welch, root sum over the axes), one line per condition.
+
+    The counterpart of :func:`order_figure`: the rotor speed wanders with the command, so in hertz the
+    1P line of a broken blade smears over tens of hertz; against rotor order it stays one line.
+    """
+    from scipy.signal import welch
+
+    plt = pyplot()
+    fig, a = plt.subplots(figsize=(11, 3.4))
+    for name, run in runs.items():
+        chans = [c for c in ("accel_x", "accel_y", "accel_z") if run.has(c)]
+        if not chans:
+            continue
+        fs = float(run.meta.sample_rate)
+        psd = 0.0
+        for c in chans:
+            f, p = welch(run.data[c].to_numpy(dtype=float), fs=fs, nperseg=min(4096, len(run.t)))
+            psd = psd + p
+        keep = (f >= 1.0) & (f <= fmax)
+        a.semilogy(f[keep], np.sqrt(psd[keep]), color=CONDITION_COLORS.get(name, "C4"), lw=0.9, label=name)
+    a.set_xlabel("frequency [Hz]")
+    a.set_ylabel("accelerometer ASD [m/s² /√Hz]")
+    a.set_title("accelerometer spectrum in hertz: the 1P lines smear with the rotor speed", fontsize=10)
+    a.grid(alpha=0.3, which="both")
+    a.legend(fontsize=8, ncol=5)
+    fig.tight_layout()
+    return fig
 
 
 def order_figure(runs: dict):

@@ -210,9 +210,10 @@ def build_report(
     if all(f"rotor{m}_1p_accel" in features.columns for m in range(2)):
         figs["one_p"] = uri(one_p_figure(features))
     if runs is not None:
-        from .figures import fig6_figure, order_figure
+        from .figures import fig6_figure, order_figure, spectrum_figure
 
         figs["fig6"] = uri(fig6_figure(runs))
+        figs["spectrum"] = uri(spectrum_figure(runs))
         figs["orders"] = uri(order_figure(runs))
     fig7_numbers = None
     if fig7_pair is not None:
