@@ -30,8 +30,11 @@ def commands(page: Path) -> list[list[str]]:
 
 
 def short_duration(argv: list[str]) -> str:
-    """Run length for a simulate command: 3 s, or 3 s past its fault onset (Fig. 7's is at 10 s)."""
-    onset = 10.0 if "fig7" in argv else (float(argv[argv.index("--onset") + 1]) if "--onset" in argv else 0.0)
+    """Run length for a simulate command: 3 s, or 3 s past its fault onset; Fig. 7's 18 s (its fault at 10 s,
+    and the report's Fig. 7 findings read the runs from 15 s on: a shorter run leaves them no samples)."""
+    if "fig7" in argv:
+        return "18"
+    onset = float(argv[argv.index("--onset") + 1]) if "--onset" in argv else 0.0
     return f"{onset + 3.0:g}"
 
 

@@ -11,7 +11,7 @@ from aero2sim.params import PLANT_MODELS as MODELS
 
 from .._io import check_writable
 from ..errors import InputError
-from ._common import add_map_argument
+from ._common import add_dask_argument, add_map_argument
 
 __all__ = ["register"]
 
@@ -39,6 +39,7 @@ def register(sub) -> None:
         default=0,
         help="processes reading and extracting logs in parallel (default 0: one per CPU core)",
     )
+    add_dask_argument(p)
     p.add_argument(
         "--json", action="store_true", help='print {"out", "rows", "columns", "missing", "warnings"} as JSON'
     )
@@ -47,11 +48,15 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from ..cluster import check_address
     from ..features import feature_table_of_files, log_names, table_format, write_table
     from ..logs import collect_logs
     from ..rigfile import read_rig_file
 
     table_format(args.out, "--out")  # before the work, not after it
+    dask = check_address(args.dask)
+    if args.out.is_dir():
+        raise InputError(f"--out {args.out} is a directory")
     check_writable(args.out)
     if args.no_estimator and args.model is not None:
         raise InputError("--model is the fault estimator's plant model; --no-estimator leaves the estimator out")
@@ -73,6 +78,7 @@ def run(args) -> int:
         model=model,
         params=params,
         progress=len(paths) > 20 and not args.json,
+        dask=dask,
     )
     write_table(df, args.out, "--out")
     for name, gone in df.attrs["missing"].items():

@@ -16,6 +16,7 @@ from aero2sim.scenarios import REFERENCES, SCENARIO_SETS
 
 from .._io import check_writable
 from ..errors import InputError
+from ._common import add_dask_argument
 
 __all__ = ["register", "run", "check_arguments", "DEFAULTS", "SET_FIXES"]
 
@@ -179,6 +180,8 @@ def register(sub) -> None:
         default=0,
         help="processes for a batch (default: up to the CPU count, at most 4)",
     )
+    add_dask_argument(p)
+    p.add_argument("--chunk", type=int, default=32, help="runs per Dask task (with --dask; default 32)")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
 
@@ -290,6 +293,8 @@ def run(args) -> int:
     out = check_output(args.out, args.scenario)
     v = check_arguments(args)
     check_writable(out if args.scenario is None else out / f"run.{v['format']}", "--out")
+    if args.chunk < 1:
+        raise InputError(f"--chunk must be at least 1; got {args.chunk}")
     params = read_params(args.params)
     result = simulate_logs(
         out,
@@ -304,6 +309,8 @@ def run(args) -> int:
         estimate=args.estimate,
         baseline=args.baseline,
         workers=args.workers,
+        dask=args.dask,
+        chunk=args.chunk,
         runs=v["runs"],
         seed=args.seed,
         reference=v["reference"],
