@@ -142,6 +142,13 @@ class LQRController:
         # columns of [K_p | K_d | M | Ki] as rows: _G[j] is the gain on input j, shape (8, 2)
         self._G = np.concatenate([self.K_[:, :2], self.K_[:, 2:], self.M_, self.Ki_], 1).T.copy()
 
+    @property
+    def input_gains(self) -> np.ndarray:
+        """Gains (8, 2) on ``[r - angles, -rates, r, -xi]``: ``u_j = sum_i z_i G[i, j]`` (read-only view)."""
+        g = self._G.view()
+        g.flags.writeable = False
+        return g
+
     def reset(self, n_runs: int) -> None:
         """Clear the integrators for ``n_runs`` runs."""
         self._xi = np.zeros((n_runs, 2))
@@ -230,6 +237,11 @@ class PDController:
         self._a = (self.wc * self.dt - 2.0) / (self.wc * self.dt + 2.0)
         self._prev = None
         self._d = np.zeros((1, 2))
+
+    @property
+    def derivative_filter(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(b, a)`` (2,) of the filtered differentiator ``d_k = b (x_k - x_{k-1}) - a d_{k-1}``."""
+        return self._b.copy(), self._a.copy()
 
     def reset(self, n_runs: int) -> None:
         """Clear the derivative filters for ``n_runs`` runs."""

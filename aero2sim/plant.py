@@ -142,7 +142,10 @@ class HardwarePlant:
         self.a_dahl, self.z_ss = dahl_rate_constant(self.sigma, self.coulomb)
         # stick-slip (Karnopp) where a breakaway torque is given; exclusive with Dahl per axis
         self.static = np.concatenate([S("static_pitch"), S("static_yaw")], 1)
-        self.stick = bool(np.any(self.static > 0))
+        # per run: a run of a batch keeps its own friction law whatever the other runs have
+        self.stick_runs = np.any(self.static > 0, axis=1, keepdims=True)  # (runs, 1)
+        self.stick = bool(self.stick_runs.any())
+        self._stick_all = bool(self.stick_runs.all())
         if np.any((self.static > 0) & (self.sigma > 0)):
             raise ParameterError(
                 "an axis has both a breakaway torque (static_*) and a pre-sliding stiffness "
@@ -197,13 +200,16 @@ class HardwarePlant:
         dom = self.motor.rate(om, V)
         g = geff * (om * np.abs(om))
         tau = g * self.Kt_direct + (g[..., ::-1] * self.Kt_cross + self.react * dom[..., ::-1])
-        if self.stick:  # stick-slip: friction from the whole applied torque, below
+        if self.stick and self._stick_all:  # stick-slip: friction from the whole applied torque, below
             tau -= self.D * w
         else:
             fric = coulomb(w, self.coulomb)
             if self.dahl and z is not None:
                 fric = np.where(self.sigma > 0, self.sigma * z, fric)
-            tau -= self.D * w + fric
+            if self.stick:  # a batch mixing stick-slip runs and smoothed-Coulomb runs
+                tau = np.where(self.stick_runs, tau - self.D * w, tau - (self.D * w + fric))
+            else:
+                tau -= self.D * w + fric
         pitch = q[..., 0]
         # 1P: rotor0 spins about body z (plane x-y), rotor1 about body y (plane z-x)
         c, s = np.cos(phi), np.sin(phi)
@@ -226,7 +232,11 @@ class HardwarePlant:
             fric, self._stuck = stick_slip(w, tau, self.static, self.coulomb)
             if self.dahl and z is not None:
                 fric = np.where(self.sigma > 0, self.sigma * z, fric)
-            tau -= fric
+            if self._stick_all:
+                tau -= fric
+            else:
+                tau = np.where(self.stick_runs, tau - fric, tau)
+                self._stuck &= self.stick_runs
         if forces:
             return tau / self.J, dom, self.motor.current(om, V), Fr + 1j * Fi
         return tau / self.J, dom

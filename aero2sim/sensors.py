@@ -15,7 +15,7 @@ from .params import CONTROL_RATE, G, HardwareParams
 
 _ENCODER_RESOLUTION = tuple(HardwareParams().encoder_resolution)
 
-__all__ = ["quantise", "EncoderTach", "MotorTach", "imu_channels"]
+__all__ = ["quantise", "lowpass_coefficient", "EncoderTach", "MotorTach", "imu_channels"]
 
 
 def quantise(x, resolution, offset=0.0):
@@ -27,7 +27,8 @@ def quantise(x, resolution, offset=0.0):
     return resolution * np.floor((x + offset) / resolution)
 
 
-def _lowpass_coef(fc: float, dt: float) -> float:
+def lowpass_coefficient(fc: float, dt: float) -> float:
+    """``a = 1 - exp(-2 pi fc dt)`` of the tachometers' first-order low-pass ``y += a (x - y)``."""
     return 1.0 - np.exp(-2.0 * np.pi * fc * dt)
 
 
@@ -59,7 +60,7 @@ class EncoderTach:
     ):
         self.res = np.asarray(resolution, float)
         self.off = np.zeros((n_runs, 2)) if offsets is None else np.asarray(offsets, float)
-        self.a = _lowpass_coef(fc, dt)
+        self.a = lowpass_coefficient(fc, dt)
         self.dt = float(dt)
         self.exact = exact
         self._prev = None
@@ -90,7 +91,7 @@ class MotorTach:
         self.res = 2 * np.pi / counts
         self.off = np.asarray(offsets, float)
         self.dt = float(dt)
-        a = _lowpass_coef(fc, dt)
+        a = lowpass_coefficient(fc, dt)
         self.b, self.a = np.array([a]), np.array([1.0, -(1.0 - a)])
         self._zi = np.zeros((1, n_runs, 2))
         self._prev = None

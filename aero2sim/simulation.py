@@ -38,7 +38,7 @@ from .result import SimulationResult
 from .scenarios import Scenario, reference_signal, vary_params
 from .sensors import EncoderTach, MotorTach, imu_channels
 
-__all__ = ["MODELS", "simulate", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
+__all__ = ["MODELS", "ENGINES", "simulate", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
 
 log = logging.getLogger("aero2sim")
 
@@ -47,6 +47,9 @@ log = logging.getLogger("aero2sim")
 _BLOCK = 256
 
 MODELS = PLANT_MODELS
+#: how the time loop runs: ``compiled`` (:mod:`aero2sim.kernel`, numba), ``numpy`` (the reference loop,
+#: the kernel's oracle) or ``auto`` (compiled where it can: no online estimator, a controller it knows)
+ENGINES = ("auto", "compiled", "numpy")
 STATE = ("pitch", "yaw", "pitch_rate", "yaw_rate")
 LOGGED_PAPER = STATE + ("pitch_ref", "yaw_ref", "voltage0", "voltage1")
 LOGGED_HARDWARE = LOGGED_PAPER + (
@@ -104,6 +107,7 @@ def simulate(
     rate: float = CONTROL_RATE,
     progress: bool = False,
     workers: int = 1,
+    engine: str = "auto",
     _signals_out: np.ndarray | None = None,
 ) -> SimulationResult:
     """Simulate a batch of runs in closed loop.
@@ -154,6 +158,12 @@ def simulate(
         identical bytes for any number of workers, since a run's arithmetic does
         not depend on its batch; an estimator's BLAS products may differ in the
         last bits (~1e-15).
+    engine : {"auto", "compiled", "numpy"}
+        :data:`ENGINES`. ``compiled`` runs the time loop in the numba kernel (:mod:`aero2sim.kernel`;
+        compiled once per machine, then loaded from numba's on-disk cache) and refuses what it cannot
+        run (an online estimator, a controller of another class); ``numpy`` runs the reference loop.
+        Both give the same records (``docs/performance.md``: bit for bit except with Dahl friction,
+        within 1e-12).
 
     Returns
     -------
@@ -174,6 +184,7 @@ def simulate(
     if detector is not None and estimator is None:
         raise ParameterError("a detector needs an estimator (it decides on the estimates)")
     check_option("accommodation", accommodation, ACCOMMODATION_SPACES)
+    check_option("engine", engine, ENGINES)
     n = len(scenarios)
     workers = int(workers)
     if workers < 1:
@@ -194,6 +205,7 @@ def simulate(
                 accommodation=accommodation,
                 n_sub=n_sub,
                 rate=rate,
+                engine=engine,
             ),
         )
     dt = 1.0 / rate
@@ -227,19 +239,16 @@ def simulate(
             x0[i] = sc.initial
         elif sc.reference == "freedecay":
             x0[i, 0] = 0.35
-    gust = None
+    gust = None  # disturbance torques and LOE fault activation, run-major (runs, T, 2), computed once
     if any(sc.gust > 0 for sc in scenarios):
         gust = np.stack(
-            [_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2)) for sc, rng in zip(scenarios, rngs)], 1
-        )  # (T, runs, 2)
-
-    # LOE fault activation, (T, runs, 2), computed once
+            [_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2)) for sc, rng in zip(scenarios, rngs)]
+        )
     gam = np.stack(
         [
             np.asarray(sc.gamma)[None, :] * loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty)[:, None]
             for sc in scenarios
-        ],
-        1,
+        ]
     )
 
     # ---- plant, sensors, controller ----
@@ -274,85 +283,25 @@ def simulate(
         if sf.signal in STATE
     ]
 
-    # ---- records (time-major in the loop: contiguous writes) ----
-    Y = np.empty((T, n, 4))
-    U = np.empty((T, n, 2))
-    GH = np.empty((T, n, 2)) if estimator is not None else None
-    DET = np.zeros((T, n, 1)) if detector is not None else None
     hw = model == "hardware"
-    XR = np.empty((T, n, 10 if hw else 4))  # true state: q, w (, om, phi, Dahl z)
-    ref_tm = np.ascontiguousarray(ref.transpose(1, 0, 2))  # (T, runs, 2)
-    u_prev = np.zeros((n, 2))
-    steps = range(T)
-    if progress:
-        from tqdm.auto import tqdm
-
-        steps = tqdm(steps, total=T, unit="step", desc=f"simulating {n} run(s)", leave=False)
-    zero_u = np.zeros((n, 2))
-    any_open = bool(open_loop.any())
-    for k in steps:
-        if hw:
-            xr = XR[k]
-            xr[:, 0:2], xr[:, 2:4], xr[:, 4:6], xr[:, 6:8], xr[:, 8:10] = plant.q, plant.w, plant.om, plant.phi, plant.z
-            y = sensors.measure(plant.q, plant.w)
-        else:
-            XR[k] = plant.x
-            y = sensors.measure(plant.x[:, :2], plant.x[:, 2:])
-        for i, j, sf in loop_faults:
-            y[i, j] = sf.sample(y[i, j], t[k], dt, rngs[i], Y[:k, i, j])
-        Y[k] = y
-        u = ctrl.step(ref_tm[k], y)
-        if estimator is not None:
-            gh = estimator.step(u_prev, y)
-            GH[k] = gh
-            if detector is not None:
-                DET[k, :, 0] = np.any(detector.step(gh, getattr(estimator, "weight_", None)), axis=1)
-            if accommodate:
-                u = _accommodate(u, gh, v_max, gamma_cap, acc_actuator)
-        if any_open:
-            u = np.where(open_loop[:, None], zero_u, u)
-        U[k] = u
-        u_prev = u
-        plant.step(u, gam[k], None if gust is None else gust[k])
-
-    # ---- logged signals: computed in time blocks (small temporaries), stored run-major ----
     names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
-    if GH is not None:
-        names += ["gamma0", "gamma1"]
-    if DET is not None:
-        names += ["detected"]
+    names += ["gamma0", "gamma1"] if estimator is not None else []
+    names += ["detected"] if detector is not None else []
     shape = (n, T, len(names))
     if _signals_out is not None and _signals_out.shape != shape:
         raise ParameterError(f"_signals_out must have shape {shape}; got {_signals_out.shape}")
     signals = np.empty(shape) if _signals_out is None else _signals_out
-    # truth as run-major views of the time-major records (no copies)
-    truth = {"gamma": gam.transpose(1, 0, 2), "states": XR.transpose(1, 0, 2)[..., :4]}
-    if hw:
-        truth["speed"] = XR.transpose(1, 0, 2)[..., 4:6]
-        noise = np.array([sc.noise for sc in scenarios])[:, None]
-        menc = np.stack([rng.uniform(0, 2 * np.pi / base.motor_counts, 2) for rng in rngs])
-        tach = MotorTach(n, base.motor_counts, menc, dt, base.tach_cutoff)
-    for k0 in range(0, T, _BLOCK):
-        b = slice(k0, min(T, k0 + _BLOCK))
-        parts = [Y[b], ref_tm[b], U[b]]
-        if hw:
-            xr = XR[b]
-            q, w, om, phi, z = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8], xr[..., 8:10]
-            dw, current, f1p = plant.record_signals(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b], z)
-            tb = q.shape[0]
-            # per-run noise streams, (tb, runs, 8): current (2), accel (3), gyro (3)
-            z = np.stack([rng.standard_normal((tb, 8), dtype=np.float32) for rng in rngs], 1)
-            angle, speed = tach.step(phi)
-            cur = current + z[..., 0:2] * (base.current_noise * noise)
-            acc, gyro = imu_channels(
-                q, w, dw, f1p, base, z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise)
-            )
-            parts += [speed, cur, angle, acc, gyro]
-        if GH is not None:
-            parts.append(GH[b])
-        if DET is not None:
-            parts.append(DET[b])
-        signals[:, b] = np.concatenate(parts, -1).transpose(1, 0, 2)
+    if _use_kernel(engine, ctrl, estimator):
+        from .kernel.pack import run_compiled
+
+        truth = run_compiled(
+            plant, sensors, ctrl, base, scenarios, rngs, x0, ref, gam, gust, open_loop, t, dt, loop_faults, signals
+        )
+    else:
+        truth = _numpy_loop(
+            plant, sensors, ctrl, estimator, detector, accommodate, gamma_cap, acc_actuator, v_max,
+            base, scenarios, rngs, loop_faults, ref, gam, gust, open_loop, t, dt, progress, signals,
+        )  # fmt: skip
     # sensor faults on logged-only signals
     for i, sc in enumerate(scenarios):
         for sf in sc.sensor_faults:
@@ -390,6 +339,106 @@ def simulate(
     )
 
 
+def _numpy_loop(
+    plant, sensors, ctrl, estimator, detector, accommodate, gamma_cap, acc_actuator, v_max,
+    base, scenarios, rngs, loop_faults, ref, gam_rm, gust_rm, open_loop, t, dt, progress, signals,
+):  # fmt: skip
+    """The reference time loop (numpy, batched over runs) and the logged signals computed after it.
+
+    Fills ``signals`` (runs, T, S) in place and returns the truth records; arguments as
+    :func:`simulate` builds them (``gam_rm``, ``gust_rm`` run-major (runs, T, 2)).
+    """
+    # ---- records (time-major in the loop: contiguous writes) ----
+    n, T = gam_rm.shape[:2]
+    hw = isinstance(plant, HardwarePlant)
+    gam = gam_rm.transpose(1, 0, 2)  # (T, runs, 2) views
+    gust = None if gust_rm is None else gust_rm.transpose(1, 0, 2)
+    Y = np.empty((T, n, 4))
+    U = np.empty((T, n, 2))
+    GH = np.empty((T, n, 2)) if estimator is not None else None
+    DET = np.zeros((T, n, 1)) if detector is not None else None
+    XR = np.empty((T, n, 10 if hw else 4))  # true state: q, w (, om, phi, Dahl z)
+    ref_tm = np.ascontiguousarray(ref.transpose(1, 0, 2))  # (T, runs, 2)
+    u_prev = np.zeros((n, 2))
+    steps = range(T)
+    if progress:
+        from tqdm.auto import tqdm
+
+        steps = tqdm(steps, total=T, unit="step", desc=f"simulating {n} run(s)", leave=False)
+    zero_u = np.zeros((n, 2))
+    any_open = bool(open_loop.any())
+    for k in steps:
+        if hw:
+            xr = XR[k]
+            xr[:, 0:2], xr[:, 2:4], xr[:, 4:6], xr[:, 6:8], xr[:, 8:10] = plant.q, plant.w, plant.om, plant.phi, plant.z
+            y = sensors.measure(plant.q, plant.w)
+        else:
+            XR[k] = plant.x
+            y = sensors.measure(plant.x[:, :2], plant.x[:, 2:])
+        for i, j, sf in loop_faults:
+            y[i, j] = sf.sample(y[i, j], t[k], dt, rngs[i], Y[:k, i, j])
+        Y[k] = y
+        u = ctrl.step(ref_tm[k], y)
+        if estimator is not None:
+            gh = estimator.step(u_prev, y)
+            GH[k] = gh
+            if detector is not None:
+                DET[k, :, 0] = np.any(detector.step(gh, getattr(estimator, "weight_", None)), axis=1)
+            if accommodate:
+                u = _accommodate(u, gh, v_max, gamma_cap, acc_actuator)
+        if any_open:
+            u = np.where(open_loop[:, None], zero_u, u)
+        U[k] = u
+        u_prev = u
+        plant.step(u, gam[k], None if gust is None else gust[k])
+
+    # ---- logged signals: computed in time blocks (small temporaries), stored run-major ----
+    # truth as run-major views of the time-major records (no copies)
+    truth = {"gamma": gam_rm, "states": XR.transpose(1, 0, 2)[..., :4]}
+    if hw:
+        truth["speed"] = XR.transpose(1, 0, 2)[..., 4:6]
+        noise = np.array([sc.noise for sc in scenarios])[:, None]
+        menc = np.stack([rng.uniform(0, 2 * np.pi / base.motor_counts, 2) for rng in rngs])
+        tach = MotorTach(n, base.motor_counts, menc, dt, base.tach_cutoff)
+    for k0 in range(0, T, _BLOCK):
+        b = slice(k0, min(T, k0 + _BLOCK))
+        parts = [Y[b], ref_tm[b], U[b]]
+        if hw:
+            xr = XR[b]
+            q, w, om, phi, z = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8], xr[..., 8:10]
+            dw, current, f1p = plant.record_signals(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b], z)
+            tb = q.shape[0]
+            # per-run noise streams, (tb, runs, 8): current (2), accel (3), gyro (3)
+            z = np.stack([rng.standard_normal((tb, 8), dtype=np.float32) for rng in rngs], 1)
+            angle, speed = tach.step(phi)
+            cur = current + z[..., 0:2] * (base.current_noise * noise)
+            acc, gyro = imu_channels(
+                q, w, dw, f1p, base, z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise)
+            )
+            parts += [speed, cur, angle, acc, gyro]
+        if GH is not None:
+            parts.append(GH[b])
+        if DET is not None:
+            parts.append(DET[b])
+        signals[:, b] = np.concatenate(parts, -1).transpose(1, 0, 2)
+    return truth
+
+
+def _use_kernel(engine: str, ctrl, estimator) -> bool:
+    """Whether the time loop runs compiled; ``engine="compiled"`` raises where it cannot."""
+    if engine == "numpy":
+        return False
+    from .kernel import available, unsupported
+
+    why = unsupported(ctrl, estimator) or (None if available() else "numba is not installed")
+    if why is None:
+        return True
+    if engine == "compiled":
+        raise ParameterError(f"engine='compiled' cannot run this batch: {why}")
+    log.debug("numpy loop: %s", why)
+    return False
+
+
 def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
     """Split a batch over processes; signals and truth come back through shared memory."""
     import multiprocessing as mp
@@ -420,8 +469,7 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
         }
         _SHARED = out
         try:
-            with mp.get_context("fork").Pool(len(spans)) as pool:
-                parts = pool.starmap(_worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
+            parts = _map(mp.get_context("fork"), _worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
         finally:
             _SHARED = None
     else:
@@ -430,8 +478,7 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
         }
         try:
             jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()}) for a, b in spans]
-            with mp.get_context("spawn").Pool(len(jobs)) as pool:
-                parts = pool.starmap(_worker, jobs)
+            parts = _map(mp.get_context("spawn"), _worker, jobs)
             out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
         finally:
             for m in blocks.values():
@@ -449,6 +496,18 @@ def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Sim
         labels=labels,
         truth=truth,
     )
+
+
+def _map(context, fn, jobs: list) -> list:
+    """``fn(*job)`` for every job, one process each; a worker that dies raises instead of hanging."""
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        with ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
+            return [f.result() for f in [pool.submit(fn, *job) for job in jobs]]
+    except BrokenProcessPool as e:
+        raise RuntimeError(f"a simulation worker process died ({e})") from None
 
 
 _SHARED: dict | None = None  # output arrays a forked worker writes into

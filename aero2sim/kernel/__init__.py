@@ -1,0 +1,28 @@
+"""The compiled closed-loop kernel of :func:`aero2sim.simulation.simulate` (numba).
+
+:mod:`~aero2sim.kernel.physics` holds the plant step (hardware and linear), :mod:`~aero2sim.kernel.loop`
+the closed loop (sensors, in-loop sensor faults, LQR/LQI/PD controllers, plant) and
+:mod:`~aero2sim.kernel.pack` the arrays both take from the numpy reference objects. The numpy loop
+stays the oracle: ``tests/test_kernel.py`` compares the two on every scenario kind
+(``docs/performance.md``). Importing this package does not import numba; running a loop does.
+"""
+
+from __future__ import annotations
+
+__all__ = ["available", "unsupported"]
+
+
+def available() -> bool:
+    """Whether numba can be imported (else :func:`aero2sim.simulation.simulate` runs the numpy loop)."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def unsupported(controller, estimator) -> str | None:
+    """Why a batch cannot run compiled (an online estimator, a controller the kernel does not know), or None."""
+    from .pack import supported
+
+    return supported(controller, estimator)
