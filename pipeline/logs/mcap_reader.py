@@ -1,12 +1,14 @@
 """Read the project's own MCAP log back into a :class:`~pipeline.run.Run`, exactly.
 
-Reading streams the file with mcap's sequential ``StreamReader`` (one chunk in memory
-at a time; records longer than the file are refused), keeps the messages of the
-topics asked for and decodes them in batches of 16 384 with one :func:`json.loads`
-over ``b"[" + b",".join(datas) + b"]"`` each, so memory grows with the samples read,
-not with the messages (a 10-minute log: ~330 MB peak RSS, 110 MB of it imports). A
-cut-short or damaged file gives the readable prefix with a warning when state and
-command samples survive, else :class:`~pipeline.errors.LogFormatError`.
+A log this project wrote is decoded in bulk, chunk by chunk (:mod:`pipeline.logs.mcap_bulk`:
+no Python object per message). Every other file -- another writer's, damaged, cut short,
+unindexed -- is streamed with mcap's sequential ``StreamReader`` (one chunk in memory at a
+time; records longer than the file are refused), keeping the messages of the topics asked
+for and decoding them in batches of 16 384 with one :func:`json.loads` over
+``b"[" + b",".join(datas) + b"]"`` each, so memory grows with the samples read, not with the
+messages. Both give the same Run. A cut-short or damaged file gives the readable prefix
+with a warning when state and command samples survive, else
+:class:`~pipeline.errors.LogFormatError`.
 
 The layout: :mod:`pipeline.logs.mcap_schema`.
 """
@@ -33,6 +35,7 @@ from ..errors import InputError, LogFormatError, MissingSignalError
 from ..run import Run
 from ..signals import SignalGroup, canonical_order
 from ._sniff import MCAP_MAGIC, check_path, finish_run
+from .mcap_bulk import BulkLog, read_bulk
 from .mcap_schema import METADATA_NAME, T_FIELD, resolve_topics, topic_by_name
 
 try:  # optional codecs of the mcap package; only their error classes are needed
@@ -213,7 +216,22 @@ def _collect(f: IO[bytes], wanted: list[SignalGroup], name: str) -> _Raw:
         raise LogFormatError(f"{name} is empty")
     if head != MCAP_MAGIC:
         raise LogFormatError(f"{name} is not an MCAP file (it starts with {head!r})")
+    bulk = read_bulk(f, {s.topic: [k for k, _ in s.fields] for s in wanted})
+    if bulk is not None:
+        return _from_bulk(bulk, wanted)
     return _collect_stream(f, wanted)
+
+
+def _from_bulk(bulk: BulkLog, wanted: list[SignalGroup]) -> _Raw:
+    """The topics of a bulk-read log (:mod:`pipeline.logs.mcap_bulk`) as the stream reader collects them."""
+    raw = _Raw({}, bulk.all_topics, bulk.metadata.get(METADATA_NAME), None)
+    for spec in wanted:
+        bt = bulk.topics.get(spec.topic)
+        if bt is not None:
+            tp = raw.topics[spec.topic] = _Topic(spec, bt.schema, "json", keys=list(bt.keys))
+            tp.parts = list(zip(bt.times, bt.values))
+            tp.count = sum(len(t) for t in bt.times)
+    return raw
 
 
 def _fields_of(tp: _Topic, objs: list) -> list[str]:

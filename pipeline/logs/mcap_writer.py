@@ -1,4 +1,9 @@
-"""Write a :class:`~pipeline.run.Run` as the project's own MCAP log (layout: :mod:`pipeline.logs.mcap_schema`)."""
+"""Write a :class:`~pipeline.run.Run` as the project's own MCAP log (layout: :mod:`pipeline.logs.mcap_schema`).
+
+The messages are encoded topic by topic (one ``%`` template per sample over ``repr`` texts) and the file is
+built in whole chunks by :func:`pipeline.logs.mcap_chunks.write_records`, byte for byte what mcap's
+``Writer`` makes of the same messages.
+"""
 
 from __future__ import annotations
 
@@ -7,19 +12,19 @@ import logging
 import os
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from .._io import atomic_write
 from ..errors import InputError
 from ..run import Run
 from ..signals import REQUIRED_SIGNALS
+from .mcap_chunks import write_records
 from .mcap_schema import METADATA_NAME, T_FIELD, TOPICS, WRITER_LIBRARY, topic_schema
 
 __all__ = ["write_mcap"]
 
 log = logging.getLogger("pipeline")
 
-_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+_COMPRESSION = ("zstd", "lz4", "none")
 _MAX_T = 9.2e9  # [s]; log_time in ns must fit int64 (about 290 years)
 
 
@@ -118,15 +123,13 @@ def write_mcap(run: Run, path_or_stream, *, chunk_size: int = 1 << 20, compressi
             stream = stack.enter_context(atomic_write(path_or_stream, "wb"))
         else:
             stream = path_or_stream
-        writer = Writer(stream, chunk_size=int(chunk_size), compression=_COMPRESSION[compression])
-        writer.start(profile="", library=WRITER_LIBRARY)
-        writer.add_metadata(METADATA_NAME, run.metadata_record())
-        ids = []
-        for spec, fields, msgs in channels:
-            sid = writer.register_schema(spec.schema_name, "jsonschema", topic_schema(spec, fields))
-            ids.append((writer.register_channel(spec.topic, "json", sid), msgs))
-        add = writer.add_message
-        for i, lt in enumerate(ns.tolist()):
-            for cid, msgs in ids:
-                add(cid, lt, msgs[i], lt, i & 0xFFFFFFFF)  # sequence is uint32
-        writer.finish()
+        write_records(
+            stream,
+            library=WRITER_LIBRARY,
+            metadata=(METADATA_NAME, run.metadata_record()),
+            topics=[(spec.schema_name, topic_schema(spec, fields), spec.topic) for spec, fields, _ in channels],
+            log_times=ns,
+            payloads=[msgs for _, _, msgs in channels],
+            chunk_size=int(chunk_size),
+            compression=compression,
+        )
