@@ -304,7 +304,11 @@ def read_bulk(f, wanted: dict[str, list[str]]) -> BulkLog | None:
                 rd.channel(body, 0)
             elif op == _OP_MESSAGE:
                 raise _NotBulk("message outside a chunk")
-            elif op == _OP_DATA_END:
+            elif op == _OP_DATA_END:  # the summary is not needed, but a file cut short is the generic reader's
+                f.seek(size - 37)
+                end = f.read(37)
+                if end[:1] != b"\x02" or end[-8:] != _MAGIC:  # Footer record (opcode 2, 29 bytes), magic
+                    raise _NotBulk("no footer")
                 return rd.log
     except Exception:  # noqa: BLE001 -- any damage (a codec's own error class included): the generic reader says what
         pass
