@@ -54,11 +54,18 @@ LQI_WEIGHTS = (100.0, 300.0)
 
 
 def lqr_gain(A=PUBLISHED_A, B=PUBLISHED_B, Q=LQR_Q, R=LQR_R) -> np.ndarray:
-    """Continuous LQR gain ``K`` (2 x n) from python-control's ``lqr``."""
-    import control as ct  # python-control, imported when a gain is designed (it is slow to import)
+    """Continuous LQR gain ``K = R^-1 B^T X`` (m x n), ``X`` the stabilising solution of the continuous ARE.
 
-    K, _, _ = ct.lqr(np.asarray(A, float), np.asarray(B, float), np.asarray(Q, float), np.asarray(R, float))
-    return np.asarray(K)
+    Exactly what python-control's ``lqr(A, B, Q, R)`` computes without slycot (``scipy.linalg.
+    solve_continuous_are``, then ``numpy.linalg.solve``; ``tests/test_control.py`` checks the two agree
+    bit for bit), without importing python-control, which takes 1-3 s (it loads matplotlib and
+    scipy.signal) and so dominated the start of every simulation.
+    """
+    from scipy.linalg import solve_continuous_are
+
+    A, B, Q, R = (np.array(m, ndmin=2, dtype=float) for m in (A, B, Q, R))
+    X = solve_continuous_are(A, B, Q, R)
+    return np.linalg.solve(R, B.T @ X)
 
 
 def equilibrium(A=PUBLISHED_A, B=PUBLISHED_B) -> np.ndarray:

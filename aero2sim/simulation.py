@@ -15,6 +15,12 @@ Order of one control period ``k`` (time ``t_k = k dt``)::
 
 and the log at ``t_k`` holds ``y_k``, ``r_k`` and ``u_k`` (and ``gamma0``,
 ``gamma1`` = ``g_hat_k``, ``detected`` = either motor's alarm active).
+
+Two engines run this loop: the numpy reference (batched over runs, below) and the compiled
+kernel (:mod:`aero2sim.kernel`, numba, run by run, the logged channels computed in the same
+pass). Without an online estimator the kernel runs (``engine="auto"``); with one, or with a
+controller of another class, the numpy loop does. They give the same records bit for bit
+(``tests/test_kernel.py``; ``docs/performance.md``).
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ from .plant import HardwarePlant, PaperPlant
 from .result import SimulationResult
 from .scenarios import Scenario, reference_signal, vary_params
 from .sensors import EncoderTach, MotorTach, imu_channels
+from .workers import simulate_parallel
 
 __all__ = ["MODELS", "ENGINES", "simulate", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
 
@@ -162,8 +169,8 @@ def simulate(
         :data:`ENGINES`. ``compiled`` runs the time loop in the numba kernel (:mod:`aero2sim.kernel`;
         compiled once per machine, then loaded from numba's on-disk cache) and refuses what it cannot
         run (an online estimator, a controller of another class); ``numpy`` runs the reference loop.
-        Both give the same records (``docs/performance.md``: bit for bit except with Dahl friction,
-        within 1e-12).
+        Both give the same records: bit for bit (with Dahl friction within 1e-12, since numpy's and
+        libm's ``exp`` may differ in the last bit; ``docs/performance.md``).
 
     Returns
     -------
@@ -190,7 +197,7 @@ def simulate(
     if workers < 1:
         raise ParameterError(f"workers must be at least 1; got {workers}")
     if workers > 1 and n > 1:
-        return _simulate_parallel(
+        return simulate_parallel(
             scenarios,
             min(workers, n),
             dict(
@@ -437,99 +444,3 @@ def _use_kernel(engine: str, ctrl, estimator) -> bool:
         raise ParameterError(f"engine='compiled' cannot run this batch: {why}")
     log.debug("numpy loop: %s", why)
     return False
-
-
-def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
-    """Split a batch over processes; signals and truth come back through shared memory."""
-    import multiprocessing as mp
-    from multiprocessing import shared_memory
-
-    n = len(scenarios)
-    T = int(round(scenarios[0].duration * kw["rate"]))
-    hw = kw["model"] == "hardware"
-    names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
-    if kw["estimator"] is not None:
-        names += ["gamma0", "gamma1"]
-    if kw.get("detector") is not None:
-        names += ["detected"]
-    shapes = {"signals": (n, T, len(names)), "states": (n, T, 4), "gamma": (n, T, 2)}
-    if hw:
-        shapes["speed"] = (n, T, 2)
-    bounds = np.linspace(0, n, workers + 1).astype(int)
-    spans = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-    if "fork" in mp.get_all_start_methods():
-        # anonymous shared mappings made before the fork: the workers write their runs in
-        # place, and the parent's arrays need no copy
-        import mmap
-
-        global _SHARED
-        out = {
-            k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float, count=int(np.prod(v))).reshape(v)
-            for k, v in shapes.items()
-        }
-        _SHARED = out
-        try:
-            parts = _map(mp.get_context("fork"), _worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
-        finally:
-            _SHARED = None
-    else:
-        blocks = {
-            k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8)) for k, v in shapes.items()
-        }
-        try:
-            jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()}) for a, b in spans]
-            parts = _map(mp.get_context("spawn"), _worker, jobs)
-            out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
-        finally:
-            for m in blocks.values():
-                m.close()
-                m.unlink()
-    meta = [m for part in parts for m in part[0]]
-    labels = [lab for part in parts for lab in part[1]]
-    truth = {k: out[k] for k in shapes if k != "signals"}
-    return SimulationResult(
-        t=np.arange(T) / kw["rate"],
-        signals=out["signals"],
-        names=tuple(names),
-        sample_rate=float(kw["rate"]),
-        meta=meta,
-        labels=labels,
-        truth=truth,
-    )
-
-
-def _map(context, fn, jobs: list) -> list:
-    """``fn(*job)`` for every job, one process each; a worker that dies raises instead of hanging."""
-    from concurrent.futures import ProcessPoolExecutor
-    from concurrent.futures.process import BrokenProcessPool
-
-    try:
-        with ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
-            return [f.result() for f in [pool.submit(fn, *job) for job in jobs]]
-    except BrokenProcessPool as e:
-        raise RuntimeError(f"a simulation worker process died ({e})") from None
-
-
-_SHARED: dict | None = None  # output arrays a forked worker writes into
-
-
-def _worker_fork(scenarios, a, b, kw):
-    out = _SHARED
-    res = simulate(scenarios, workers=1, _signals_out=out["signals"][a:b], **kw)
-    for k, v in res.truth.items():
-        out[k][a:b] = v
-    return res.meta, res.labels
-
-
-def _worker(scenarios, a, b, kw, blocks):
-    from multiprocessing import shared_memory
-
-    res = simulate(scenarios, workers=1, **kw)
-    sources = {"signals": res.signals, **res.truth}
-    for k, (name, shape) in blocks.items():
-        m = shared_memory.SharedMemory(name=name)
-        try:
-            np.ndarray(shape, dtype=float, buffer=m.buf)[a:b] = sources[k]
-        finally:
-            m.close()
-    return res.meta, res.labels

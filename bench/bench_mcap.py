@@ -1,30 +1,36 @@
-"""Benchmark the native MCAP writer/reader against the mcap library's own floor.
+"""The native MCAP writer and reader (bulk) beside the mcap library's own floor, in the same run.
 
 A 60 s, 500 Hz run (30 000 samples) with state, reference, command, motor and IMU
-(5 topics, 150 000 messages). Times are the best of ``--repeat`` runs:
+(5 topics, 150 000 messages). Times are the best of ``--repeat`` runs (issue 13 targets in brackets):
 
-* write  -- :func:`pipeline.logs.write_mcap` to a file   (target <= 2 s)
-* read   -- :func:`pipeline.logs.read_mcap`, all topics   (target <= 2 s, and
-  <= 1.4 x the bare iteration)
-* bare   -- ``for _ in make_reader(f).iter_messages(): pass`` over the same file
-  (and with ``log_time_order=False``, the order :func:`read_mcap` uses)
+* write        -- :func:`pipeline.logs.write_mcap` to a file (bulk chunks)
+* read         -- :func:`pipeline.logs.read_mcap`, all topics (bulk decoding) [<= 0.25 s, < bare]
+* read generic -- the same with the bulk decoder off (mcap's StreamReader + batched json.loads:
+  the reader before issue 13, and today's path for foreign files)
+* bare         -- ``for _ in make_reader(f).iter_messages(): pass`` over the same file: the mcap
+  library's iteration alone, no decoding (and with ``log_time_order=False``)
 * read state+command -- the topic filter
+* peak memory  -- reading a ``--long``-second log (default 600 s), bulk and generic, each in a fresh
+  process (max RSS) [bulk no higher than generic]
 
-Run: ``python bench/bench_mcap.py [--seconds 60] [--rate 500] [--repeat 3]``.
+Run: ``python bench/bench_mcap.py [--seconds 60] [--rate 500] [--repeat 3] [--long 600]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
+import sys
 import tempfile
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from _timing import best_of
 from mcap.reader import make_reader
 
-from pipeline.logs import read_mcap, write_mcap
+from pipeline.logs import mcap_reader, read_mcap, write_mcap
 from pipeline.run import FaultLabels, Run, RunMeta
 from pipeline.signals import COMMAND_SIGNALS, IMU_SIGNALS, MOTOR_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
 
@@ -69,11 +75,42 @@ def bare(path: str, log_time_order: bool = True) -> None:
             pass
 
 
+def generic(path: str, topics=None):
+    """read_mcap with the bulk decoder off."""
+    orig = mcap_reader.read_bulk
+    mcap_reader.read_bulk = lambda f, wanted: None
+    try:
+        return read_mcap(path, topics=topics)
+    finally:
+        mcap_reader.read_bulk = orig
+
+
+_PEAK = """
+import resource, sys
+sys.path.insert(0, {bench!r})
+import bench_mcap
+from pipeline.logs import read_mcap
+(bench_mcap.generic if {generic} else read_mcap)({path!r})
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+"""
+
+
+def peak_mb(path: str, use_generic: bool) -> float:
+    """Peak RSS [MB] of a fresh process that reads ``path`` (imports included)."""
+    code = _PEAK.format(bench=str(Path(__file__).parent), generic=use_generic, path=path)
+    root = str(Path(__file__).resolve().parents[1])
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env={**os.environ, "PYTHONPATH": root}
+    )
+    return float(out.stdout.split()[-1])
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rate", type=float, default=500.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--long", type=float, default=600.0, help="length [s] of the log for the peak-memory figure")
     args = ap.parse_args(argv)
 
     run = make_run(args.seconds, args.rate)
@@ -82,24 +119,33 @@ def main(argv=None) -> None:
         path = os.path.join(tmp, "bench.mcap")
         t_write = best_of(lambda: write_mcap(run, path), args.repeat)
         t_read = best_of(lambda: read_mcap(path), args.repeat)
+        t_gen = best_of(lambda: generic(path), args.repeat)
         t_bare = best_of(lambda: bare(path), args.repeat)
         t_bare_file = best_of(lambda: bare(path, log_time_order=False), args.repeat)
         t_sc = best_of(lambda: read_mcap(path, topics=["state", "command"]), args.repeat)
         size = os.path.getsize(path)
         back = read_mcap(path)
+        same = back.data.equals(generic(path).data)
+        long_path = os.path.join(tmp, "long.mcap")
+        write_mcap(make_run(args.long, args.rate), long_path)
+        m_bulk, m_gen = peak_mb(long_path, False), peak_mb(long_path, True)
     exact = back.data.equals(run.data) and back.meta == run.meta and back.labels == run.labels
+    ok = lambda good: "OK" if good else "MISSED"  # noqa: E731
     print(
         f"run: {args.seconds:g} s at {args.rate:g} Hz = {n} samples x 5 topics = {5 * n} messages; "
-        f"file {size / 1e6:.2f} MB; round trip exact: {exact}"
+        f"file {size / 1e6:.2f} MB; round trip exact: {exact}; bulk read = generic read: {same}"
     )
-    print(f"write              {t_write:6.3f} s   {t_write / 2.0:5.2f} x the 2 s target")
-    print(f"read (all topics)  {t_read:6.3f} s   {t_read / 2.0:5.2f} x the 2 s target")
-    print(f"bare iteration     {t_bare:6.3f} s   (mcap reader floor, log_time order)")
-    print(f"bare, file order   {t_bare_file:6.3f} s   (log_time_order=False, as read_mcap iterates)")
-    print(f"read / bare        {t_read / t_bare:6.2f}     (target <= 1.4)")
-    print(f"read / bare (file) {t_read / t_bare_file:6.2f}     (decoding + DataFrame cost over the raw floor)")
-    print(f"read state+command {t_sc:6.3f} s   {t_sc / t_read:5.2f} x the full read")
-    print(f"write / read       {t_write / t_read:6.2f}")
+    print(f"write              {t_write:6.3f} s")
+    print(f"read (bulk)        {t_read:6.3f} s   (target <= 0.25 s): {ok(t_read <= 0.25)}")
+    print(f"read (generic)     {t_gen:6.3f} s   bulk is {t_gen / t_read:4.1f}x faster")
+    print(f"bare iteration     {t_bare:6.3f} s   (mcap library, log_time order)")
+    print(f"bare, file order   {t_bare_file:6.3f} s   (log_time_order=False)")
+    print(f"read / bare        {t_read / t_bare:6.2f}     (target < 1): {ok(t_read < min(t_bare, t_bare_file))}")
+    print(f"read state+command {t_sc:6.3f} s")
+    print(
+        f"peak memory, {args.long:g} s log: bulk {m_bulk:.0f} MB, generic {m_gen:.0f} MB "
+        f"(target: bulk <= generic): {ok(m_bulk <= m_gen)}"
+    )
 
 
 if __name__ == "__main__":

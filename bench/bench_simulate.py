@@ -1,38 +1,114 @@
-"""Speed of the batched hardware-plant simulation, against python-control in the same run.
+"""Speed of the simulator (compiled kernel), beside its peers measured in the same run.
 
-Targets (issue 2): 200 runs x 60 s at 500 Hz in <= 10 s on 2 cores (>= 1,200x real time
-in aggregate), and >= 100x faster per simulated second than python-control's
-``input_output_response`` on the same closed loop (hardware plant + LQI).
+Figures (issue 13 targets in brackets):
+
+* kernel, 200 runs x 60 s, hardware plant, random scenarios, 1 and 2 processes (library call);
+* one 60 s run after the first call [<= 0.2 s];
+* the numpy reference loop on the same runs (the kernel's oracle), per simulated second;
+* python-control ``input_output_response`` on the same closed loop [kernel >= 1,000x faster per
+  simulated second];
+* the one-time compile (a fresh numba cache directory, in a subprocess) and the load of that cache
+  by a later process;
+* from the CLI: ``aero2 simulate --scenario random --runs 200 --duration 60 --format parquet`` as a
+  whole process [>= 5,000x real time, <= 2.4 s], and the same work with each worker writing its own
+  logs (what ``pipeline/simulation.py`` would need; emulated here with the library).
 
 The peer is the same continuous closed loop (plant ODE incl. motor dynamics, thrust ~
 Omega|Omega|, friction, 1P imbalance; continuous LQI on the true state) as a
 ``control.nlsys`` with a scalar right-hand side, integrated by ``input_output_response``
-(solve_ivp, RK45 defaults). It does less than ours (no quantisation, no sensors), so the
-ratio is conservative.
+(solve_ivp, RK45, steps capped at 2 ms). It does less than ours (no quantisation, no sensors),
+so the ratio is conservative.
 
-Usage: python bench/bench_simulate.py [--runs 200] [--duration 60] [--peer-duration 5]
+Usage: python bench/bench_simulate.py [--runs 200] [--duration 60] [--peer-duration 5] [--no-cli]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import control as ct
 import numpy as np
 
 from aero2sim.control import LQRController
 from aero2sim.params import HardwareParams
-from aero2sim.scenarios import Scenario
+from aero2sim.scenarios import random_scenarios
 from aero2sim.simulation import simulate
 
+ROOT = Path(__file__).resolve().parents[1]
 
-def ours(n_runs: int, duration: float, workers: int = 1) -> float:
-    scs = [Scenario(duration=duration, seed=i, variation=0.1, blades=(i % 3, 0)) for i in range(n_runs)]
+
+def ours(n_runs: int, duration: float, workers: int = 1, engine: str = "auto") -> float:
+    scs = random_scenarios(n_runs, seed=0, duration=duration)
     t0 = time.perf_counter()
-    simulate(scs, model="hardware", workers=workers)
+    simulate(scs, model="hardware", workers=workers, engine=engine)
     return time.perf_counter() - t0
+
+
+def _python(code: str, env: dict | None = None) -> float:
+    """Wall time [s] of ``code`` in a fresh interpreter (the figure it prints)."""
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, **(env or {})}, cwd=ROOT
+    )
+    if out.returncode:
+        raise RuntimeError(out.stderr)
+    return float(out.stdout.split()[-1])
+
+
+_FIRST_CALL = """
+import time
+t0 = time.perf_counter()
+from aero2sim.scenarios import Scenario
+from aero2sim.simulation import simulate
+simulate([Scenario(duration=1.0)], engine="compiled")
+print(time.perf_counter() - t0)
+"""
+
+
+def compile_cost() -> tuple[float, float]:
+    """(first call with an empty cache, first call of a later process) [s], each in a fresh interpreter."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {"NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(ROOT)}
+        return _python(_FIRST_CALL, env), _python(_FIRST_CALL, env)
+
+
+def cli(n_runs: int, duration: float) -> float:
+    """Wall time [s] of the whole ``aero2 simulate ... --format parquet`` process."""
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [sys.executable, "-m", "pipeline.cli", "simulate", "--scenario", "random", "--runs", str(n_runs)]
+        cmd += ["--duration", str(duration), "--format", "parquet", "--out", out]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        return time.perf_counter() - t0
+
+
+def _write_share(args) -> int:
+    scs, out, offset = args
+    from pipeline.logs import write_run
+    from pipeline.run import runs_from_simulation
+
+    for i, r in enumerate(runs_from_simulation(simulate(scs))):
+        write_run(r, Path(out) / f"run{offset + i:03d}.parquet")
+    return len(scs)
+
+
+def workers_write(n_runs: int, duration: float, workers: int) -> float:
+    """Simulate and write the parquet logs with each worker writing its own share (library calls)."""
+    import multiprocessing as mp
+
+    scs = random_scenarios(n_runs, seed=0, duration=duration)
+    bounds = np.linspace(0, n_runs, workers + 1).astype(int)
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        with mp.get_context("fork").Pool(workers) as pool:
+            pool.map(_write_share, [(scs[a:b], out, a) for a, b in zip(bounds[:-1], bounds[1:])])
+        return time.perf_counter() - t0
 
 
 def peer_system(p: HardwareParams) -> ct.NonlinearIOSystem:
@@ -105,33 +181,50 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=200)
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--peer-duration", type=float, default=5.0)
+    ap.add_argument("--reference-runs", type=int, default=20, help="runs of the numpy reference (x --duration)")
     ap.add_argument("--workers", type=int, default=2, help="processes (the machine has 2 cores)")
+    ap.add_argument("--no-cli", action="store_true", help="skip the whole-process CLI figures")
     a = ap.parse_args()
-    ours(4, 2.0)  # warm-up (imports, caches)
-    t_one_proc = ours(a.runs, a.duration, 1)
-    t_ours = ours(a.runs, a.duration, a.workers)
-    t_one = ours(1, a.duration)
+    first, later = compile_cost()
+    print(f"compile: first call with an empty numba cache {first:.1f} s; a later process loads it: {later:.2f} s")
+    ours(2, 1.0)  # warm-up in this process (imports, cache load)
+    t_one = min(ours(1, a.duration) for _ in range(5))
+    t_proc = ours(a.runs, a.duration, 1)
+    t_par = ours(a.runs, a.duration, a.workers)
+    t_ref = ours(a.reference_runs, a.duration, 1, engine="numpy")
+    t_ker = ours(a.reference_runs, a.duration, 1, engine="compiled")
     t_peer = peer(a.peer_duration)
-    sim_s = a.runs * a.duration
-    ours_rate = sim_s / t_ours  # simulated seconds per wall second, aggregate
+    sim = a.runs * a.duration
+    rate = sim / t_par
     peer_rate = a.peer_duration / t_peer
+    ok = lambda good: "OK" if good else "MISSED"  # noqa: E731
+    print(f"kernel: {a.runs} runs x {a.duration:g} s, 1 process: {t_proc:.2f} s -> {sim / t_proc:,.0f}x real time")
+    print(f"kernel: {a.runs} runs x {a.duration:g} s, {a.workers} processes: {t_par:.2f} s -> {rate:,.0f}x real time")
+    print(f"kernel: 1 run x {a.duration:g} s after the first call: {t_one:.3f} s (target <= 0.2 s): {ok(t_one <= 0.2)}")
+    ref_sim = a.reference_runs * a.duration
     print(
-        f"ours : {a.runs} runs x {a.duration:g} s, 1 process: {t_one_proc:.2f} s "
-        f"-> {sim_s / t_one_proc:,.0f}x real time"
+        f"numpy reference: {a.reference_runs} runs x {a.duration:g} s: {t_ref:.2f} s ({ref_sim / t_ref:,.0f}x real "
+        f"time); kernel on the same runs {t_ker:.2f} s: {t_ref / t_ker:,.1f}x faster"
     )
-    print(
-        f"ours : {a.runs} runs x {a.duration:g} s, {a.workers} processes: {t_ours:.2f} s -> {ours_rate:,.0f}x "
-        f"real time (target <= 10 s, >= 1,200x): {'OK' if t_ours <= 10 and ours_rate >= 1200 else 'MISSED'}"
-    )
-    print(f"ours : 1 run x {a.duration:g} s in {t_one:.2f} s -> {a.duration / t_one:,.0f}x real time")
     print(
         f"peer : python-control input_output_response, 1 run x {a.peer_duration:g} s in {t_peer:.2f} s "
         f"-> {peer_rate:,.1f}x real time"
     )
-    ratio = ours_rate / peer_rate
+    ratio = (sim / t_proc) / peer_rate
     print(
-        f"ratio: ours/peer per simulated second = {ratio:,.0f}x (target >= 100x): {'OK' if ratio >= 100 else 'MISSED'}"
+        f"ratio: kernel (1 process) / peer per simulated second = {ratio:,.0f}x (target >= 1,000x): {ok(ratio >= 1000)}"
     )
+    if not a.no_cli:
+        t_cli = cli(a.runs, a.duration)
+        t_ww = workers_write(a.runs, a.duration, a.workers)
+        print(
+            f"CLI  : aero2 simulate --runs {a.runs} --duration {a.duration:g} --format parquet, whole process: "
+            f"{t_cli:.2f} s -> {sim / t_cli:,.0f}x real time (target <= 2.4 s, >= 5,000x): {ok(t_cli <= 2.4)}"
+        )
+        print(
+            f"     : the same with each of {a.workers} workers writing its own logs (library, in this process): "
+            f"{t_ww:.2f} s -> {sim / t_ww:,.0f}x real time"
+        )
 
 
 if __name__ == "__main__":

@@ -26,6 +26,25 @@ def test_lqr_gain_solves_riccati():
     assert_allclose(lqr_gain(), np.linalg.solve(R, B.T @ P))
 
 
+@pytest.mark.parametrize("weights", [None, (100.0, 300.0)])
+def test_lqr_gain_is_python_controls_bit_for_bit(weights):
+    """lqr_gain solves the ARE as python-control's lqr does (without slycot), to the last bit."""
+    pytest.importorskip("control")
+    try:
+        import slycot  # noqa: F401
+
+        pytest.skip("python-control uses slycot here, another ARE solver")
+    except ImportError:
+        pass
+    A, B, Q = PUBLISHED_A, PUBLISHED_B, LQR_Q
+    if weights is not None:  # the LQI design's augmented plant
+        A = np.block([[A, np.zeros((4, 2))], [np.eye(2, 4), np.zeros((2, 2))]])
+        B = np.vstack([B, np.zeros((2, 2))])
+        Q = np.diag(list(np.diag(LQR_Q)) + list(weights))
+    K, _, _ = ct.lqr(A, B, Q, LQR_R)
+    assert np.array_equal(lqr_gain(A, B, Q, LQR_R), np.asarray(K))
+
+
 def test_closed_loop_poles_match_facts():
     poles = np.sort_complex(np.linalg.eigvals(PUBLISHED_A - PUBLISHED_B @ lqr_gain()))
     expected = np.sort_complex(np.array([-1.137 + 1.260j, -1.137 - 1.260j, -1.537 + 1.540j, -1.537 - 1.540j]))

@@ -20,10 +20,12 @@ from aero2sim.scenarios import Scenario, random_scenarios
 from aero2sim.simulation import simulate
 
 
-def _same(a, b) -> None:
+def _same(a, b, tol: float = 0.0) -> None:
+    """Records equal bit for bit (``tol = 0``) or within ``tol`` (absolute, SI units)."""
     assert a.names == b.names
     assert a.signals.shape == b.signals.shape
-    bad = ~((a.signals == b.signals) | (np.isnan(a.signals) & np.isnan(b.signals)))
+    close = np.abs(a.signals - b.signals) <= tol if tol else a.signals == b.signals
+    bad = ~(close | (np.isnan(a.signals) & np.isnan(b.signals)))
     if bad.any():
         r, k, j = np.argwhere(bad)[0]
         pytest.fail(
@@ -32,14 +34,17 @@ def _same(a, b) -> None:
         )
     assert set(a.truth) == set(b.truth)
     for key in b.truth:
-        assert np.array_equal(a.truth[key], b.truth[key]), key
+        if tol:
+            np.testing.assert_allclose(a.truth[key], b.truth[key], rtol=0, atol=tol, err_msg=key)
+        else:
+            assert np.array_equal(a.truth[key], b.truth[key]), key
     assert a.meta == b.meta and a.labels == b.labels
 
 
-def _both(scenarios, **kw):
+def _both(scenarios, tol: float = 0.0, **kw):
     a = simulate(scenarios, engine="compiled", **kw)
     b = simulate(scenarios, engine="numpy", **kw)
-    _same(a, b)
+    _same(a, b, tol)
     return a
 
 
@@ -84,9 +89,15 @@ CASES = {
 }
 
 
+#: cases with Dahl friction: its exact advance calls exp, and numpy's (SIMD) exp and the libm exp the kernel
+#: calls may differ in the last bit (measured: 4.6 % of arguments in [-10, 0]); that reaches the Dahl state
+#: only, ~1e-16 of it, so these are held to 1e-12 (they come out identical today)
+DAHL = {"dahl", "dahl-pitch+stick-yaw", "mixed-batch"}
+
+
 @pytest.mark.parametrize("case", list(CASES))
 def test_kernel_equals_reference_hardware(case):
-    _both(CASES[case])
+    _both(CASES[case], tol=1e-12 if case in DAHL else 0.0)
 
 
 @pytest.mark.parametrize("controller", ["lqi", "lqr", "lqr_ff", "pd", "off"])

@@ -217,7 +217,8 @@ def write_parquet(run: Run, path_or_stream) -> None:
     meta[METADATA_KEY.encode()] = json.dumps(run.metadata_record(), sort_keys=True).encode()
     table = table.replace_schema_metadata(meta)
     with _output(path_or_stream, "wb") as f:
-        pq.write_table(table, f)
+        # float signals rarely repeat: dictionary pages only cost time (3x) and bytes
+        pq.write_table(table, f, use_dictionary=False)
 
 
 def read_parquet_table(path_or_stream) -> tuple[pd.DataFrame, dict[str, str] | None]:

@@ -1,0 +1,122 @@
+"""A batch of runs split over processes (``simulate(..., workers=N)``), the results in shared memory.
+
+Each process simulates its share of the runs with :func:`aero2sim.simulation.simulate` (``workers=1``)
+and writes its signals and truth into arrays the parent reads without a copy: anonymous shared
+mappings made before a ``fork`` (where the platform has it), else named shared memory with ``spawn``.
+A run's arithmetic does not depend on its batch, so the bytes are the same for any worker count.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .result import SimulationResult
+from .scenarios import Scenario
+
+__all__ = ["simulate_parallel"]
+
+
+def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
+    """Simulate ``scenarios`` over ``workers`` processes (contiguous shares of the runs).
+
+    ``kw`` are :func:`aero2sim.simulation.simulate`'s keywords (``workers`` and the output buffer
+    aside); the result is the one ``simulate`` gives in one process, the arrays in shared memory.
+    """
+    import multiprocessing as mp
+    from multiprocessing import shared_memory
+
+    from .simulation import LOGGED_HARDWARE, LOGGED_PAPER
+
+    n = len(scenarios)
+    T = int(round(scenarios[0].duration * kw["rate"]))
+    hw = kw["model"] == "hardware"
+    names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
+    if kw["estimator"] is not None:
+        names += ["gamma0", "gamma1"]
+    if kw.get("detector") is not None:
+        names += ["detected"]
+    shapes = {"signals": (n, T, len(names)), "states": (n, T, 4), "gamma": (n, T, 2)}
+    if hw:
+        shapes["speed"] = (n, T, 2)
+    bounds = np.linspace(0, n, workers + 1).astype(int)
+    spans = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    if "fork" in mp.get_all_start_methods():
+        # anonymous shared mappings made before the fork: the workers write their runs in
+        # place, and the parent's arrays need no copy
+        import mmap
+
+        global _SHARED
+        out = {
+            k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float, count=int(np.prod(v))).reshape(v)
+            for k, v in shapes.items()
+        }
+        _SHARED = out
+        try:
+            parts = _map(mp.get_context("fork"), _worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
+        finally:
+            _SHARED = None
+    else:
+        blocks = {
+            k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8)) for k, v in shapes.items()
+        }
+        try:
+            jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()}) for a, b in spans]
+            parts = _map(mp.get_context("spawn"), _worker, jobs)
+            out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
+        finally:
+            for m in blocks.values():
+                m.close()
+                m.unlink()
+    meta = [m for part in parts for m in part[0]]
+    labels = [lab for part in parts for lab in part[1]]
+    truth = {k: out[k] for k in shapes if k != "signals"}
+    return SimulationResult(
+        t=np.arange(T) / kw["rate"],
+        signals=out["signals"],
+        names=tuple(names),
+        sample_rate=float(kw["rate"]),
+        meta=meta,
+        labels=labels,
+        truth=truth,
+    )
+
+
+def _map(context, fn, jobs: list) -> list:
+    """``fn(*job)`` for every job, one process each; a worker that dies raises instead of hanging."""
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        with ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
+            return [f.result() for f in [pool.submit(fn, *job) for job in jobs]]
+    except BrokenProcessPool as e:
+        raise RuntimeError(f"a simulation worker process died ({e})") from None
+
+
+_SHARED: dict | None = None  # output arrays a forked worker writes into
+
+
+def _worker_fork(scenarios, a, b, kw):
+    from .simulation import simulate
+
+    out = _SHARED
+    res = simulate(scenarios, workers=1, _signals_out=out["signals"][a:b], **kw)
+    for k, v in res.truth.items():
+        out[k][a:b] = v
+    return res.meta, res.labels
+
+
+def _worker(scenarios, a, b, kw, blocks):
+    from multiprocessing import shared_memory
+
+    from .simulation import simulate
+
+    res = simulate(scenarios, workers=1, **kw)
+    sources = {"signals": res.signals, **res.truth}
+    for k, (name, shape) in blocks.items():
+        m = shared_memory.SharedMemory(name=name)
+        try:
+            np.ndarray(shape, dtype=float, buffer=m.buf)[a:b] = sources[k]
+        finally:
+            m.close()
+    return res.meta, res.labels
