@@ -1,8 +1,8 @@
 """The compiled closed-loop kernel of :func:`aero2sim.simulation.simulate` (numba).
 
-:mod:`~aero2sim.kernel.physics` holds the plant step (hardware and linear), :mod:`~aero2sim.kernel.loop`
-the closed loop (sensors, in-loop sensor faults, LQR/LQI/PD controllers, plant) and
-:mod:`~aero2sim.kernel.pack` the arrays both take from the numpy reference objects. The numpy loop
+:mod:`~aero2sim.kernel.loop` holds every compiled function (plant physics, sensors, in-loop sensor
+faults, LQR/LQI/PD controllers, the logged motor and IMU channels, the loop) and
+:mod:`~aero2sim.kernel.pack` the arrays it takes from the numpy reference objects. The numpy loop
 stays the oracle: ``tests/test_kernel.py`` compares the two on every scenario kind
 (``docs/performance.md``). Importing this package does not import numba; running a loop does.
 """

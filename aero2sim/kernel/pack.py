@@ -33,8 +33,8 @@ def _pair(a, n: int) -> np.ndarray:
 
 
 def hardware_table(plant: HardwarePlant) -> np.ndarray:
-    """Per-run constants of ``plant`` (n, N_COLUMNS), columns as :mod:`aero2sim.kernel.physics` names them."""
-    from . import physics as ph
+    """Per-run constants of ``plant`` (n, N_COLUMNS), columns as :mod:`aero2sim.kernel.loop` names them."""
+    from . import loop as ph
 
     n = plant.n_runs
     m = plant.motor
