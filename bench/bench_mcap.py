@@ -11,7 +11,7 @@ A 60 s, 500 Hz run (30 000 samples) with state, reference, command, motor and IM
   library's iteration alone, no decoding (and with ``log_time_order=False``)
 * read state+command -- the topic filter
 * peak memory  -- reading a ``--long``-second log (default 600 s), bulk and generic, each in a fresh
-  process (max RSS) [bulk no higher than generic]
+  process (VmHWM, median of 3) [bulk no higher than generic]
 
 Run: ``python bench/bench_mcap.py [--seconds 60] [--rate 500] [--repeat 3] [--long 600]``.
 """
@@ -86,23 +86,26 @@ def generic(path: str, topics=None):
 
 
 _PEAK = """
-import resource, sys
+import sys
 sys.path.insert(0, {bench!r})
 import bench_mcap
 from pipeline.logs import read_mcap
 (bench_mcap.generic if {generic} else read_mcap)({path!r})
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+# VmHWM: this process's own peak (ru_maxrss would carry the parent's over fork and exec)
+print([int(x.split()[1]) for x in open("/proc/self/status") if x.startswith("VmHWM")][0] / 1024)
 """
 
 
-def peak_mb(path: str, use_generic: bool) -> float:
-    """Peak RSS [MB] of a fresh process that reads ``path`` (imports included)."""
+def peak_mb(path: str, use_generic: bool, repeat: int = 3) -> float:
+    """Peak RSS [MB] of a fresh process that reads ``path`` (imports included); median of ``repeat`` processes
+    (the allocator's high-water mark varies by a few MB from one process to the next)."""
     code = _PEAK.format(bench=str(Path(__file__).parent), generic=use_generic, path=path)
-    root = str(Path(__file__).resolve().parents[1])
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env={**os.environ, "PYTHONPATH": root}
-    )
-    return float(out.stdout.split()[-1])
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    peaks = []
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+        peaks.append(float(out.stdout.split()[-1]))
+    return float(np.median(peaks))
 
 
 def main(argv=None) -> None:
