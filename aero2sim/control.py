@@ -61,11 +61,19 @@ def lqr_gain(A=PUBLISHED_A, B=PUBLISHED_B, Q=LQR_Q, R=LQR_R) -> np.ndarray:
     bit for bit), without importing python-control, which takes 1-3 s (it loads matplotlib and
     scipy.signal) and so dominated the start of every simulation.
     """
-    from scipy.linalg import solve_continuous_are
-
     A, B, Q, R = (np.array(m, ndmin=2, dtype=float) for m in (A, B, Q, R))
-    X = solve_continuous_are(A, B, Q, R)
-    return np.linalg.solve(R, B.T @ X)
+    key = tuple((m.shape, m.tobytes()) for m in (A, B, Q, R))
+    K = _GAINS.get(key)
+    if K is None:  # designed once per process and weights (the ARE solve is ~2 ms, ~40 ms on a busy machine)
+        from scipy.linalg import solve_continuous_are
+
+        X = solve_continuous_are(A, B, Q, R)
+        K = _GAINS[key] = np.linalg.solve(R, B.T @ X)
+    return K.copy()
+
+
+#: gains designed so far in this process, by the bytes of (A, B, Q, R)
+_GAINS: dict[tuple, np.ndarray] = {}
 
 
 def equilibrium(A=PUBLISHED_A, B=PUBLISHED_B) -> np.ndarray:
