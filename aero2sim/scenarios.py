@@ -173,7 +173,8 @@ def reference_signal(sc: Scenario, t: np.ndarray, rng: np.random.Generator) -> n
             while t0 < t[-1] + 1e-12:
                 hold = rng.uniform(0.3, 1.0) * half[j]
                 level = rng.uniform(-1.0, 1.0) * amp[j]
-                out[(t >= t0) & (t < t0 + hold), j] = level
+                # the samples t0 <= t < t0 + hold (t is increasing)
+                out[np.searchsorted(t, t0) : np.searchsorted(t, t0 + hold), j] = level
                 t0 += hold
         return out
     return np.zeros((t.size, 2))

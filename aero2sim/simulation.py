@@ -77,7 +77,7 @@ LOGGED_HARDWARE = LOGGED_PAPER + (
 
 def _ou(rng: np.random.Generator, n: int, dt: float, sd: float, tau: float = 0.5) -> np.ndarray:
     """Ornstein-Uhlenbeck disturbance (n, 2) with stationary SD ``sd`` and time constant ``tau``."""
-    from scipy.signal import lfilter
+    from .kernel.filters import lfilter
 
     a = np.exp(-dt / tau)
     w = rng.standard_normal((n, 2)) * sd * np.sqrt(1 - a * a)

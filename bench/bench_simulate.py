@@ -5,8 +5,8 @@ Figures (issue 13 targets in brackets):
 * kernel, 200 runs x 60 s, hardware plant, random scenarios, 1 and 2 processes (library call);
 * one 60 s run after the first call [<= 0.2 s];
 * the numpy reference loop on the same runs (the kernel's oracle), per simulated second;
-* python-control ``input_output_response`` on the same closed loop [kernel >= 1,000x faster per
-  simulated second];
+* python-control ``input_output_response`` on the same closed loop, one run each, best of several
+  [kernel >= 1,000x faster per simulated second];
 * the one-time compile (a fresh numba cache directory, in a subprocess) and the load of that cache
   by a later process;
 * from the CLI: ``aero2 simulate --scenario random --runs 200 --duration 60 --format parquet`` as a
@@ -78,14 +78,20 @@ def compile_cost() -> tuple[float, float]:
         return _python(_FIRST_CALL, env), _python(_FIRST_CALL, env)
 
 
-def cli(n_runs: int, duration: float) -> float:
-    """Wall time [s] of the whole ``aero2 simulate ... --format parquet`` process."""
+def cli(n_runs: int, duration: float) -> tuple[float, float]:
+    """(wall time, CPU time of the process and its workers) [s] of the whole ``aero2 simulate ... --format
+    parquet`` process; the CPU time says what a machine without other load would need, at most."""
+    import resource
+
     with tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, "-m", "pipeline.cli", "simulate", "--scenario", "random", "--runs", str(n_runs)]
         cmd += ["--duration", str(duration), "--format", "parquet", "--out", out]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def _write_share(args) -> int:
@@ -193,7 +199,7 @@ def main() -> None:
     t_par = ours(a.runs, a.duration, a.workers)
     t_ref = ours(a.reference_runs, a.duration, 1, engine="numpy")
     t_ker = ours(a.reference_runs, a.duration, 1, engine="compiled")
-    t_peer = peer(a.peer_duration)
+    t_peer = min(peer(a.peer_duration) for _ in range(2))
     sim = a.runs * a.duration
     rate = sim / t_par
     peer_rate = a.peer_duration / t_peer
@@ -210,16 +216,18 @@ def main() -> None:
         f"peer : python-control input_output_response, 1 run x {a.peer_duration:g} s in {t_peer:.2f} s "
         f"-> {peer_rate:,.1f}x real time"
     )
-    ratio = (sim / t_proc) / peer_rate
+    ratio = (a.duration / t_one) / peer_rate
     print(
-        f"ratio: kernel (1 process) / peer per simulated second = {ratio:,.0f}x (target >= 1,000x): {ok(ratio >= 1000)}"
+        f"ratio: one run, kernel / peer per simulated second (best of 5 and of 2) = {ratio:,.0f}x "
+        f"(target >= 1,000x): {ok(ratio >= 1000)}; the batch in one process: {(sim / t_proc) / peer_rate:,.0f}x"
     )
     if not a.no_cli:
-        t_cli = cli(a.runs, a.duration)
+        t_cli, cpu_cli = cli(a.runs, a.duration)
         t_ww = workers_write(a.runs, a.duration, a.workers)
         print(
             f"CLI  : aero2 simulate --runs {a.runs} --duration {a.duration:g} --format parquet, whole process: "
-            f"{t_cli:.2f} s -> {sim / t_cli:,.0f}x real time (target <= 2.4 s, >= 5,000x): {ok(t_cli <= 2.4)}"
+            f"{t_cli:.2f} s -> {sim / t_cli:,.0f}x real time (target <= 2.4 s, >= 5,000x): {ok(t_cli <= 2.4)}; "
+            f"CPU {cpu_cli:.2f} s (on {a.workers} idle cores no less than {cpu_cli / a.workers:.2f} s)"
         )
         print(
             f"     : the same with each of {a.workers} workers writing its own logs (library, in this process): "

@@ -2,8 +2,8 @@
 
 The two-stage filter's first stage and its sensitivities are linear time-invariant
 filters of the inputs; on the eigenvectors of ``F`` (4 x 4, stable, diagonalisable)
-they become scalar first-order filters (:func:`scipy.signal.lfilter`), a
-complex-conjugate pair filtered in real arithmetic.
+they become scalar first-order filters (:func:`scipy.signal.lfilter`'s arithmetic, compiled:
+:func:`aero2sim.kernel.filters.lfilter`), a complex-conjugate pair filtered in real arithmetic.
 """
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
+
+from ..kernel.filters import lfilter
 
 __all__ = ["ModalForm"]
 

@@ -10,7 +10,8 @@ sensitivities and the online recursion (:func:`inv2`).
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import lfilter
+
+from ..kernel.filters import lfilter
 
 __all__ = ["lmul", "quad", "tvec", "mv", "tv_filter", "affine_scan2", "affine_scan_hs", "forget", "inv2", "holdoff"]
 

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.signal import lfilter
 
 from .._validation import check_range
 from ..errors import ParameterError
+from ..kernel.filters import lfilter
 from ..motor import DCMotor, thrust
 from ..params import HardwareParams
 from ._recursions import tv_filter

@@ -1,0 +1,57 @@
+"""The compiled recursive filters are scipy.signal.lfilter bit for bit (aero2sim.kernel.filters)."""
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter as scipy_lfilter
+
+from aero2sim.kernel.filters import lfilter
+
+CASES = [
+    ([1.0], [1.0, -0.97]),  # the forgetting sum and a real mode
+    ([1.0], [1.0, -1.9, 0.95]),  # a complex pair in real arithmetic
+    ([0.03], [1.0, -0.97]),  # the rotor lag
+    ([1.0, 0.5], [1.0, -0.3, 0.2]),
+    ([1.0], [2.0, -0.5]),  # normalised by a[0]
+    ([2.0], [1.0]),  # no pole
+]
+
+
+@pytest.mark.parametrize("b, a", CASES)
+@pytest.mark.parametrize("axis", [0, 1, -1])
+def test_same_bits_as_scipy(b, a, axis):
+    x = np.random.default_rng(0).standard_normal((3, 400, 4, 2))
+    x[1, 7] = 0.0  # signed zeros and exact zeros pass through the same operations
+    x[2, 9] = -0.0
+    assert np.array_equal(lfilter(b, a, x, axis=axis), scipy_lfilter(b, a, x, axis=axis))
+
+
+@pytest.mark.parametrize("b, a", CASES[:4])
+@pytest.mark.parametrize("axis", [0, 1, 3])
+def test_initial_and_final_delays(b, a, axis):
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((3, 300, 4, 2))
+    shape = list(x.shape)
+    shape[axis] = len(a) - 1
+    zi = rng.standard_normal(shape)
+    y, zf = lfilter(b, a, x, axis=axis, zi=zi)
+    y_ref, zf_ref = scipy_lfilter(b, a, x, axis=axis, zi=zi)
+    assert np.array_equal(y, y_ref) and np.array_equal(zf, zf_ref)
+    # filtering in two halves with the delays carried over is filtering the whole
+    half = x.shape[axis] // 2
+    first, second = np.split(x, [half], axis=axis)
+    y1, z1 = lfilter(b, a, first, axis=axis, zi=zi)
+    y2, _ = lfilter(b, a, second, axis=axis, zi=z1)
+    assert np.array_equal(np.concatenate([y1, y2], axis=axis), y_ref)
+
+
+def test_one_dimensional_and_empty():
+    x = np.random.default_rng(2).standard_normal(500)
+    assert np.array_equal(lfilter([1.0], [1.0, -0.5], x), scipy_lfilter([1.0], [1.0, -0.5], x))
+    assert lfilter([1.0], [1.0, -0.5], np.zeros((2, 0, 3)), axis=1).shape == (2, 0, 3)
+
+
+def test_refuses_higher_orders():
+    with pytest.raises(ValueError, match="two poles"):
+        lfilter([1.0], [1.0, 0.1, 0.1, 0.1], np.ones(5))
+    with pytest.raises(ValueError, match="zeros"):
+        lfilter([1.0, 1.0, 1.0], [1.0, 0.5], np.ones(5))
