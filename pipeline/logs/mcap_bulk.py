@@ -200,20 +200,17 @@ class _Reader:
             return
         total = int(nkeys.sum())
         q = np.flatnonzero(buf == 34)  # '"': in payloads, only around keys (values are numbers)
-        qm = np.searchsorted(starts, q, side="right") - 1
-        inside = qm >= 0
-        inside[inside] = q[inside] < ends[qm[inside]]
-        q, qm = q[inside], qm[inside]
-        if q.size != 2 * total:
+        # each payload holds two quotes per key: q[lo:hi] (both in file order; record headers between)
+        lo, hi = np.searchsorted(q, starts), np.searchsorted(q, ends)
+        if (hi - lo != 2 * nkeys).any():
             raise _NotBulk("keys")  # a left-out (NaN) field, a string value, an unknown key
+        q = q[np.arange(2 * total) + np.repeat(lo - (np.cumsum(2 * nkeys) - 2 * nkeys), 2 * nkeys)]
         o, c = q[0::2], q[1::2]
         msg = np.repeat(np.arange(starts.size), nkeys)
         first = np.cumsum(nkeys) - nkeys
         slot = np.arange(total) - first[msg]
         if (
-            (qm[0::2] != msg).any()
-            or (qm[1::2] != msg).any()
-            or (c - o - 1 != klen[row[msg], slot]).any()
+            (c - o - 1 != klen[row[msg], slot]).any()
             or (buf[o + 1] != kfirst[row[msg], slot]).any()
             or (buf[c + 1] != 58).any()  # ':'
         ):
@@ -240,9 +237,12 @@ class _Reader:
         except (ImportError, ValueError):  # orjson refuses 1e999 (inf); the json module reads it
             values = json.loads(flat)
         try:
-            values = np.array(values, dtype=np.float64)  # null -> NaN, as the generic reader
+            values = np.fromiter(values, np.float64, len(values))  # numbers only: the common case, fastest
         except (TypeError, ValueError):
-            raise _NotBulk("a value that is not a number") from None
+            try:
+                values = np.array(values, dtype=np.float64)  # null -> NaN, as the generic reader
+            except (TypeError, ValueError):
+                raise _NotBulk("a value that is not a number") from None
         if values.shape != (total,):
             raise _NotBulk("value count")
         for cid, (topic, ks) in self.channels.items():
