@@ -63,6 +63,8 @@ CASES = {
     "stick-slip": [Scenario(**SC, seed=8, rig={"static_yaw": 0.008, "static_pitch": 0.002})],
     "dahl": [Scenario(**SC, seed=9, rig={"presliding_pitch": 0.5, "presliding_yaw": 0.3})],
     "dahl-pitch+stick-yaw": [Scenario(**SC, seed=10, rig={"presliding_pitch": 0.5, "static_yaw": 0.008})],
+    "dahl+stick-same-axis": [Scenario(**SC, seed=18, rig={"presliding_yaw": 0.3, "static_yaw": 0.008})],
+    "reverse-thrust": [Scenario(**SC, seed=19, rig={"reverse_thrust0": 0.6, "reverse_thrust1": 0.45})],
     "pitch-stop": [Scenario(**SC, seed=11, reference="none", initial=(1.7, 0, 3.0, 0))],
     "sensor-faults-in-loop": [
         Scenario(
@@ -92,7 +94,7 @@ CASES = {
 #: cases with Dahl friction: its exact advance calls exp, and numpy's (SIMD) exp and the libm exp the kernel
 #: calls may differ in the last bit (measured: 4.6 % of arguments in [-10, 0]); that reaches the Dahl state
 #: only, ~1e-16 of it, so these are held to 1e-12 (they come out identical today)
-DAHL = {"dahl", "dahl-pitch+stick-yaw", "mixed-batch"}
+DAHL = {"dahl", "dahl-pitch+stick-yaw", "dahl+stick-same-axis", "mixed-batch"}
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -127,6 +129,16 @@ def test_random_set_and_a_run_alone_in_a_batch_and_over_workers():
     assert np.array_equal(split.signals, whole.signals)
     for key in whole.truth:
         assert np.array_equal(split.truth[key], whole.truth[key]), key
+
+
+def test_reverse_thrust_is_exercised():
+    """The reverse-thrust case drives both rotors backwards, and the ratio changes the run (so the case above
+    compares the kernel's reversed thrust, not a symmetric one)."""
+    sc = CASES["reverse-thrust"][0]
+    rev = simulate([sc], engine="compiled")
+    assert (rev.truth["speed"][0] < -1.0).any(axis=0).all()
+    sym = simulate([sc.replace(rig={})], engine="compiled")
+    assert not np.array_equal(rev.signals, sym.signals)
 
 
 def test_stick_slip_is_per_run_in_a_mixed_batch():

@@ -29,7 +29,8 @@ C_GCOEF, C_KTD, C_KTC, C_REACT = 10, 12, 14, 16  # thrust and torques
 C_J, C_D, C_COUL, C_SIGMA, C_ADAHL, C_ZSS, C_STATIC = 18, 20, 22, 24, 26, 28, 30  # body and friction
 C_UR, C_UI, C_HR, C_HI = 32, 34, 36, 38  # 1P imbalance and hub moment
 C_KSP, C_GRAV, C_PLIM, C_HUB, C_DT, C_STICK, C_DAHL = 40, 41, 42, 43, 44, 45, 46
-N_COLUMNS = 47
+C_REV = 47  # reverse/forward thrust ratio per rotor (1: symmetric)
+N_COLUMNS = 49
 
 _INV_COULOMB = 1.0 / COULOMB_SPEED
 
@@ -66,8 +67,12 @@ def accel(P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use
     """
     dom0 = motor_rate(P, 0, om0, V0)
     dom1 = motor_rate(P, 1, om1, V1)
-    g0 = ge0 * (om0 * np.abs(om0))
+    g0 = ge0 * (om0 * np.abs(om0))  # aero2sim.motor.thrust
     g1 = ge1 * (om1 * np.abs(om1))
+    if om0 < 0.0:
+        g0 = g0 * P[C_REV]
+    if om1 < 0.0:
+        g1 = g1 * P[C_REV + 1]
     t0 = g0 * P[C_KTD] + (g1 * P[C_KTC] + P[C_REACT] * dom1)
     t1 = g1 * P[C_KTD + 1] + (g0 * P[C_KTC + 1] + P[C_REACT + 1] * dom0)
     stick = P[C_STICK] > 0.0
@@ -101,7 +106,7 @@ def accel(P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use
     if stick:
         f0, st0 = _stick_slip(t0, w0, P[C_STATIC], P[C_COUL])
         f1, st1 = _stick_slip(t1, w1, P[C_STATIC + 1], P[C_COUL + 1])
-        if dahl:  # a Dahl axis of a stick-slip run (the two are exclusive per axis)
+        if dahl:  # a Dahl axis of a stick-slip run keeps Dahl friction (its breakaway torque is 0 here)
             if P[C_SIGMA] > 0.0:
                 f0 = P[C_SIGMA] * z0
             if P[C_SIGMA + 1] > 0.0:

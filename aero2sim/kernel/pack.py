@@ -63,6 +63,7 @@ def hardware_table(plant: HardwarePlant) -> np.ndarray:
     }
     for col, v in pairs.items():
         P[:, col : col + 2] = _pair(v, n)
+    P[:, ph.C_REV : ph.C_REV + 2] = 1.0 if plant.reverse is None else _pair(plant.reverse, n)
     P[:, ph.C_KSP] = plant.Ksp
     P[:, ph.C_GRAV] = plant.grav_offset
     P[:, ph.C_PLIM] = plant.pitch_limit
