@@ -94,18 +94,21 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
     Ur, rr = U[..., :p] * rows[..., None], r * rows  # the parameters' columns (no shadows), the innovations
     wv = w[..., None]
     if d.slow:
-        SUt = np.swapaxes(lmul(d.Sinv, Ur), -1, -2)
+        SU = lmul(d.Sinv, Ur)
         if d.baseline is not None:
-            # the slow stage learns only inside the window and is frozen after it
+            # the slow stage learns only inside the window and is frozen after it: running sums of the
+            # information inside the window and one solve per sample, compiled (kernel.estimator_loops)
+            from ..kernel.estimator_loops import windowed_least_squares
+
             win = d.in_window(t)
             last = min(max(int(np.nonzero(win)[0][-1]) + 1 if win.any() else 1, 1), T)
-            Mw = np.matmul(SUt[:, :last], Ur[:, :last]) * (wv[:, :last, :, None] * win[None, :last, None, None])
-            bw = np.matmul(SUt[:, :last], rr[:, :last, :, None])[..., 0] * (wv[:, :last] * win[None, :last, None])
-            Ls = tm.prior + np.cumsum(Mw, axis=1)
             th_s = np.empty((n, T, p))
-            th_s[:, :last] = np.linalg.solve(Ls, np.cumsum(bw, axis=1)[..., None])[..., 0]
-            th_s[:, last:] = th_s[:, last - 1 : last]
+            c = np.ascontiguousarray
+            windowed_least_squares(
+                c(SU), c(Ur), c(rr), c(w, dtype=float), c(win, dtype=np.bool_), last, c(tm.prior), th_s
+            )
         else:
+            SUt = np.swapaxes(SU, -1, -2)
             M = np.matmul(SUt, Ur) * wv[..., None]
             b = np.matmul(SUt, rr[..., None])[..., 0] * wv
             Ls = forget(M, d.lam_d, tm.prior)

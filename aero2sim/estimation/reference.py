@@ -143,12 +143,16 @@ def fit_rotor_inertia(u, y, params: HardwareParams | None, dt: float, grid=ROTOR
     motor 1 at 1, then motor 1, then motor 0 again.
     """
     best = [1.0, 1.0]
+    seen: dict[tuple, float] = {}  # each pair of scales costed once (the passes share their crossing points)
     for m in (0, 1, 0):
         costs = []
         for s in grid:
             scale = list(best)
             scale[m] = s
-            costs.append(float(_cost(_plain(params, dt, tuple(scale)).run(u, y)).sum()))
+            key = tuple(scale)
+            if key not in seen:
+                seen[key] = float(_cost(_plain(params, dt, key).run(u, y)).sum())
+            costs.append(seen[key])
         best[m] = float(grid[int(np.argmin(costs))])
     return tuple(best)
 

@@ -52,7 +52,7 @@ def lfilter(b, a, x: np.ndarray, axis: int = -1, zi: np.ndarray | None = None):
     if order == 1:
         y[:] = xm * bb[0]
     elif xm.shape[1]:
-        from ._filter_loops import filter2
+        from .estimator_loops import filter2
 
         filter2(bb, aa, order - 1, np.ascontiguousarray(xm), z, y)
     out = _time_back(y.reshape(view.shape), axis)
