@@ -55,3 +55,25 @@ def test_refuses_higher_orders():
         lfilter([1.0], [1.0, 0.1, 0.1, 0.1], np.ones(5))
     with pytest.raises(ValueError, match="zeros"):
         lfilter([1.0, 1.0, 1.0], [1.0, 0.5], np.ones(5))
+
+
+@pytest.mark.parametrize("shape", [(500,), (800, 3), (301, 2, 2)])
+@pytest.mark.parametrize("window, order, deriv", [(101, 3, 1), (101, 3, 2), (11, 2, 0), (51, 4, 3), (7, 2, 3)])
+def test_savgol_same_bits_as_scipy(shape, window, order, deriv):
+    from scipy.signal import savgol_filter as scipy_savgol
+
+    from aero2sim.identification._savgol import savgol_filter
+
+    x = np.random.default_rng(3).standard_normal(shape).cumsum(0)
+    for dt in (0.002, 1.0):
+        ours = savgol_filter(x, window, order, deriv=deriv, delta=dt)
+        assert np.array_equal(ours, scipy_savgol(x, window, order, deriv=deriv, delta=dt, axis=0))
+
+
+def test_savgol_refuses_even_or_long_windows():
+    from aero2sim.identification._savgol import savgol_filter
+
+    with pytest.raises(ValueError, match="odd"):
+        savgol_filter(np.ones(50), 10, 2)
+    with pytest.raises(ValueError, match="at most 50"):
+        savgol_filter(np.ones(50), 51, 2)

@@ -13,10 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from ..errors import ParameterError
 from ..params import HardwareParams
+from ._savgol import savgol_filter
 
 __all__ = [
     "PITCH_COUNT",
@@ -191,7 +191,7 @@ def derivatives_sg(x: np.ndarray, dt: float, window: float = 0.1, order: int = 3
     wl = max(order + 2 | 1, min(wl, (n - 1) | 1 if n % 2 == 0 else n))
     if wl > n:
         return np.zeros_like(x)
-    return savgol_filter(x, wl, order, deriv=deriv, delta=dt, axis=0)
+    return savgol_filter(x, wl, order, deriv=deriv, delta=dt)
 
 
 def causal_rates(q: np.ndarray, dt: float, window: float, order: int = 2) -> np.ndarray:
