@@ -23,6 +23,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -122,6 +123,7 @@ def main(argv=None) -> None:
         path = os.path.join(tmp, "bench.mcap")
         t_write = best_of(lambda: write_mcap(run, path), args.repeat)
         t_read = best_of(lambda: read_mcap(path), args.repeat)
+        c_read = best_of(lambda: read_mcap(path), args.repeat, clock=time.process_time)
         t_gen = best_of(lambda: generic(path), args.repeat)
         t_bare = best_of(lambda: bare(path), args.repeat)
         t_bare_file = best_of(lambda: bare(path, log_time_order=False), args.repeat)
@@ -139,7 +141,10 @@ def main(argv=None) -> None:
         f"file {size / 1e6:.2f} MB; round trip exact: {exact}; bulk read = generic read: {same}"
     )
     print(f"write              {t_write:6.3f} s")
-    print(f"read (bulk)        {t_read:6.3f} s   (target <= 0.25 s): {ok(t_read <= 0.25)}")
+    print(
+        f"read (bulk)        {t_read:6.3f} s   (target <= 0.25 s): {ok(t_read <= 0.25)}; CPU {c_read:.3f} s "
+        f"(an idle core): {ok(c_read <= 0.25)}"
+    )
     print(f"read (generic)     {t_gen:6.3f} s   bulk is {t_gen / t_read:4.1f}x faster")
     print(f"bare iteration     {t_bare:6.3f} s   (mcap library, log_time order)")
     print(f"bare, file order   {t_bare_file:6.3f} s   (log_time_order=False)")
