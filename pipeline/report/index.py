@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from .paper_tables import CONDITIONS, LABELS, compare, shortfalls
+from .paper_tables import CONDITIONS, LABELS, check_numbers, compare, shortfalls
 from .toolkit import figure_data_uri, render
 
 __all__ = ["ReportPage", "build_report", "paper_runs", "fig7_runs"]
@@ -259,5 +259,6 @@ def _vibration_rows(features: pd.DataFrame) -> dict | None:
     ]
     if not cols:
         return None
+    check_numbers(features, cols, "closed-loop")  # a damaged CSV table: one line, not a ValueError
     rows = [{"condition": c, "values": [float(features.loc[c, k]) for k in cols]} for c in CONDITIONS]
     return {"columns": cols, "rows": rows}

@@ -185,7 +185,7 @@ def _check_rows(table: pd.DataFrame, what: str) -> None:
         raise InputError(f"the {what} feature table has more than one row {', '.join(twice)}")
 
 
-def _check_numbers(table: pd.DataFrame, columns, what: str) -> None:
+def check_numbers(table: pd.DataFrame, columns, what: str) -> None:
     """Each of ``columns`` holds numbers (or blanks): a hand-edited or damaged CSV may not."""
     for c in columns:
         col = table[c]
@@ -230,7 +230,7 @@ def compare(features: pd.DataFrame, open_loop: pd.DataFrame | None = None) -> di
         need = [c.feature for c in tab.columns if c.feature and c.feature not in src_table.columns]
         if need:
             raise InputError(f"the feature table lacks {', '.join(need)}; re-extract it with 'aero2 features'")
-        _check_numbers(
+        check_numbers(
             src_table,
             [c.feature for c in tab.columns if c.feature],
             "closed-loop" if src_table is features else "open-loop",
