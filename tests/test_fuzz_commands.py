@@ -20,10 +20,7 @@ from pipeline.logs import write_csv
 PER_COMMAND = 220
 #: RuntimeWarnings known to reach the user, by the source line that leads to them; each has a strict
 #: xfail test below, which fails (XPASS) once the line is fixed: then drop it from here.
-KNOWN = {
-    # a log shorter than the estimator's warm-up: the median over no samples (pipeline/diagnosis.py)
-    "float(np.median(diag.gamma_model[0, after, m]))": "test_diagnose_a_log_shorter_than_the_warmup_warns_nothing",
-}
+KNOWN = {}
 
 
 def _run(batch) -> None:
@@ -54,11 +51,6 @@ def test_fuzz_command(command):
     _run(cases(PER_COMMAND, seed=COMMANDS.index(command), commands=(command,)))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="pipeline/diagnosis.py medians gamma over the samples after the warm-up, which a 0.3 s log "
-    "does not have: numpy's 'Mean of empty slice' reaches the user (reported to the lead; not this branch's file)",
-)
 def test_diagnose_a_log_shorter_than_the_warmup_warns_nothing(tmp_path, capsys):
     p = tmp_path / "short.csv"
     write_csv(small_run(150), p)

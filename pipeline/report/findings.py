@@ -107,6 +107,8 @@ def _one_p_finds_asymmetric(v):
 def _motor1_worse(e):
     if e is None:
         return None, "no Fig. 7 logs (--fig7)"
+    if "gamma_error0" not in e:
+        return None, f"the Fig. 7 runs end before {FIG7_SETTLE:g} s after the onset"
     return e["gamma_error1"] > e["gamma_error0"], (
         f"mean |γ̂ − γ| after {FIG7_SETTLE:g} s: motor0 {e['gamma_error0']:.2g}, motor1 {e['gamma_error1']:.2g}"
     )
@@ -115,6 +117,8 @@ def _motor1_worse(e):
 def _accommodation_helps(e):
     if e is None:
         return None, "no Fig. 7 logs (--fig7)"
+    if "gamma_error0" not in e:
+        return None, f"the Fig. 7 runs end before {FIG7_SETTLE:g} s after the onset"
     ok = all(e[f"rms_on_{ax}"] <= (1.0 - MIN_GAIN) * e[f"rms_off_{ax}"] for ax in ("pitch", "yaw"))
     rms = ", ".join(
         f"{ax} {np.rad2deg(e[f'rms_off_{ax}']):.2f}° → {np.rad2deg(e[f'rms_on_{ax}']):.2f}°" for ax in ("pitch", "yaw")
@@ -188,6 +192,8 @@ def fig7_errors(off, on, gamma, onset: float) -> dict:
     ``off``, ``on``: the Fig. 7 runs (:class:`~pipeline.run.Run`) without and with accommodation.
     """
     keep = on.t >= onset + FIG7_SETTLE
+    if not keep.any():  # runs that end before the estimate settled: nothing to judge
+        return {}
     out = {}
     for m in range(2):
         out[f"gamma_error{m}"] = float(np.mean(np.abs(on.data[f"gamma{m}"].to_numpy()[keep] - gamma[m])))
