@@ -31,7 +31,8 @@ __all__ = [
 
 REFERENCES = ("square", "steps", "sine", "none", "freedecay")
 #: Named scenario sets of ``aero2 simulate --scenario`` (built by :func:`pipeline.simulation.scenarios`).
-SCENARIO_SETS = ("paper", "random", "fig7")
+#: ``train`` and ``heldout`` are the classifier's designed sets (:mod:`aero2sim.design`).
+SCENARIO_SETS = ("paper", "random", "fig7", "train", "heldout")
 
 #: hardware parameters scaled by (1 + variation * U(-1, 1)) per run
 VARIED_FIELDS = (

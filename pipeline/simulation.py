@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aero2sim.design import DesignedRun, heldout_design, train_design
 from aero2sim.params import HardwareParams
 from aero2sim.scenarios import SCENARIO_SETS, Scenario, paper_scenarios, random_scenarios
 from aero2sim.simulation import simulate
@@ -31,8 +32,12 @@ __all__ = [
     "FIG7_ONSET",
     "LOG_SUFFIXES",
     "SimulatedLogs",
+    "DESIGN_SETS",
     "check_output",
     "scenarios",
+    "design_runs",
+    "simulate_design",
+    "turn_blades",
     "online_diagnosis",
     "simulate_logs",
     "run_estimates",
@@ -42,6 +47,8 @@ __all__ = [
 #: Named scenario sets: the paper's five propeller conditions, random training runs, the paper's Fig. 7.
 #: the paper's Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square-wave reference, paper model
 FIG7_GAMMA, FIG7_ONSET = (0.7, 0.7), 10.0
+#: The designed sets (:mod:`aero2sim.design`): name -> builder ``(runs, seed, duration) -> list[DesignedRun]``.
+DESIGN_SETS = {"train": train_design, "heldout": heldout_design}
 #: Suffixes of the one log of a single simulated run.
 LOG_SUFFIXES = (".mcap", ".csv", ".parquet")
 
@@ -183,6 +190,77 @@ def scenarios(
     ]
 
 
+def design_runs(scenario_set: str, runs: int, seed: int = 0, duration: float = 30.0) -> list[DesignedRun]:
+    """The runs of a designed set (:data:`DESIGN_SETS`): ``train`` or ``heldout`` (plus the paper's five).
+
+    Raises
+    ------
+    InputError
+        An unknown set, or ``runs`` < 1.
+    """
+    if scenario_set not in DESIGN_SETS:
+        raise InputError(f"designed sets are {', '.join(DESIGN_SETS)}; got {scenario_set!r}")
+    if runs < 1:
+        raise InputError(f"--runs must be at least 1; got {runs}")
+    return DESIGN_SETS[scenario_set](runs, seed=seed, duration=duration)
+
+
+def turn_blades(run: Run, blade_zero) -> Run:
+    """Count the run's blades from ``blade_zero`` (per rotor): the logged rotor angles turn by ``-2 pi k / n``.
+
+    The simulator puts blade 0 at the rotor encoder's zero. On a real rotor the propeller sits at
+    any angle on its shaft; with blade ``k`` at the encoder's zero, the encoder reads ``phi - 2 pi k/n``
+    where the simulator reads ``phi``, and a break of the simulator's blade ``b`` is, as the log sees
+    it, a break of blade ``(b + k) mod n``. A whole number of blade pitches is a whole number of
+    encoder counts (2048/8), so the turned angle stays on the encoder's grid. Sets
+    ``meta.extra["blade_zero"]``; returns the run (changed in place).
+    """
+    n_blades = HardwareParams().n_blades
+    k = [int(v) % n_blades for v in blade_zero]
+    for m in range(2):
+        name = f"angle{m}"
+        if k[m] and run.has(name):
+            run.data[name] = np.mod(run.data[name].to_numpy(dtype=float) - 2 * np.pi * k[m] / n_blades, 2 * np.pi)
+    run.meta.extra["blade_zero"] = k
+    return run
+
+
+def simulate_design(
+    design,
+    *,
+    model: str = "hardware",
+    params: HardwareParams | None = None,
+    controller: str | None = None,
+    workers: int = 1,
+    progress: bool = False,
+) -> list[Run]:
+    """Simulate designed runs (:class:`aero2sim.design.DesignedRun`) as :class:`Run` objects, in design order.
+
+    Runs are batched by controller and duration (one batch per pair); each run's blades are counted
+    from its ``blade_zero`` (:func:`turn_blades`) and ``meta.extra["fault_class"]`` says which class
+    of the design it was drawn as. ``controller`` flies every run with that controller instead of the
+    design's; ``params`` is the base rig (each run's ``rig`` and variation apply on top).
+    """
+    design = list(design)
+    groups: dict = {}
+    for i, d in enumerate(design):
+        groups.setdefault((controller or d.controller, d.scenario.duration), []).append(i)
+    out: list = [None] * len(design)
+    for (ctrl, _), idx in groups.items():
+        res = simulate(
+            [design[i].scenario for i in idx],
+            model=model,
+            controller=ctrl,
+            params=params,
+            workers=max(1, min(int(workers), len(idx))),
+            progress=progress,
+        )
+        for i, run in zip(idx, runs_from_simulation(res)):
+            run.meta.extra["fault_class"] = design[i].fault_class
+            out[i] = turn_blades(run, design[i].blade_zero)
+    return out
+
+
 def online_diagnosis(model: str, params: HardwareParams | None, baseline=None) -> dict:
     """Estimator (for the plant model) and online detector, as keywords of :func:`aero2sim.simulation.simulate`.
 
@@ -248,6 +326,10 @@ def simulate_logs(
     SimulatedLogs
     """
     out = check_output(out, scenario_set)
+    if scenario_set in DESIGN_SETS:
+        return _simulate_designed_logs(
+            out, scenario_set, duration, fmt, model, controller, params, workers, bool(progress), scenario_kw
+        )
     fig7 = scenario_set == "fig7"
     model = model or ("paper" if fig7 else "hardware")
     controller = controller or ("lqr_ff" if fig7 else "lqi")
@@ -284,6 +366,23 @@ def simulate_logs(
         figure = fig7_figure(runs[0], runs[1], out / "fig7.png")
         written.append(figure)
     return SimulatedLogs(written, runs, model, controller, duration, res.sample_rate, figure)
+
+
+def _simulate_designed_logs(out, scenario_set, duration, fmt, model, controller, params, workers, progress, kw):
+    """:func:`simulate_logs` for a designed set: one log per run, named ``run<i>-<class>``."""
+    design = design_runs(scenario_set, kw.get("runs", 20), kw.get("seed", 0), duration)
+    model = model or "hardware"
+    workers = workers if workers else min(len(design), os.cpu_count() or 1, 4)
+    runs = simulate_design(
+        design, model=model, params=params, controller=controller, workers=workers, progress=progress
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    width = len(str(len(runs)))
+    written = [
+        write_run(r, out / f"run{i:0{width}d}-{d.scenario.name}.{fmt}") for i, (r, d) in enumerate(zip(runs, design))
+    ]
+    ctrl = controller or "mixed"
+    return SimulatedLogs(written, runs, model, ctrl, duration, runs[0].meta.sample_rate)
 
 
 def run_estimates(run: Run) -> dict:

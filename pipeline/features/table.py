@@ -37,15 +37,15 @@ from aero2sim.params import HardwareParams
 from ..errors import InputError
 from ..logs import read_run
 from ..run import Run
-from ..signals import IMU_SIGNALS, REFERENCE_SIGNALS, REQUIRED_SIGNALS, WRAPPED_SIGNALS, signal
-from .spectral import MIN_MOTION, free_oscillation, peak_frequency
+from ..signals import IMU_SIGNALS, REFERENCE_SIGNALS, WRAPPED_SIGNALS
+from .segments import AXES, BALANCE_SOURCES, segment_features, window_bounds
+from .targets import LABEL_COLUMNS, label_columns
 from .time_response import STEP_METRICS as _STEP_KEYS
-from .time_response import step_metrics, summarise_steps
-from .vibration import order_amplitude
 
 __all__ = [
     "FEATURE_VERSION",
     "LABEL_COLUMNS",
+    "SEGMENT_COLUMNS",
     "feature_names",
     "run_features",
     "label_columns",
@@ -58,13 +58,9 @@ __all__ = [
 log = logging.getLogger("pipeline")
 
 #: Bumped whenever a feature's definition changes (stored in the table's metadata).
-FEATURE_VERSION = 2
-#: Label columns of a feature table (from :class:`~pipeline.run.FaultLabels`).
-LABEL_COLUMNS = ("label_location", "label_blades0", "label_blades1", "label_gamma0", "label_gamma1")
-
-_AXES = (("pitch", "voltage0"), ("yaw", "voltage1"))
-_ACCEL = tuple(n for n in IMU_SIGNALS if signal(n).dimension == "accel")  # accel_x, accel_y, accel_z
-_GYRO = tuple(n for n in IMU_SIGNALS if signal(n).dimension == "rate")  # gyro_x, gyro_y, gyro_z
+FEATURE_VERSION = 3
+#: Columns of a windowed table that say which stretch a row is [s from the log's start].
+SEGMENT_COLUMNS = ("t_start", "t_stop")
 #: Signal groups whose absence a table lists per run (``attrs["missing"]``): name -> the signals they need.
 _GROUPS_NEEDED = (("reference", REFERENCE_SIGNALS), ("motor", WRAPPED_SIGNALS), ("imu", IMU_SIGNALS))
 
@@ -72,7 +68,7 @@ _GROUPS_NEEDED = (("reference", REFERENCE_SIGNALS), ("motor", WRAPPED_SIGNALS), 
 def feature_names() -> list[str]:
     """Every feature column, in table order."""
     names = []
-    for ax, _ in _AXES:
+    for ax, _ in AXES:
         names += [f"{ax}_{k}" for k in _STEP_KEYS] + [f"{ax}_steps", f"{ax}_track_rms", f"{ax}_peak_freq"]
     names += ["pitch_free_omega_n", "pitch_free_zeta"]
     for m in range(2):
@@ -83,11 +79,13 @@ def feature_names() -> list[str]:
         names += [f"rotor{m}_1p_accel", f"rotor{m}_2p_accel", f"rotor{m}_1p_gyro"]
     for m in range(2):
         names += [f"gamma{m}_median", f"gamma{m}_p90", f"detected{m}"]
+    for m in range(2):
+        names += [f"rotor{m}_imbalance", f"rotor{m}_imbalance_blade"]
+    for src in BALANCE_SOURCES:
+        names += [f"balance_{src}_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw")]
+    for m in range(2):
+        names += [f"motor{m}_{k}" for k in ("drag", "km", "inertia")]
     return names
-
-
-def _col(run: Run, name: str) -> np.ndarray | None:
-    return run.data[name].to_numpy(dtype=float) if run.has(name) else None
 
 
 def run_features(
@@ -111,7 +109,8 @@ def run_features(
     model, params
         Plant model of the estimator and, for ``hardware``, the rig's constants (a file from
         ``aero2 calibrate``); the estimate is taken against that model (no healthy baseline), so a
-        run faulty from its first sample is seen.
+        run faulty from its first sample is seen. ``params`` are also the nominal constants the
+        model-based fits (torque balance, motor drive) are taken against.
     steady_window : float
         Steady-state window before each reference change [s].
     skip : float
@@ -124,117 +123,8 @@ def run_features(
     dict
         ``{feature name: float}`` for every name of :func:`feature_names`.
     """
-    run.require(REQUIRED_SIGNALS, "extracting features")
-    fs = float(run.meta.sample_rate)
-    if not np.isfinite(fs) or fs <= 0:
-        raise InputError(f"the log's sample rate is not usable: {run.meta.sample_rate!r}")
-    t = run.t
-    out = dict.fromkeys(feature_names(), float("nan"))
-    after = t - t[0] >= skip
-    out.update(_command_features(run, params))
-    refs = {ax: _col(run, f"{ax}_ref") for ax, _ in _AXES}
-    for j in range(len(_AXES)):
-        out.update(_axis_features(run, j, refs, after, fs, steady_window))
-    for m in range(2):
-        out.update(_motor_features(run, m, after))
-        out.update(_vibration_features(run, m, fs))
-    if estimator:
-        from ..diagnosis import diagnose_run
-
-        rd = diagnose_run(run, model=model, params=params, baseline="none")
-        diag = rd.diagnosis
-        if warnings is not None:
-            warnings.extend(rd.warnings)
-        keep = diag.t - diag.t[0] >= diag.warmup
-        for m in range(2):
-            if m in rd.undriven:
-                continue
-            g = diag.gamma_hat[0, keep, m] if keep.any() else diag.gamma_hat[0, :, m]
-            out[f"gamma{m}_median"] = float(np.median(g))
-            out[f"gamma{m}_p90"] = float(np.percentile(g, 90))
-            out[f"detected{m}"] = float(bool(diag.detection.detected[0, m]))
-    return out
-
-
-def _command_features(run: Run, params: HardwareParams | None) -> dict[str, float]:
-    """Mean, SD [V] and saturated fraction of each motor voltage."""
-    out = {}
-    v_max = (params or HardwareParams()).v_max
-    for m in range(2):
-        v = _col(run, f"voltage{m}")
-        out[f"voltage{m}_mean"] = float(np.mean(v))
-        out[f"voltage{m}_sd"] = float(np.std(v))
-        out[f"voltage{m}_saturated"] = float(np.mean(np.abs(v) >= 0.98 * v_max))
-    return out
-
-
-def _axis_features(
-    run: Run, j: int, refs: dict, after: np.ndarray, fs: float, steady_window: float
-) -> dict[str, float]:
-    """Step metrics, RMS tracking error, spectral peak (and the free oscillation) of axis ``j``."""
-    out = {}
-    ax, volt = _AXES[j]
-    t = run.t
-    y = _col(run, ax)
-    ref = refs[ax]
-    if ref is not None:
-        err = y - ref
-    else:  # no reference logged: the deviation from the mean angle
-        err = y - (np.mean(y[after]) if after.any() else np.mean(y))
-    if ref is not None:
-        other = refs[_AXES[1 - j][0]]
-        recs = step_metrics(t, y, ref, other_ref=other, voltage=_col(run, volt), window=steady_window)
-        summ = summarise_steps(recs)
-        for k in _STEP_KEYS:
-            out[f"{ax}_{k}"] = summ[k]
-        out[f"{ax}_steps"] = float(summ["steps"])
-        out[f"{ax}_track_rms"] = float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else float("nan")
-    if np.ptp(y) >= MIN_MOTION:  # an axis that never moved (locked) has no spectrum to speak of
-        out[f"{ax}_peak_freq"] = peak_frequency(err[after], fs)
-    open_loop = ref is None or run.meta.controller == "off"
-    if ax == "pitch" and open_loop and np.ptp(y) >= MIN_MOTION and after.sum() > 2 * fs:
-        # open loop (no reference): natural frequency and damping of the free pitch oscillation
-        out["pitch_free_omega_n"], out["pitch_free_zeta"] = free_oscillation(y[after], fs)
-    return out
-
-
-def _motor_features(run: Run, m: int, after: np.ndarray) -> dict[str, float]:
-    """Mean absolute rotor speed [rad/s] and current [A] of motor ``m`` after the start-up, where logged."""
-    out = {}
-    for k in ("speed", "current"):
-        x = _col(run, f"{k}{m}")
-        if x is not None and np.isfinite(x).all():
-            out[f"{k}{m}_mean"] = float(np.mean(np.abs(x[after]))) if after.any() else float("nan")
-    return out
-
-
-def _vibration_features(run: Run, m: int, fs: float) -> dict[str, float]:
-    """Order-1 and -2 amplitudes of the IMU against rotor ``m``'s angle (root sum of squares over the axes)."""
-    out = {}
-    ang = _col(run, f"angle{m}")
-    if ang is None:
-        return out
-    for name, chans, order in (
-        (f"rotor{m}_1p_accel", _ACCEL, 1.0),
-        (f"rotor{m}_2p_accel", _ACCEL, 2.0),
-        (f"rotor{m}_1p_gyro", _GYRO, 1.0),
-    ):
-        amps = [order_amplitude(ang, _col(run, c), order=order, fs=fs) for c in chans if run.has(c)]
-        if amps and np.isfinite(amps).all():
-            out[name] = float(np.sqrt(np.sum(np.square(amps))))
-    return out
-
-
-def label_columns(run: Run) -> dict:
-    """``label_*`` values of a run's fault labels (:data:`LABEL_COLUMNS`)."""
-    lab = run.labels
-    return {
-        "label_location": lab.location,
-        "label_blades0": int(lab.blades[0]),
-        "label_blades1": int(lab.blades[1]),
-        "label_gamma0": float(lab.gamma[0]),
-        "label_gamma1": float(lab.gamma[1]),
-    }
+    kw = dict(estimator=estimator, model=model, params=params, steady_window=steady_window, skip=skip)
+    return segment_features(run, None, names=feature_names(), warnings=warnings, **kw)[0]
 
 
 def label_table(runs: Iterable[Run], names: Iterable[str] | None = None) -> pd.DataFrame:
@@ -257,26 +147,47 @@ def _unique_names(names: Iterable[str] | None, n: int) -> list[str]:
     return names
 
 
-def _row(run: Run, kw: dict) -> tuple[dict, list, list]:
-    """Features and labels of one run, the signal groups it lacks, the estimator's warnings."""
+def _row(run: Run, kw: dict) -> tuple[list, list, list]:
+    """Feature and label rows of one run (one per stretch: the whole log, then its windows with
+    ``window``), the signal groups it lacks, the estimator's warnings."""
     notes: list = []
-    row = run_features(run, warnings=notes, **kw)
-    row.update(label_columns(run))
+    kw = dict(kw)
+    window = kw.pop("window", None)
+    bounds = [(0.0, np.inf)] + (
+        [] if window is None else window_bounds(run.duration + 1.0 / run.meta.sample_rate, window)
+    )
+    rows = segment_features(run, bounds, names=feature_names(), warnings=notes, **kw)
+    stops = [min(b, run.duration) for _, b in bounds]
+    for row, (a, _), stop in zip(rows, bounds, stops):
+        row.update(label_columns(run, stop))
+        row["t_start"], row["t_stop"] = float(a), float(stop)
     gone = [g for g, sig in _GROUPS_NEEDED if not run.has(*sig)]
-    return row, gone, notes
+    return rows, gone, notes
 
 
-def _assemble(names: list, results: Iterable) -> pd.DataFrame:
-    rows, missing, warned = [], {}, {}
-    for name, (row, gone, notes) in zip(names, results, strict=True):
-        rows.append(row)
+def _assemble(names: list, results: Iterable, windowed: bool = False) -> pd.DataFrame:
+    rows, index, missing, warned = [], [], {}, {}
+    for name, (run_rows, gone, notes) in zip(names, results, strict=True):
+        for k, row in enumerate(run_rows if windowed else run_rows[:1]):
+            rows.append(row)
+            index.append((name, "all" if k == 0 else f"w{k - 1}"))
         if gone:
             missing[name] = gone
         if notes:
             warned[name] = notes
-    cols = feature_names() + list(LABEL_COLUMNS)
-    df = pd.DataFrame(rows, index=pd.Index(names, name="run"), columns=cols)
+    cols = feature_names() + list(LABEL_COLUMNS) + (list(SEGMENT_COLUMNS) if windowed else [])
+    if windowed:
+        idx = (
+            pd.MultiIndex.from_tuples(index, names=["run", "segment"])
+            if index
+            else pd.MultiIndex.from_tuples([], names=["run", "segment"])
+        )
+    else:
+        idx = pd.Index([n for n, _ in index], name="run")
+    df = pd.DataFrame(rows, index=idx, columns=cols)
     df.attrs = {"feature_version": FEATURE_VERSION, "missing": missing, "warnings": warned}
+    if windowed:
+        df.attrs["window"] = True
     return df
 
 
@@ -289,19 +200,27 @@ def _progress(it, total: int, on: bool):
 
 
 def feature_table(
-    runs: Iterable[Run], names: Iterable[str] | None = None, *, progress: bool = False, **kw
+    runs: Iterable[Run],
+    names: Iterable[str] | None = None,
+    *,
+    window: float | None = None,
+    progress: bool = False,
+    **kw,
 ) -> pd.DataFrame:
     """Feature table: one row per run (index ``run``), feature columns then ``label_*`` columns.
 
     ``names``: one per run (default ``run0, run1, ...``; with names, ``runs`` may be an iterator, consumed
-    one run at a time); ``kw`` go to :func:`run_features`.
+    one run at a time); ``kw`` go to :func:`run_features`. With ``window`` [s], one row per stretch
+    instead: the whole log (segment ``all``) then back-to-back windows (``w0``, ``w1``, ...;
+    :func:`~pipeline.features.segments.window_bounds`), index ``(run, segment)``, each with its own
+    labels (the faults active in it) and its ``t_start``, ``t_stop`` [s].
     The table's ``attrs`` hold the feature version and, per run, the signal groups that were missing
     and the estimator's warnings.
     """
     runs = list(runs) if names is None else runs  # with names, runs may be a generator (read one at a time)
     names = _unique_names(names, len(runs) if names is None else 0)
     it = _progress(iter(runs), len(names), progress)
-    return _assemble(names, (_row(run, kw) for run in it))
+    return _assemble(names, (_row(run, {**kw, "window": window}) for run in it), window is not None)
 
 
 def _file_row(job):
@@ -310,7 +229,7 @@ def _file_row(job):
 
 
 def feature_table_of_files(
-    paths, names, *, mapping=None, workers: int = 1, progress: bool = False, **kw
+    paths, names, *, mapping=None, workers: int = 1, progress: bool = False, window: float | None = None, **kw
 ) -> pd.DataFrame:
     """:func:`feature_table` of log files, each read and processed by one of ``workers`` processes.
 
@@ -320,13 +239,14 @@ def feature_table_of_files(
     if len(paths) != len(names):
         raise InputError(f"{len(names)} names for {len(paths)} logs")
     _unique_names(names, 0)
-    jobs = [(p, mapping, kw) for p in paths]
+    jobs = [(p, mapping, {**kw, "window": window}) for p in paths]
+    windowed = window is not None
     if workers <= 1 or len(paths) < 2:
-        return _assemble(names, _progress(map(_file_row, jobs), len(jobs), progress))
+        return _assemble(names, _progress(map(_file_row, jobs), len(jobs), progress), windowed)
     import multiprocessing as mp
 
     with mp.get_context("fork").Pool(min(workers, len(paths))) as pool:
-        return _assemble(names, _progress(pool.imap(_file_row, jobs), len(jobs), progress))
+        return _assemble(names, _progress(pool.imap(_file_row, jobs), len(jobs), progress), windowed)
 
 
 def log_names(paths) -> list[str]:

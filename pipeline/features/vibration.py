@@ -11,7 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["unwrap_rotor_angle", "order_spectrum", "order_amplitude"]
+__all__ = [
+    "ROTOR_PLANES",
+    "unwrap_rotor_angle",
+    "order_spectrum",
+    "order_amplitude",
+    "synchronous_coefficient",
+    "rotor_imbalance",
+    "imbalance_blade",
+]
 
 
 def unwrap_rotor_angle(angle: np.ndarray) -> np.ndarray:
@@ -90,3 +98,75 @@ def order_amplitude(angle: np.ndarray, x: np.ndarray, order: float = 1.0, width:
     o, a = order_spectrum(angle, x, **kw)
     band = np.abs(o - order) <= width
     return float(a[band].max()) if band.any() else float("nan")
+
+
+#: IMU axes in the plane each rotor's 1P force turns in, and each axis' factor ``f`` in ``c_axis = f k U``
+#: (:func:`synchronous_coefficient`): rotor 0 turns in the body x-y plane (``a_x + i a_y = k F_0``, so
+#: ``a_y = Re(-i k F_0)``), rotor 1 in the z-x plane (``a_z + i a_x = k F_1``) (``docs/model.md`` §4).
+ROTOR_PLANES = ({"accel_x": 1.0, "accel_y": -1j}, {"accel_z": 1.0, "accel_x": -1j})
+
+
+def synchronous_coefficient(
+    angle: np.ndarray, speed: np.ndarray, x: np.ndarray, fs: float, highpass: float = 2.0
+) -> complex:
+    """Complex 1P coefficient ``c`` of ``x`` against a rotor: the least-squares fit ``x ~ Re(c Omega^2 e^{i phi})``.
+
+    A rotating imbalance ``U`` (complex, [kg m], rotor frame) makes the force ``U Omega^2 e^{i phi}``;
+    an accelerometer axis in the rotor's plane reads its projection divided by the body's mass.
+    Fitting against ``Omega^2 e^{i phi}`` (time-synchronous averaging weighted by the rotor's own
+    speed) gives the imbalance whatever the speed did, so it does not depend on the reference flown.
+
+    Parameters
+    ----------
+    angle : ndarray (T,)
+        Rotor encoder angle [rad], wrapped or unwrapped.
+    speed : ndarray (T,)
+        Rotor speed [rad/s] (the tachometer; only its square weighs the fit).
+    x : ndarray (T,)
+        IMU axis [m/s^2].
+    fs : float
+        Sample rate [Hz].
+    highpass : float
+        Zero-phase Butterworth high-pass [Hz] applied to ``x`` first (gravity, manoeuvres).
+
+    Returns
+    -------
+    complex
+        ``c`` [unit of x per (rad/s)^2]; NaN if the rotor turned fewer than 8 revolutions.
+    """
+    phi = unwrap_rotor_angle(angle)
+    x = np.asarray(x, dtype=float)
+    w2 = np.asarray(speed, dtype=float) ** 2
+    turned = np.sum(np.abs(np.diff(phi))) if phi.size > 1 else 0.0  # either way: the force turns with the rotor
+    if phi.size < 64 or turned < 16 * np.pi or not (np.isfinite(x).all() and np.isfinite(w2).all()):
+        return complex(np.nan, np.nan)
+    from scipy.signal import butter, sosfiltfilt
+
+    x = sosfiltfilt(butter(4, highpass, "highpass", fs=fs, output="sos"), x)
+    c, s = w2 * np.cos(phi), w2 * np.sin(phi)
+    # x = a c - b s for c = a + i b: the 2x2 normal equations
+    A = np.array([[c @ c, -(c @ s)], [-(c @ s), s @ s]])
+    rhs = np.array([c @ x, -(s @ x)])
+    if np.linalg.cond(A) > 1e8:
+        return complex(np.nan, np.nan)
+    a, b = np.linalg.solve(A, rhs)
+    return complex(a, b)
+
+
+def rotor_imbalance(coefficients: dict, m: int, scale: float) -> complex:
+    """Rotor ``m``'s imbalance ``U`` [kg m] from the in-plane axes' coefficients (:func:`synchronous_coefficient`).
+
+    ``coefficients`` maps IMU axis name -> complex coefficient (NaN or absent where not logged);
+    ``scale`` = body mass / structural gain [kg]. Each in-plane axis gives ``U`` on its own
+    (:data:`ROTOR_PLANES`); the estimate is their mean. NaN if no in-plane axis was logged.
+    """
+    est = [coefficients[k] / f for k, f in ROTOR_PLANES[m].items() if np.isfinite(coefficients.get(k, np.nan))]
+    return complex(np.mean(est) * scale) if est else complex(np.nan, np.nan)
+
+
+def imbalance_blade(imbalance: complex, n_blades: int = 8) -> int:
+    """The blade whose loss best explains ``imbalance`` (complex, rotor frame): removing mass from blade ``b``
+    leaves the imbalance pointing at ``b``'s opposite, ``arg U = 2 pi b / n + pi``. -1 if NaN."""
+    if not np.isfinite(imbalance):
+        return -1
+    return int(np.round((np.angle(imbalance) - np.pi) * n_blades / (2 * np.pi))) % n_blades

@@ -1,0 +1,228 @@
+"""Features of stretches of one log: the whole log and its windows, with one pass of the slow parts.
+
+:func:`segment_features` computes every feature of :func:`~pipeline.features.table.feature_names`
+for any number of stretches ``[t0, t1)`` of a :class:`~pipeline.run.Run`: the estimator runs once
+over the whole log and each stretch summarises its estimates; the model-based fits
+(:class:`~pipeline.features.balance.BalanceSignals`) filter the whole log once and fit each
+stretch; the rest is computed on the stretch itself. :func:`window_bounds` cuts a log into
+windows. ``docs/features.md`` has every formula.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aero2sim.params import HardwareParams
+
+from ..errors import InputError
+from ..run import Run
+from ..signals import IMU_SIGNALS, REQUIRED_SIGNALS, signal
+from .balance import BalanceSignals
+from .spectral import MIN_MOTION, free_oscillation, peak_frequency
+from .time_response import STEP_METRICS, step_metrics, summarise_steps
+from .vibration import imbalance_blade, order_amplitude, rotor_imbalance, synchronous_coefficient
+
+__all__ = ["AXES", "BALANCE_SOURCES", "window_bounds", "segment_features"]
+
+#: Axes and the voltage that drives each: pitch with voltage0 (motor 0), yaw with voltage1 (motor 1).
+AXES = (("pitch", "voltage0"), ("yaw", "voltage1"))
+#: Rotor speeds of the torque balance: ``v`` modelled from the command, ``w`` logged.
+BALANCE_SOURCES = ("v", "w")
+_ACCEL = tuple(n for n in IMU_SIGNALS if signal(n).dimension == "accel")  # accel_x, accel_y, accel_z
+_GYRO = tuple(n for n in IMU_SIGNALS if signal(n).dimension == "rate")  # gyro_x, gyro_y, gyro_z
+
+
+def window_bounds(duration: float, window: float) -> list[tuple[float, float]]:
+    """Back-to-back windows ``[k w, (k + 1) w)`` [s from the log's start] that fit in ``duration`` [s].
+
+    A log shorter than one window has none; a tail shorter than a window is left out.
+    """
+    if not (np.isfinite(window) and window > 0):
+        raise InputError(f"window must be a positive number of seconds; got {window!r}")
+    n = int(np.floor(duration / window + 1e-9))
+    return [(k * window, (k + 1) * window) for k in range(n)]
+
+
+def _col(run: Run, name: str) -> np.ndarray | None:
+    return run.data[name].to_numpy(dtype=float) if run.has(name) else None
+
+
+def _command_features(v: dict, sl: slice, v_max: float) -> dict[str, float]:
+    """Mean, SD [V] and saturated fraction of each motor voltage."""
+    out = {}
+    for m in range(2):
+        x = v[m][sl]
+        out[f"voltage{m}_mean"] = float(np.mean(x))
+        out[f"voltage{m}_sd"] = float(np.std(x))
+        out[f"voltage{m}_saturated"] = float(np.mean(np.abs(x) >= 0.98 * v_max))
+    return out
+
+
+def _axis_features(run: Run, j: int, sl: slice, after: np.ndarray, fs: float, steady_window: float) -> dict:
+    """Step metrics, RMS tracking error, spectral peak (and the free oscillation) of axis ``j`` on ``sl``."""
+    out = {}
+    ax, volt = AXES[j]
+    t = run.t[sl]
+    y = _col(run, ax)[sl]
+    ref = _col(run, f"{ax}_ref")
+    ref = None if ref is None else ref[sl]
+    if ref is not None:
+        err = y - ref
+    else:  # no reference logged: the deviation from the mean angle
+        err = y - (np.mean(y[after]) if after.any() else np.mean(y))
+    if ref is not None:
+        other = _col(run, f"{AXES[1 - j][0]}_ref")
+        recs = step_metrics(
+            t, y, ref, other_ref=None if other is None else other[sl], voltage=_col(run, volt)[sl], window=steady_window
+        )
+        summ = summarise_steps(recs)
+        for k in STEP_METRICS:
+            out[f"{ax}_{k}"] = summ[k]
+        out[f"{ax}_steps"] = float(summ["steps"])
+        out[f"{ax}_track_rms"] = float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else float("nan")
+    if np.ptp(y) >= MIN_MOTION:  # an axis that never moved (locked) has no spectrum to speak of
+        out[f"{ax}_peak_freq"] = peak_frequency(err[after], fs)
+    open_loop = ref is None or run.meta.controller == "off"
+    if ax == "pitch" and open_loop and np.ptp(y) >= MIN_MOTION and after.sum() > 2 * fs:
+        # open loop (no reference): natural frequency and damping of the free pitch oscillation
+        out["pitch_free_omega_n"], out["pitch_free_zeta"] = free_oscillation(y[after], fs)
+    return out
+
+
+def _motor_features(run: Run, m: int, sl: slice, after: np.ndarray) -> dict[str, float]:
+    """Mean absolute rotor speed [rad/s] and current [A] of motor ``m`` after the start-up, where logged."""
+    out = {}
+    for k in ("speed", "current"):
+        x = _col(run, f"{k}{m}")
+        if x is not None and np.isfinite(x).all():
+            out[f"{k}{m}_mean"] = float(np.mean(np.abs(x[sl][after]))) if after.any() else float("nan")
+    return out
+
+
+def _vibration_features(run: Run, m: int, sl: slice, fs: float, p: HardwareParams) -> dict[str, float]:
+    """Order-1/2 amplitudes of the IMU against rotor ``m`` and its imbalance (magnitude, blade), where logged."""
+    out = {}
+    ang = _col(run, f"angle{m}")
+    if ang is None:
+        return out
+    ang = ang[sl]
+    for name, chans, order in (
+        (f"rotor{m}_1p_accel", _ACCEL, 1.0),
+        (f"rotor{m}_2p_accel", _ACCEL, 2.0),
+        (f"rotor{m}_1p_gyro", _GYRO, 1.0),
+    ):
+        amps = [order_amplitude(ang, _col(run, c)[sl], order=order, fs=fs) for c in chans if run.has(c)]
+        if amps and np.isfinite(amps).all():
+            out[name] = float(np.sqrt(np.sum(np.square(amps))))
+    speed = _col(run, f"speed{m}")
+    if speed is None:  # no tachometer: the encoder's own rate
+        speed = np.gradient(np.unwrap(_col(run, f"angle{m}")), 1.0 / fs)
+    coef = {c: synchronous_coefficient(ang, speed[sl], _col(run, c)[sl], fs) for c in _ACCEL if run.has(c)}
+    U = rotor_imbalance(coef, m, p.body_mass / p.structural_gain)
+    if np.isfinite(U):
+        out[f"rotor{m}_imbalance"] = float(abs(U))
+        out[f"rotor{m}_imbalance_blade"] = float(imbalance_blade(U, p.n_blades))
+    return out
+
+
+def _balance_features(sig: BalanceSignals, sl: slice) -> dict[str, float]:
+    """Torque balance per speed source and motor drive per motor (:mod:`pipeline.features.balance`)."""
+    out = {}
+    for src in BALANCE_SOURCES:
+        for k, v in sig.torque_balance(sl, src).items():
+            out[f"balance_{src}_{k}"] = v
+    for m in range(2):
+        for k, v in sig.drive(sl, m).items():
+            out[f"motor{m}_{k}"] = v
+    return out
+
+
+def _estimator(run: Run, model: str, params, warnings: list | None):
+    from ..diagnosis import diagnose_run
+
+    rd = diagnose_run(run, model=model, params=params, baseline="none")
+    if warnings is not None:
+        warnings.extend(rd.warnings)
+    diag = rd.diagnosis
+    det = diag.detection
+    # when each motor was first detected [s from the log's start] (inf: never)
+    first = np.where(det.detected[0], np.nan_to_num(det.detection_time[0] - diag.t[0], nan=0.0), np.inf)
+    return diag.gamma_hat[0], first, diag.t - diag.t[0] >= diag.warmup, rd.undriven
+
+
+def segment_features(
+    run: Run,
+    bounds=None,
+    *,
+    names: list[str],
+    estimator: bool = True,
+    model: str = "hardware",
+    params: HardwareParams | None = None,
+    steady_window: float = 1.0,
+    skip: float = 1.0,
+    warnings: list | None = None,
+) -> list[dict[str, float]]:
+    """Features of stretches of ``run``, one dict per stretch (NaN where a signal is missing).
+
+    Parameters
+    ----------
+    run : Run
+        Needs the state and command signals; references, motor and IMU signals are used where present.
+    bounds : list of (float, float), optional
+        Stretches ``[t0, t1)`` in seconds from the log's first sample; default the whole log.
+    names : list of str
+        The feature names (:func:`~pipeline.features.table.feature_names`): the keys of every dict.
+    estimator, model, params, steady_window, skip, warnings
+        As :func:`~pipeline.features.table.run_features`. ``skip`` leaves the log's first seconds out
+        of every stretch's statistics (a stretch that starts later has nothing to skip).
+
+    Returns
+    -------
+    list of dict
+    """
+    run.require(REQUIRED_SIGNALS, "extracting features")
+    fs = float(run.meta.sample_rate)
+    if not np.isfinite(fs) or fs <= 0:
+        raise InputError(f"the log's sample rate is not usable: {run.meta.sample_rate!r}")
+    t = run.t - run.t[0]
+    bounds = [(0.0, np.inf)] if bounds is None else list(bounds)
+    p = params or HardwareParams()
+    after_all = t >= skip
+    volts = [_col(run, f"voltage{m}") for m in range(2)]
+    logged = lambda names_: run.array(names_) if run.has(*names_) else None  # noqa: E731
+    sig = BalanceSignals(
+        run.array(["pitch", "yaw"]),
+        run.array(["pitch_rate", "yaw_rate"]),
+        fs,
+        p,
+        np.stack(volts, 1),
+        speed=logged(["speed0", "speed1"]),
+        current=logged(["current0", "current1"]),
+    )
+    est = _estimator(run, model, params, warnings) if estimator else None
+    rows = []
+    for t0, t1 in bounds:
+        i0, i1 = np.searchsorted(t, [t0, t1 - 1e-9])
+        sl = slice(int(i0), int(max(i1, i0 + 1)))
+        after = after_all[sl]
+        out = dict.fromkeys(names, float("nan"))
+        out.update(_command_features(volts, sl, p.v_max))
+        for j in range(len(AXES)):
+            out.update(_axis_features(run, j, sl, after, fs, steady_window))
+        for m in range(2):
+            out.update(_motor_features(run, m, sl, after))
+            out.update(_vibration_features(run, m, sl, fs, p))
+        out.update(_balance_features(sig, sl))
+        if est is not None:
+            gamma_hat, det_time, warm, undriven = est
+            keep = warm[sl]
+            for m in range(2):
+                if m in undriven:
+                    continue
+                g = gamma_hat[sl, m][keep] if keep.any() else gamma_hat[sl, m]
+                out[f"gamma{m}_median"] = float(np.median(g))
+                out[f"gamma{m}_p90"] = float(np.percentile(g, 90))
+                # the detector's decision by the end of the stretch
+                out[f"detected{m}"] = float(bool(det_time[m] <= t[sl][-1]))
+        rows.append({k: out[k] for k in names})
+    return rows
