@@ -280,7 +280,7 @@ def paper_design(duration: float = 60.0, seed: int = 0) -> list[DesignedRun]:
     """The paper's five propeller conditions (nominal rig, square wave, LQI) as designed runs."""
     return [
         DesignedRun(
-            Scenario(duration=duration, blades=b, seed=seed + i, name=name),
+            Scenario(duration=duration, blades=b, seed=seed + i, name=f"paper-{name}"),
             "lqi",
             (0, 0),
             "healthy" if name == "healthy" else "propeller" if b[1] == 0 else "propeller_both",

@@ -21,6 +21,8 @@ import numpy as np
 
 from aero2sim.params import G, HardwareParams
 
+from ._filters import zero_phase
+
 __all__ = [
     "LOWPASS",
     "tach_aligned",
@@ -40,9 +42,7 @@ _MIN_SPEED, _MIN_RATE = 10.0, 0.02
 
 
 def _lowpass(x: np.ndarray, fs: float) -> np.ndarray:
-    from scipy.signal import butter, sosfiltfilt
-
-    return sosfiltfilt(butter(2, LOWPASS, "lowpass", fs=fs, output="sos"), np.asarray(x, float), axis=0)
+    return zero_phase(x, "lowpass", LOWPASS, fs, order=2)
 
 
 def _lstsq(X: np.ndarray, y: np.ndarray, min_rows: int) -> tuple[np.ndarray, float]:
@@ -54,9 +54,11 @@ def _lstsq(X: np.ndarray, y: np.ndarray, min_rows: int) -> tuple[np.ndarray, flo
     if np.any(scale == 0) or not np.isfinite(scale).all():
         return nan
     Xs = X / scale
-    beta, _, rank, sv = np.linalg.lstsq(Xs, y, rcond=None)
-    if rank < X.shape[1] or sv[-1] < 1e-6 * sv[0]:
+    A = Xs.T @ Xs
+    ev = np.linalg.eigvalsh(A)
+    if ev[0] < 1e-10 * ev[-1]:  # (nearly) rank-deficient: the stretch does not separate the terms
         return nan
+    beta = np.linalg.solve(A, Xs.T @ y)
     resid = y - Xs @ beta
     ss = float(np.sum((y - y.mean()) ** 2))
     return beta / scale, (1.0 - float(resid @ resid) / ss) if ss > 0 else float("nan")

@@ -17,10 +17,11 @@ from aero2sim.params import HardwareParams
 from ..errors import InputError
 from ..run import Run
 from ..signals import IMU_SIGNALS, REQUIRED_SIGNALS, signal
+from ._filters import zero_phase
 from .balance import BalanceSignals
 from .spectral import MIN_MOTION, free_oscillation, peak_frequency
 from .time_response import STEP_METRICS, step_metrics, summarise_steps
-from .vibration import imbalance_blade, order_amplitude, rotor_imbalance, synchronous_coefficient
+from .vibration import fit_coefficient, imbalance_blade, order_amplitude, rotor_imbalance, synchronous_regressors
 
 __all__ = ["AXES", "BALANCE_SOURCES", "window_bounds", "segment_features"]
 
@@ -99,30 +100,47 @@ def _motor_features(run: Run, m: int, sl: slice, after: np.ndarray) -> dict[str,
     return out
 
 
-def _vibration_features(run: Run, m: int, sl: slice, fs: float, p: HardwareParams) -> dict[str, float]:
-    """Order-1/2 amplitudes of the IMU against rotor ``m`` and its imbalance (magnitude, blade), where logged."""
-    out = {}
-    ang = _col(run, f"angle{m}")
-    if ang is None:
+class _Vibration:
+    """The whole log's IMU, high-passed once, and each rotor's synchronous regressors."""
+
+    HIGHPASS = 2.0  # [Hz], as order_spectrum's default
+
+    def __init__(self, run: Run, fs: float, orders: bool = True):
+        self.fs, self.orders = fs, orders
+        self.imu = {c: zero_phase(_col(run, c), "highpass", self.HIGHPASS, fs) for c in _ACCEL + _GYRO if run.has(c)}
+        self.angle, self.reg = {}, {}
+        for m in range(2):
+            ang = _col(run, f"angle{m}")
+            if ang is None:
+                continue
+            speed = _col(run, f"speed{m}")
+            if speed is None:  # no tachometer: the encoder's own rate
+                speed = np.gradient(np.unwrap(ang), 1.0 / fs)
+            self.angle[m] = ang
+            self.reg[m] = synchronous_regressors(ang, speed)
+
+    def features(self, m: int, sl: slice, p: HardwareParams) -> dict[str, float]:
+        """Order-1/2 amplitudes of the IMU against rotor ``m`` and its imbalance (magnitude, blade), where logged."""
+        out = {}
+        if m not in self.angle:
+            return out
+        ang = self.angle[m][sl]
+        orders = (
+            (f"rotor{m}_1p_accel", _ACCEL, 1.0),
+            (f"rotor{m}_2p_accel", _ACCEL, 2.0),
+            (f"rotor{m}_1p_gyro", _GYRO, 1.0),
+        )
+        for name, chans, order in orders if self.orders else ():
+            amps = [order_amplitude(ang, self.imu[c][sl], order=order) for c in chans if c in self.imu]
+            if amps and np.isfinite(amps).all():
+                out[name] = float(np.sqrt(np.sum(np.square(amps))))
+        c, s, turned = (r[sl] for r in self.reg[m])
+        coef = {a: fit_coefficient(c, s, turned, self.imu[a][sl]) for a in _ACCEL if a in self.imu}
+        U = rotor_imbalance(coef, m, p.body_mass / p.structural_gain)
+        if np.isfinite(U):
+            out[f"rotor{m}_imbalance"] = float(abs(U))
+            out[f"rotor{m}_imbalance_blade"] = float(imbalance_blade(U, p.n_blades))
         return out
-    ang = ang[sl]
-    for name, chans, order in (
-        (f"rotor{m}_1p_accel", _ACCEL, 1.0),
-        (f"rotor{m}_2p_accel", _ACCEL, 2.0),
-        (f"rotor{m}_1p_gyro", _GYRO, 1.0),
-    ):
-        amps = [order_amplitude(ang, _col(run, c)[sl], order=order, fs=fs) for c in chans if run.has(c)]
-        if amps and np.isfinite(amps).all():
-            out[name] = float(np.sqrt(np.sum(np.square(amps))))
-    speed = _col(run, f"speed{m}")
-    if speed is None:  # no tachometer: the encoder's own rate
-        speed = np.gradient(np.unwrap(_col(run, f"angle{m}")), 1.0 / fs)
-    coef = {c: synchronous_coefficient(ang, speed[sl], _col(run, c)[sl], fs) for c in _ACCEL if run.has(c)}
-    U = rotor_imbalance(coef, m, p.body_mass / p.structural_gain)
-    if np.isfinite(U):
-        out[f"rotor{m}_imbalance"] = float(abs(U))
-        out[f"rotor{m}_imbalance_blade"] = float(imbalance_blade(U, p.n_blades))
-    return out
 
 
 def _balance_features(sig: BalanceSignals, sl: slice) -> dict[str, float]:
@@ -150,6 +168,23 @@ def _estimator(run: Run, model: str, params, warnings: list | None):
     return diag.gamma_hat[0], first, diag.t - diag.t[0] >= diag.warmup, rd.undriven
 
 
+def _groups_wanted(names) -> set[str]:
+    """Which groups of (costly) features ``names`` ask for: axis, orders, imbalance, balance, estimator."""
+    out = set()
+    for n in names:
+        if n.startswith(("pitch_", "yaw_")):
+            out.add("axis")
+        elif n.startswith("rotor") and ("_1p_" in n or "_2p_" in n):
+            out.add("orders")
+        elif n.startswith("rotor") and "imbalance" in n:
+            out.add("imbalance")
+        elif n.startswith("balance_") or (n.startswith("motor") and n.split("_")[-1] in ("drag", "km", "inertia")):
+            out.add("balance")
+        elif n.startswith(("gamma", "detected")):
+            out.add("estimator")
+    return out
+
+
 def segment_features(
     run: Run,
     bounds=None,
@@ -171,7 +206,8 @@ def segment_features(
     bounds : list of (float, float), optional
         Stretches ``[t0, t1)`` in seconds from the log's first sample; default the whole log.
     names : list of str
-        The feature names (:func:`~pipeline.features.table.feature_names`): the keys of every dict.
+        The features to compute (of :func:`~pipeline.features.table.feature_names`): the keys of every
+        dict. Groups none of whose names are asked for are not computed.
     estimator, model, params, steady_window, skip, warnings
         As :func:`~pipeline.features.table.run_features`. ``skip`` leaves the log's first seconds out
         of every stretch's statistics (a stretch that starts later has nothing to skip).
@@ -190,16 +226,22 @@ def segment_features(
     after_all = t >= skip
     volts = [_col(run, f"voltage{m}") for m in range(2)]
     logged = lambda names_: run.array(names_) if run.has(*names_) else None  # noqa: E731
-    sig = BalanceSignals(
-        run.array(["pitch", "yaw"]),
-        run.array(["pitch_rate", "yaw_rate"]),
-        fs,
-        p,
-        np.stack(volts, 1),
-        speed=logged(["speed0", "speed1"]),
-        current=logged(["current0", "current1"]),
+    sig = (
+        None
+        if "balance" not in _groups_wanted(names)
+        else BalanceSignals(
+            run.array(["pitch", "yaw"]),
+            run.array(["pitch_rate", "yaw_rate"]),
+            fs,
+            p,
+            np.stack(volts, 1),
+            speed=logged(["speed0", "speed1"]),
+            current=logged(["current0", "current1"]),
+        )
     )
-    est = _estimator(run, model, params, warnings) if estimator else None
+    want = _groups_wanted(names)
+    vib = _Vibration(run, fs, orders="orders" in want) if want & {"orders", "imbalance"} else None
+    est = _estimator(run, model, params, warnings) if estimator and "estimator" in want else None
     rows = []
     for t0, t1 in bounds:
         i0, i1 = np.searchsorted(t, [t0, t1 - 1e-9])
@@ -207,12 +249,15 @@ def segment_features(
         after = after_all[sl]
         out = dict.fromkeys(names, float("nan"))
         out.update(_command_features(volts, sl, p.v_max))
-        for j in range(len(AXES)):
-            out.update(_axis_features(run, j, sl, after, fs, steady_window))
+        if "axis" in want:
+            for j in range(len(AXES)):
+                out.update(_axis_features(run, j, sl, after, fs, steady_window))
         for m in range(2):
             out.update(_motor_features(run, m, sl, after))
-            out.update(_vibration_features(run, m, sl, fs, p))
-        out.update(_balance_features(sig, sl))
+            if vib is not None:
+                out.update(vib.features(m, sl, p))
+        if "balance" in want:
+            out.update(_balance_features(sig, sl))
         if est is not None:
             gamma_hat, det_time, warm, undriven = est
             keep = warm[sl]

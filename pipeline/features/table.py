@@ -156,7 +156,8 @@ def _row(run: Run, kw: dict) -> tuple[list, list, list]:
     bounds = [(0.0, np.inf)] + (
         [] if window is None else window_bounds(run.duration + 1.0 / run.meta.sample_rate, window)
     )
-    rows = segment_features(run, bounds, names=feature_names(), warnings=notes, **kw)
+    names = kw.pop("columns", None) or feature_names()
+    rows = segment_features(run, bounds, names=list(names), warnings=notes, **kw)
     stops = [min(b, run.duration) for _, b in bounds]
     for row, (a, _), stop in zip(rows, bounds, stops):
         row.update(label_columns(run, stop))
@@ -165,7 +166,7 @@ def _row(run: Run, kw: dict) -> tuple[list, list, list]:
     return rows, gone, notes
 
 
-def _assemble(names: list, results: Iterable, windowed: bool = False) -> pd.DataFrame:
+def _assemble(names: list, results: Iterable, windowed: float | None = None, columns=None) -> pd.DataFrame:
     rows, index, missing, warned = [], [], {}, {}
     for name, (run_rows, gone, notes) in zip(names, results, strict=True):
         for k, row in enumerate(run_rows if windowed else run_rows[:1]):
@@ -175,7 +176,7 @@ def _assemble(names: list, results: Iterable, windowed: bool = False) -> pd.Data
             missing[name] = gone
         if notes:
             warned[name] = notes
-    cols = feature_names() + list(LABEL_COLUMNS) + (list(SEGMENT_COLUMNS) if windowed else [])
+    cols = list(columns or feature_names()) + list(LABEL_COLUMNS) + (list(SEGMENT_COLUMNS) if windowed else [])
     if windowed:
         idx = (
             pd.MultiIndex.from_tuples(index, names=["run", "segment"])
@@ -187,7 +188,7 @@ def _assemble(names: list, results: Iterable, windowed: bool = False) -> pd.Data
     df = pd.DataFrame(rows, index=idx, columns=cols)
     df.attrs = {"feature_version": FEATURE_VERSION, "missing": missing, "warnings": warned}
     if windowed:
-        df.attrs["window"] = True
+        df.attrs["window"] = float(windowed)
     return df
 
 
@@ -204,6 +205,7 @@ def feature_table(
     names: Iterable[str] | None = None,
     *,
     window: float | None = None,
+    columns=None,
     progress: bool = False,
     **kw,
 ) -> pd.DataFrame:
@@ -213,14 +215,16 @@ def feature_table(
     one run at a time); ``kw`` go to :func:`run_features`. With ``window`` [s], one row per stretch
     instead: the whole log (segment ``all``) then back-to-back windows (``w0``, ``w1``, ...;
     :func:`~pipeline.features.segments.window_bounds`), index ``(run, segment)``, each with its own
-    labels (the faults active in it) and its ``t_start``, ``t_stop`` [s].
+    labels (the faults active in it) and its ``t_start``, ``t_stop`` [s]. ``columns``: only these
+    features (in this order; default all of :func:`feature_names`), the others are not computed.
     The table's ``attrs`` hold the feature version and, per run, the signal groups that were missing
     and the estimator's warnings.
     """
     runs = list(runs) if names is None else runs  # with names, runs may be a generator (read one at a time)
     names = _unique_names(names, len(runs) if names is None else 0)
     it = _progress(iter(runs), len(names), progress)
-    return _assemble(names, (_row(run, {**kw, "window": window}) for run in it), window is not None)
+    rows = (_row(run, {**kw, "window": window, "columns": columns}) for run in it)
+    return _assemble(names, rows, window, columns)
 
 
 def _file_row(job):
@@ -229,7 +233,15 @@ def _file_row(job):
 
 
 def feature_table_of_files(
-    paths, names, *, mapping=None, workers: int = 1, progress: bool = False, window: float | None = None, **kw
+    paths,
+    names,
+    *,
+    mapping=None,
+    workers: int = 1,
+    progress: bool = False,
+    window: float | None = None,
+    columns=None,
+    **kw,
 ) -> pd.DataFrame:
     """:func:`feature_table` of log files, each read and processed by one of ``workers`` processes.
 
@@ -239,14 +251,14 @@ def feature_table_of_files(
     if len(paths) != len(names):
         raise InputError(f"{len(names)} names for {len(paths)} logs")
     _unique_names(names, 0)
-    jobs = [(p, mapping, {**kw, "window": window}) for p in paths]
-    windowed = window is not None
+    jobs = [(p, mapping, {**kw, "window": window, "columns": columns}) for p in paths]
+    windowed = window
     if workers <= 1 or len(paths) < 2:
-        return _assemble(names, _progress(map(_file_row, jobs), len(jobs), progress), windowed)
+        return _assemble(names, _progress(map(_file_row, jobs), len(jobs), progress), windowed, columns)
     import multiprocessing as mp
 
     with mp.get_context("fork").Pool(min(workers, len(paths))) as pool:
-        return _assemble(names, _progress(pool.imap(_file_row, jobs), len(jobs), progress), windowed)
+        return _assemble(names, _progress(pool.imap(_file_row, jobs), len(jobs), progress), windowed, columns)
 
 
 def log_names(paths) -> list[str]:

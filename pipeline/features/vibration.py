@@ -11,11 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._filters import zero_phase
+
 __all__ = [
     "ROTOR_PLANES",
     "unwrap_rotor_angle",
     "order_spectrum",
     "order_amplitude",
+    "synchronous_regressors",
+    "fit_coefficient",
     "synchronous_coefficient",
     "rotor_imbalance",
     "imbalance_blade",
@@ -69,9 +73,7 @@ def order_spectrum(
     phi = unwrap_rotor_angle(angle)
     x = np.asarray(x, dtype=float)
     if fs is not None and highpass and x.size > 30:
-        from scipy.signal import butter, sosfiltfilt
-
-        x = sosfiltfilt(butter(4, highpass, "highpass", fs=fs, output="sos"), x)
+        x = zero_phase(x, "highpass", highpass, fs)
     if phi.size < 4:
         return np.zeros(0), np.zeros(0)
     # use the direction in which the rotor turned furthest, monotone part only
@@ -106,6 +108,31 @@ def order_amplitude(angle: np.ndarray, x: np.ndarray, order: float = 1.0, width:
 ROTOR_PLANES = ({"accel_x": 1.0, "accel_y": -1j}, {"accel_z": 1.0, "accel_x": -1j})
 
 
+def synchronous_regressors(angle: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(Omega^2 cos phi, Omega^2 sin phi, |dphi|)`` of a rotor, each (T,): the regressors of
+    :func:`synchronous_coefficient` and how far the rotor turned per sample [rad]."""
+    phi = unwrap_rotor_angle(angle)
+    w2 = np.asarray(speed, dtype=float) ** 2
+    turned = np.abs(np.diff(phi, prepend=phi[:1]))
+    return w2 * np.cos(phi), w2 * np.sin(phi), turned
+
+
+def fit_coefficient(c: np.ndarray, s: np.ndarray, turned: np.ndarray, x: np.ndarray) -> complex:
+    """The least-squares ``x ~ Re(a + ib)(c + i s)`` of :func:`synchronous_coefficient` on prepared arrays
+    (``x`` already high-passed); NaN under 8 revolutions or with non-finite samples."""
+    if c.size < 64 or turned.sum() < 16 * np.pi or not (np.isfinite(x).all() and np.isfinite(c).all()):
+        return complex(np.nan, np.nan)
+    cc, ss, cs = c @ c, s @ s, c @ s
+    # x = a c - b s for the coefficient a + i b: the 2x2 normal equations
+    det = cc * ss - cs * cs
+    if not det > 1e-12 * cc * ss:
+        return complex(np.nan, np.nan)
+    cx, sx = c @ x, s @ x
+    a = (ss * cx - cs * sx) / det
+    b = (cs * cx - cc * sx) / det
+    return complex(a, b)
+
+
 def synchronous_coefficient(
     angle: np.ndarray, speed: np.ndarray, x: np.ndarray, fs: float, highpass: float = 2.0
 ) -> complex:
@@ -115,6 +142,7 @@ def synchronous_coefficient(
     an accelerometer axis in the rotor's plane reads its projection divided by the body's mass.
     Fitting against ``Omega^2 e^{i phi}`` (time-synchronous averaging weighted by the rotor's own
     speed) gives the imbalance whatever the speed did, so it does not depend on the reference flown.
+    The rotor may turn either way (the force turns with it).
 
     Parameters
     ----------
@@ -134,23 +162,11 @@ def synchronous_coefficient(
     complex
         ``c`` [unit of x per (rad/s)^2]; NaN if the rotor turned fewer than 8 revolutions.
     """
-    phi = unwrap_rotor_angle(angle)
     x = np.asarray(x, dtype=float)
-    w2 = np.asarray(speed, dtype=float) ** 2
-    turned = np.sum(np.abs(np.diff(phi))) if phi.size > 1 else 0.0  # either way: the force turns with the rotor
-    if phi.size < 64 or turned < 16 * np.pi or not (np.isfinite(x).all() and np.isfinite(w2).all()):
+    if x.size < 64 or not np.isfinite(x).all():
         return complex(np.nan, np.nan)
-    from scipy.signal import butter, sosfiltfilt
-
-    x = sosfiltfilt(butter(4, highpass, "highpass", fs=fs, output="sos"), x)
-    c, s = w2 * np.cos(phi), w2 * np.sin(phi)
-    # x = a c - b s for c = a + i b: the 2x2 normal equations
-    A = np.array([[c @ c, -(c @ s)], [-(c @ s), s @ s]])
-    rhs = np.array([c @ x, -(s @ x)])
-    if np.linalg.cond(A) > 1e8:
-        return complex(np.nan, np.nan)
-    a, b = np.linalg.solve(A, rhs)
-    return complex(a, b)
+    c, s, turned = synchronous_regressors(angle, speed)
+    return fit_coefficient(c, s, turned, zero_phase(x, "highpass", highpass, fs))
 
 
 def rotor_imbalance(coefficients: dict, m: int, scale: float) -> complex:
