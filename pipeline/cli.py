@@ -14,7 +14,7 @@ import sys
 
 from aero2sim.errors import Aero2SimError
 
-from .commands import calibrate, diagnose, features, info, ingest, report, simulate
+from .commands import calibrate, diagnose, features, info, ingest, predict, report, simulate, train
 from .errors import PipelineError
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
@@ -27,6 +27,8 @@ SUBCOMMANDS = {
     "calibrate": calibrate,
     "diagnose": diagnose,
     "features": features,
+    "train": train,
+    "predict": predict,
     "report": report,
 }
 

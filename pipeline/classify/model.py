@@ -1,0 +1,284 @@
+"""The diagnosis model: one :class:`~pipeline.classify.heads.SetModel` per signal set, and the rules that
+turn their outputs into one consistent answer per stretch of log.
+
+:class:`DiagnosisModel` is trained on a labelled feature table (the whole-log rows and the
+window rows of :func:`pipeline.features.feature_table` with ``window``; a run's rows share its
+group in every fold) and answers, per row, a :class:`Verdict`: location, kind, per motor the
+broken-blade count, gamma and (for a single broken blade, where rotor angles are logged) its
+index, the calibrated probabilities, and ``unknown`` when the novelty check finds the row unlike
+anything in training.
+
+Consistency rules (``docs/classifier.md``): the location decides which motors are faulty; a
+faulty motor's kind is ``propeller`` or ``actuator`` (the likelier, where the kind head says
+``none`` or ``sensor``); a propeller fault has at least one broken blade (the likeliest count
+>= 1), an actuator fault none; a healthy motor has neither blades nor gamma. The location is
+``none`` unless the probability of a fault reaches the fault threshold (by default set from the
+grouped cross-validation of training: the 98 % quantile of the healthy training logs'
+out-of-fold fault probability, within [0.5, 0.8]; see :meth:`DiagnosisModel._auto_threshold`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InputError
+from ..features.table import FEATURE_VERSION, feature_names
+from .heads import SetModel, TreeSettings, expand_classes
+from .schema import KINDS, LOCATIONS, SET_FEATURES, SET_SIGNALS, SIGNAL_SETS
+
+__all__ = ["MotorSeverity", "Verdict", "DiagnosisModel", "run_groups", "HEALTHY_QUANTILE", "MAX_THRESHOLD"]
+
+#: Quantile of the healthy training logs' out-of-fold fault probability the automatic threshold sits at.
+HEALTHY_QUANTILE = 0.98
+#: Largest automatic fault threshold.
+MAX_THRESHOLD = 0.8
+
+
+@dataclass
+class MotorSeverity:
+    """How badly one motor is damaged.
+
+    Attributes
+    ----------
+    blades : int
+        Broken blades, 0-8.
+    gamma : float
+        Effective loss of effectiveness, 0 (healthy) .. 1 (no thrust).
+    blade_index : int or None
+        For one broken blade where rotor angles are logged: which blade (0-7, counted from the rotor
+        encoder's zero, blade ``k`` at ``2 pi k / 8``); else None.
+    """
+
+    blades: int = 0
+    gamma: float = 0.0
+    blade_index: int | None = None
+
+
+@dataclass
+class Verdict:
+    """The answer for one stretch of log.
+
+    Attributes
+    ----------
+    location : str
+        ``none``, ``motor0``, ``motor1``, ``both`` or ``unknown`` (the stretch is unlike the training set).
+    kind : str
+        ``none``, ``propeller``, ``actuator``, ``sensor`` or ``unknown``.
+    severity : dict
+        ``{"motor0": MotorSeverity, "motor1": MotorSeverity}`` (None where unknown).
+    probabilities : dict
+        Calibrated probabilities of the ``location`` and ``kind`` heads.
+    signal_set : str
+        The set whose model judged it (``full``, ``motor``, ``state``).
+    novelty : str
+        Why it is unknown ('' when it is not).
+    guess : dict or None
+        Where unknown: what the model would have said (``location``, ``kind``), for information only.
+    """
+
+    location: str
+    kind: str
+    severity: dict | None
+    probabilities: dict
+    signal_set: str
+    novelty: str = ""
+    guess: dict | None = None
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        if self.severity is not None:
+            d["severity"] = {k: asdict(v) for k, v in self.severity.items()}
+        return d
+
+
+def run_groups(table: pd.DataFrame) -> np.ndarray:
+    """The run of each row (the first index level of a windowed table, the index otherwise)."""
+    idx = table.index
+    return np.asarray(idx.get_level_values(0) if isinstance(idx, pd.MultiIndex) else idx).astype(str)
+
+
+def _check_table(table: pd.DataFrame, need_labels: bool) -> None:
+    version = table.attrs.get("feature_version")
+    if version is not None and int(version) != FEATURE_VERSION:
+        raise InputError(
+            f"the feature table was made by feature version {version}; this aero2 computes version "
+            f"{FEATURE_VERSION}: rebuild it (aero2 features ... or aero2 train --scenario ...)"
+        )
+    missing = [c for c in SET_FEATURES["state"] if c not in table.columns]
+    if missing:
+        raise InputError(f"the table lacks feature column(s) {', '.join(missing[:4])}: not a feature table of aero2")
+    if need_labels:
+        lab = [c for c in ("label_location", "label_kind", "label_blades0", "label_gamma0") if c not in table.columns]
+        if lab:
+            raise InputError(f"the table has no label column(s) {', '.join(lab)}; training needs labels")
+
+
+@dataclass
+class DiagnosisModel:
+    """Per-signal-set models and the rules of one consistent answer (see the module docstring).
+
+    Parameters
+    ----------
+    sets : tuple of str
+        Signal sets to train (default all, :data:`~pipeline.classify.schema.SIGNAL_SETS`).
+    settings : TreeSettings, optional
+    fault_threshold : float or "auto"
+        Probability of a fault (``1 - P(none)``) from which the location is a fault; ``auto``: from
+        the healthy training logs' out-of-fold probabilities (:meth:`_auto_threshold`).
+    info : dict
+        What the model was trained on (filled by :meth:`fit`, extended by the caller).
+    """
+
+    sets: tuple = SIGNAL_SETS
+    settings: TreeSettings | None = None
+    fault_threshold: float | str = "auto"
+    info: dict = field(default_factory=dict)
+
+    def fit(self, table: pd.DataFrame) -> DiagnosisModel:
+        """Train every set's models on a labelled feature table (whole-log and window rows)."""
+        _check_table(table, need_labels=True)
+        bad = [s for s in self.sets if s not in SIGNAL_SETS]
+        if bad:
+            raise InputError(f"signal sets must be among {', '.join(SIGNAL_SETS)}; got {bad}")
+        groups = run_groups(table)
+        if np.unique(groups).size < 2:
+            raise InputError("training needs at least two labelled runs")
+        settings = self.settings or TreeSettings()
+        self.info = {**self.info, "window": float(table.attrs.get("window") or self.info.get("window", 10.0))}
+        self.models_ = {s: SetModel(SET_FEATURES[s], settings).fit(table, groups, SET_SIGNALS[s]) for s in self.sets}
+        auto = isinstance(self.fault_threshold, str)
+        self.threshold_ = self._auto_threshold(table) if auto else float(self.fault_threshold)
+        whole = _whole_rows(table)
+        self.info = {
+            **self.info,
+            "feature_version": FEATURE_VERSION,
+            "feature_names": feature_names(),
+            "runs": int(np.unique(groups).size),
+            "rows": int(len(table)),
+            "locations": {k: int(v) for k, v in whole["label_location"].value_counts().items()},
+            "kinds": {k: int(v) for k, v in whole["label_kind"].value_counts().items()},
+            "sets": list(self.sets),
+            "fault_threshold": self.threshold_,
+            "cv": self._cv_scores(table),
+        }
+        return self
+
+    def _cv_scores(self, table) -> dict:
+        """Grouped cross-validation of the location head per set, on the whole-log rows: accuracy and
+        macro-F1 of the out-of-fold probabilities' argmax (no run's rows on both sides of a fold)."""
+        from sklearn.metrics import f1_score
+
+        whole = np.asarray(_is_whole(table))
+        y = table["label_location"].astype(str).to_numpy()[whole]
+        out = {}
+        for name, m in self.models_.items():
+            head = m.heads_["location"]
+            if head.oof_ is None:
+                continue
+            pred = head.classes_[np.argmax(head.oof_[whole], 1)]
+            out[name] = {
+                "location_accuracy": float(np.mean(pred == y)),
+                "location_macro_f1": float(f1_score(y, pred, labels=list(LOCATIONS), average="macro", zero_division=0)),
+                "folds": int(self.settings.folds if self.settings else TreeSettings().folds),
+            }
+        return out
+
+    def _auto_threshold(self, table) -> float:
+        """The fault threshold from the healthy whole-log rows' out-of-fold fault probabilities.
+
+        The :data:`HEALTHY_QUANTILE` quantile of ``1 - P(none)`` over the healthy whole-log training
+        rows, judged by models that never saw their run (the location heads' calibrated out-of-fold
+        probabilities: no extra fit), clipped to [0.5, :data:`MAX_THRESHOLD`]: at most about 2 % of
+        healthy training logs would be called faulty, and no fault needs more than 0.8 to be named."""
+        whole = np.asarray(_is_whole(table))
+        healthy = whole & (table["label_location"].astype(str).to_numpy() == "none")
+        worst = 0.0
+        for m in self.models_.values():
+            head = m.heads_["location"]
+            if head.oof_ is None or not healthy.any() or "none" not in head.classes_:
+                continue
+            p_none = head.oof_[:, list(head.classes_).index("none")]
+            worst = max(worst, float(np.quantile(1.0 - p_none[healthy], HEALTHY_QUANTILE)))
+        return float(min(MAX_THRESHOLD, max(0.5, worst + 1e-3)))
+
+    # ---- prediction ----------------------------------------------------
+    def _models(self) -> dict:
+        if not hasattr(self, "models_"):
+            raise InputError("the model is not trained")
+        return self.models_
+
+    def predict_frame(self, table: pd.DataFrame, signal_set: str) -> list[Verdict]:
+        """One :class:`Verdict` per row of ``table``, judged by ``signal_set``'s model."""
+        models = self._models()
+        if signal_set not in models:
+            raise InputError(f"the model has no {signal_set!r} set (it has {', '.join(models)})")
+        _check_table(table, need_labels=False)
+        m = models[signal_set]
+        raw = m.predict(table)
+        loc = expand_classes(raw["location"], LOCATIONS)
+        kind = expand_classes(raw["kind"], KINDS)
+        out = []
+        for r in range(len(table)):
+            probs = {
+                "location": {c: float(loc.iat[r, j]) for j, c in enumerate(LOCATIONS)},
+                "kind": {c: float(kind.iat[r, j]) for j, c in enumerate(KINDS)},
+            }
+            gam = (float(raw["gamma0"][r]), float(raw["gamma1"][r]))
+            blades = (float(raw["blades0"][r]), float(raw["blades1"][r]))
+            idx = [table[f"rotor{k}_imbalance_blade"].iat[r] if signal_set == "full" else np.nan for k in range(2)]
+            v = self._decide(probs, blades, gam, idx, signal_set)
+            if raw["novel"][r]:
+                v = Verdict(
+                    "unknown",
+                    "unknown",
+                    None,
+                    probs,
+                    signal_set,
+                    raw["why"][r],
+                    {"location": v.location, "kind": v.kind},
+                )
+            out.append(v)
+        return out
+
+    def _decide(self, probs: dict, blade_count, gamma, blade_idx, signal_set: str) -> Verdict:
+        """The consistency rules of the module docstring."""
+        p_loc = probs["location"]
+        if 1.0 - p_loc["none"] < self.threshold_:
+            location = "none"
+        else:
+            location = max(("motor0", "motor1", "both"), key=p_loc.get)
+        faulty = (location in ("motor0", "both"), location in ("motor1", "both"))
+        pk = probs["kind"]
+        if any(faulty):
+            kind = max(("propeller", "actuator"), key=pk.get)
+        else:
+            kind = max(("none", "sensor"), key=pk.get)
+        sev = {}
+        for m in range(2):
+            if not faulty[m]:
+                sev[f"motor{m}"] = MotorSeverity()
+                continue
+            blades = int(np.clip(np.rint(blade_count[m]), 1, 8)) if kind == "propeller" else 0
+            index = None
+            if blades == 1 and np.isfinite(blade_idx[m]) and blade_idx[m] >= 0:
+                index = int(blade_idx[m])
+            sev[f"motor{m}"] = MotorSeverity(blades, float(gamma[m]), index)
+        return Verdict(location, kind, sev, probs, signal_set)
+
+
+def _is_whole(table: pd.DataFrame) -> pd.Series:
+    idx = table.index
+    if isinstance(idx, pd.MultiIndex) and "segment" in idx.names:
+        return pd.Series(idx.get_level_values("segment") == "all", index=idx)
+    return pd.Series(True, index=idx)
+
+
+def _whole_rows(table: pd.DataFrame) -> pd.DataFrame:
+    return table[_is_whole(table).to_numpy()]
+
+
+__all__ += ["whole_rows"]
+whole_rows = _whole_rows

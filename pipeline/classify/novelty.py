@@ -1,0 +1,105 @@
+"""Is a log like anything the model was trained on? :class:`NoveltyCheck`.
+
+Boosted trees extrapolate flat: a log from another rig, a changed body or a sensor wired
+backwards lands in some leaf and gets a confident label. Before a label is given, the log's
+features are checked against the training rows in two ways:
+
+* **range**: each feature must lie within the training range widened by half its interquartile
+  range on each side (``[q_0.2% - IQR/2, q_99.8% + IQR/2]``), and be a number where every training
+  row had one; the first violation is the reason given;
+* **joint**: an :class:`~sklearn.ensemble.IsolationForest` on the robust-scaled features scores how
+  easily the row is isolated from the training rows; a score below the training rows' 0.2 %
+  quantile is novel (features are scaled by median and IQR; a NaN takes the median).
+
+A novel row is answered ``unknown`` (:mod:`pipeline.classify.model`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.ensemble import IsolationForest
+
+__all__ = ["NoveltyCheck", "RANGE_QUANTILE", "JOINT_QUANTILE"]
+
+#: Quantiles of the training range (each side) and the width added beyond it, in IQRs.
+RANGE_QUANTILE, RANGE_MARGIN = 0.002, 0.5
+#: Share of training rows the joint check would call novel (its threshold).
+JOINT_QUANTILE = 0.002
+
+
+class NoveltyCheck:
+    """Range and joint (isolation forest) checks of feature rows against training rows."""
+
+    def fit(self, X: np.ndarray, names, seed: int = 0) -> NoveltyCheck:
+        """Learn the training rows ``X`` (rows x features, NaN allowed) with feature ``names``."""
+        X = np.asarray(X, float)
+        self.names_ = list(names)
+        finite = np.isfinite(X)
+        self.always_finite_ = finite.all(0)
+        q = lambda p: np.array([np.quantile(c[np.isfinite(c)], p) if np.isfinite(c).any() else np.nan for c in X.T])  # noqa: E731
+        lo, hi = q(RANGE_QUANTILE), q(1 - RANGE_QUANTILE)
+        q1, q3, med = q(0.25), q(0.75), q(0.5)
+        iqr = np.where(q3 - q1 > 0, q3 - q1, np.maximum(np.abs(med), 1e-12))
+        self.lo_, self.hi_ = lo - RANGE_MARGIN * iqr, hi + RANGE_MARGIN * iqr
+        self.center_, self.scale_ = np.nan_to_num(med), iqr
+        Z = self._scaled(X)
+        self.forest_ = IsolationForest(n_estimators=60, max_samples=min(128, len(Z)), random_state=seed).fit(Z)
+        self.threshold_ = float(np.quantile(self.forest_.score_samples(Z), JOINT_QUANTILE))
+        return self
+
+    def _scaled(self, X: np.ndarray) -> np.ndarray:
+        Z = (np.asarray(X, float) - self.center_) / self.scale_
+        return np.where(np.isfinite(Z), Z, 0.0)
+
+    def scores(self, X: np.ndarray) -> np.ndarray:
+        """Isolation scores (higher: more like training) of rows ``X``."""
+        return self.forest_.score_samples(self._scaled(X))
+
+    def check(self, X: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """Per row of ``X``: novel or not, and why (``""`` when not)."""
+        X = np.asarray(X, float)
+        novel = np.zeros(len(X), bool)
+        why = [""] * len(X)
+        s = self.scores(X) if len(X) else np.zeros(0)
+        for r, x in enumerate(X):
+            for j, v in enumerate(x):
+                name = self.names_[j]
+                if not np.isfinite(v):
+                    if self.always_finite_[j]:
+                        novel[r], why[r] = True, f"{name} could not be computed, which never happened in training"
+                        break
+                    continue
+                if v < self.lo_[j] or v > self.hi_[j]:
+                    side = "below" if v < self.lo_[j] else "above"
+                    novel[r] = True
+                    why[r] = f"{name} = {v:.4g} is {side} anything in training ({self.lo_[j]:.4g} .. {self.hi_[j]:.4g})"
+                    break
+            if not novel[r] and s[r] < self.threshold_:
+                novel[r] = True
+                why[r] = (
+                    "the features together are unlike any training log "
+                    f"(isolation score {s[r]:.3f} < {self.threshold_:.3f})"
+                )
+        return novel, why
+
+    def to_state(self) -> dict:
+        """Plain numpy/scikit-learn state (for the model file)."""
+        return {
+            "names": list(self.names_),
+            "always_finite": self.always_finite_,
+            "lo": self.lo_,
+            "hi": self.hi_,
+            "center": self.center_,
+            "scale": self.scale_,
+            "forest": self.forest_,
+            "threshold": self.threshold_,
+        }
+
+    @classmethod
+    def from_state(cls, d: dict) -> NoveltyCheck:
+        self = cls()
+        self.names_, self.always_finite_ = list(d["names"]), np.asarray(d["always_finite"], bool)
+        self.lo_, self.hi_ = np.asarray(d["lo"], float), np.asarray(d["hi"], float)
+        self.center_, self.scale_ = np.asarray(d["center"], float), np.asarray(d["scale"], float)
+        self.forest_, self.threshold_ = d["forest"], float(d["threshold"])
+        return self

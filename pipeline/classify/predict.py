@@ -1,0 +1,177 @@
+"""Diagnose logs with a trained model: :func:`predict_runs` / :func:`predict_logs` -> :class:`LogPrediction`.
+
+Each log is read (:func:`pipeline.logs.read_run`), judged by the model of the richest signal set
+it carries (:func:`~pipeline.classify.schema.signal_set_of`; ``missing_signals`` lists what the
+full set would have had), once as a whole and once per window of the model's training window.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..errors import InputError
+from ..features.table import feature_table, log_names
+from ..run import Run
+from .dataset import DEFAULT_WINDOW
+from .model import DiagnosisModel, Verdict
+from .schema import COLUMNS, missing_signals, signal_set_of
+
+__all__ = ["LogPrediction", "predict_runs", "predict_logs", "verdict_word"]
+
+
+def verdict_word(v: Verdict) -> str:
+    """``healthy``, ``fault`` or ``unreliable`` (the log is unlike anything the model was trained on)."""
+    if v.location == "unknown":
+        return "unreliable"
+    return "healthy" if v.location == "none" and v.kind == "none" else "fault"
+
+
+@dataclass
+class LogPrediction:
+    """What the model says about one log.
+
+    Attributes
+    ----------
+    name : str
+        The log (file name or run name).
+    verdict : Verdict
+        The whole log's answer.
+    windows : list of (float, float, Verdict)
+        ``(t_start, t_stop, verdict)`` per window [s from the log's start].
+    missing_signals : list of str
+        Signals of the full set the log lacks.
+    model : dict
+        Which model judged it and what it was trained on.
+    warnings : list of str
+        What reading the log and estimating found worth saying.
+    """
+
+    name: str
+    verdict: Verdict
+    windows: list
+    missing_signals: list
+    model: dict
+    warnings: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """The ``aero2 predict --json`` object of this log."""
+        v = self.verdict.to_dict()
+        return {
+            "log": self.name,
+            "verdict": verdict_word(self.verdict),
+            "location": v["location"],
+            "kind": v["kind"],
+            "severity": v["severity"],
+            "probabilities": v["probabilities"],
+            "signal_set": v["signal_set"],
+            "novelty": v["novelty"] or None,
+            "guess": v["guess"],
+            "missing_signals": list(self.missing_signals),
+            "windows": [
+                {
+                    "t_start": a,
+                    "t_stop": b,
+                    "location": w.location,
+                    "kind": w.kind,
+                    "severity": w.to_dict()["severity"],
+                    "p_fault": 1.0 - w.probabilities["location"]["none"],
+                }
+                for a, b, w in self.windows
+            ],
+            "model": self.model,
+            "warnings": list(self.warnings),
+        }
+
+    def summary(self) -> str:
+        """One short paragraph a student understands."""
+        v = self.verdict
+        p = v.probabilities["location"]
+        sig = {
+            "full": "all signals (rotor encoders and IMU included)",
+            "motor": "state, command, motor speeds and currents (no rotor angles or IMU)",
+            "state": "state and command only (no motor or IMU signals)",
+        }
+        seen = f"Judged from {sig.get(v.signal_set, v.signal_set)}."
+        if v.location == "unknown":
+            guess = f" (the closest answer would be: {v.guess['location']})" if v.guess else ""
+            return (
+                f"{self.name}: unreliable -- this log is unlike anything the model was trained on, so it gives "
+                f"no label{guess}. Why: {v.novelty}. Calibrate the rig (aero2 calibrate) and predict with "
+                f"--params, or train on logs of this rig. {seen}"
+            )
+        if v.location == "none":
+            what = "a sensor fault" if v.kind == "sensor" else "no fault"
+            p_fault = 1 - p["none"]
+            threshold = self.model.get("fault_threshold")
+            doubt = (
+                f", below the {threshold:.0%} the model needs to name one: treat it as a doubt, not a clean bill"
+                if threshold and p_fault >= 0.5
+                else ""
+            )
+            text = (
+                f"{self.name}: {what} found; both rotors look healthy "
+                f"(probability of a rotor fault {p_fault:.0%}{doubt})."
+            )
+        else:
+            parts = []
+            for m in range(2):
+                s = v.severity[f"motor{m}"]
+                where = ("front rotor (motor0, pitch)", "back rotor (motor1, yaw)")[m]
+                if s.blades or s.gamma > 0:
+                    if v.kind == "propeller":
+                        b = f"{s.blades} broken blade{'s' if s.blades != 1 else ''}"
+                        if s.blade_index is not None:
+                            b += f" (blade {s.blade_index} from the encoder's zero)"
+                        parts.append(f"the {where} has {b}, losing about {s.gamma:.0%} of its thrust")
+                    else:
+                        parts.append(f"the {where} has lost about {s.gamma:.0%} of its effectiveness (actuator)")
+            text = (
+                f"{self.name}: fault -- " + "; ".join(parts) + f". Probability of this location: {p[v.location]:.0%}."
+            )
+        faulty_windows = sum(1 for _, _, w in self.windows if w.location not in ("none", "unknown"))
+        if self.windows:
+            text += f" {faulty_windows} of {len(self.windows)} windows of the log show a rotor fault."
+        if self.missing_signals:
+            text += f" Missing signals: {', '.join(self.missing_signals)}."
+        return f"{text} {seen}"
+
+
+def predict_runs(runs, names, model: DiagnosisModel, *, params=None, estimator_model: str = "hardware"):
+    """:class:`LogPrediction` per :class:`Run` (``names``: one per run)."""
+    out = []
+    window = float(model.info.get("window", DEFAULT_WINDOW))
+    for run, name in zip(runs, names, strict=True):
+        if not isinstance(run, Run):
+            raise InputError(f"runs must be Run objects; got {type(run).__name__}")
+        sset = signal_set_of(run.signals)
+        if sset is None:
+            raise InputError(f"{name}: the log lacks the state and command signals the classifier needs")
+        usable = [s for s in model.models_ if s == sset] or [s for s in _poorer(sset) if s in model.models_]
+        if not usable:
+            raise InputError(
+                f"{name}: the model has no signal set this log can use (it has {', '.join(model.models_)})"
+            )
+        table = feature_table([run], [str(name)], window=window, columns=COLUMNS, model=estimator_model, params=params)
+        verdicts = model.predict_frame(table, usable[0])
+        rows = table.reset_index()
+        windows = [(float(rows["t_start"][k]), float(rows["t_stop"][k]), verdicts[k]) for k in range(1, len(rows))]
+        keys = ("file", "trained_on", "runs", "feature_version", "created", "fault_threshold")
+        info = {k: model.info.get(k) for k in keys}
+        warnings = list(run.warnings) + list(table.attrs.get("warnings", {}).get(str(name), []))
+        out.append(LogPrediction(str(name), verdicts[0], windows, missing_signals(run.signals), info, warnings))
+    return out
+
+
+def _poorer(sset: str) -> list[str]:
+    from .schema import SIGNAL_SETS
+
+    return list(SIGNAL_SETS[SIGNAL_SETS.index(sset) + 1 :])
+
+
+def predict_logs(paths, model: DiagnosisModel, *, params=None, mapping=None) -> list[LogPrediction]:
+    """Read each log (``paths``) and :func:`predict_runs` it; an unreadable log raises before any result."""
+    from ..logs import read_run
+
+    paths = list(paths)
+    runs = [read_run(p, mapping) for p in paths]
+    return predict_runs(runs, log_names(paths), model, params=params)

@@ -1,0 +1,125 @@
+"""The classifier (``pipeline.classify``): training, model files, prediction rules, novelty, scores.
+
+Fast tests use a synthetic labelled table whose features carry the labels in the physical
+direction (a broken blade lowers that rotor's thrust ratio, raises its gamma-hat); the slow ones
+simulate and read logs (``tests/test_classify_cli.py``).
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+from _classify_data import FAST, synthetic_table
+
+from pipeline.classify import DiagnosisModel, TreeSettings, evaluate, load_model, save_model, train_model
+from pipeline.classify.modelfile import _document
+from pipeline.classify.novelty import NoveltyCheck
+from pipeline.classify.schema import SET_FEATURES, missing_signals, signal_set_of
+from pipeline.errors import InputError
+from pipeline.features.table import FEATURE_VERSION
+from pipeline.signals import COMMAND_SIGNALS, STATE_SIGNALS
+
+TINY = TreeSettings(n_estimators=5, max_leaf_nodes=8, folds=2)
+
+
+@pytest.fixture(scope="module")
+def table():
+    return synthetic_table()
+
+
+@pytest.fixture(scope="module")
+def model(table):
+    return train_model(table, settings=FAST, fingerprint=False)
+
+
+def test_signal_sets_follow_the_signals_a_log_has():
+    state = list(STATE_SIGNALS) + list(COMMAND_SIGNALS)
+    assert signal_set_of(state) == "state"
+    assert signal_set_of(state + ["speed0", "speed1", "current0", "current1"]) == "motor"
+    assert signal_set_of(["pitch"]) is None
+    assert "angle0" in missing_signals(state) and "pitch" not in missing_signals(state)
+    assert set(SET_FEATURES["state"]) < set(SET_FEATURES["motor"]) < set(SET_FEATURES["full"])
+
+
+def test_model_learns_separable_faults_and_answers_consistently(model, table):
+    held = synthetic_table(40, seed=1)
+    ev = evaluate(model, held, ranking=True)
+    full = ev.sets["full"]
+    assert full.location_accuracy > 0.9
+    assert full.healthy_called_faulty == 0
+    # the thrust ratios carry the location: they lead the permutation ranking
+    assert ev.ranking.index[0].startswith(("balance_", "gamma"))
+    for v in model.predict_frame(held, "full"):
+        if v.location in ("none", "unknown"):
+            continue
+        for m in range(2):
+            sev = v.severity[f"motor{m}"]
+            on = v.location in (f"motor{m}", "both")
+            assert (sev.blades >= 1) == (on and v.kind == "propeller")
+            assert on or sev.gamma == 0.0
+        assert abs(sum(v.probabilities["location"].values()) - 1.0) < 1e-9
+
+
+def test_out_of_fold_calibration_and_threshold(model):
+    head = model.models_["full"].heads_["location"]
+    assert head.oof_ is not None and np.allclose(head.oof_.sum(1), 1.0)
+    assert 0.5 <= model.threshold_ <= 0.8
+
+
+def test_metrics_document_has_the_report_shape(model):
+    doc = evaluate(model, synthetic_table(20, seed=2)).metrics()
+    for head in ("location", "kind"):
+        d = doc[head]
+        assert {"accuracy", "macro_f1", "labels", "confusion"} <= set(d)
+        assert np.array(d["confusion"]).shape == (len(d["labels"]), len(d["labels"]))
+    assert set(doc["blades"]["motor0"]) >= {"exact", "mae"} and "mae" in doc["gamma"]["motor1"]
+    assert {"feature", "importance", "std"} == set(doc["ranking"][0])
+    assert doc["n_train"] == 80 and doc["n_test"] == 20
+
+
+def test_novelty_flags_what_training_never_saw(model, table):
+    odd = synthetic_table(4, seed=3)
+    odd["balance_w_thrust0"] = 25.0  # a rotor 25x stronger than nominal: another rig
+    verdicts = model.predict_frame(odd, "full")
+    assert all(v.location == "unknown" and "balance_w_thrust0" in v.novelty for v in verdicts)
+    check = NoveltyCheck().fit(table[list(SET_FEATURES["state"])].to_numpy(float), SET_FEATURES["state"])
+    novel, _ = check.check(table[list(SET_FEATURES["state"])].to_numpy(float))
+    assert novel.mean() < 0.05  # training rows are (almost all) not novel
+
+
+def test_model_file_round_trip_and_refusals(table, tmp_path):
+    model = train_model(table, sets=("motor",), settings=TINY, fingerprint=False)
+    path = save_model(model, tmp_path / "m.skops")
+    back = load_model(path)
+    a = model.predict_frame(table.iloc[:6], "motor")
+    b = back.predict_frame(table.iloc[:6], "motor")
+    assert [v.to_dict() for v in a] == [v.to_dict() for v in b]
+    # another feature schema: refused with one line naming the versions
+    import skops.io as sio
+
+    doc = _document(model)
+    doc["feature_version"] = FEATURE_VERSION - 1
+    other = tmp_path / "other.skops"
+    other.write_bytes(sio.dumps(doc))
+    with pytest.raises(InputError, match="feature version"):
+        load_model(other)
+    # a pickle is never unpickled
+    pk = tmp_path / "m2.skops"
+    pk.write_bytes(pickle.dumps({"format": "aero2-diagnosis-model"}))
+    with pytest.raises(InputError, match="never unpickles"):
+        load_model(pk)
+    with pytest.raises(InputError, match="must end in .skops"):
+        save_model(model, tmp_path / "m.pkl")
+
+
+def test_training_refuses_bad_tables(table):
+    with pytest.raises(InputError, match="label"):
+        train_model(table.drop(columns=["label_location"]), settings=FAST, fingerprint=False)
+    old = table.copy()
+    old.attrs = {"feature_version": FEATURE_VERSION - 1}
+    with pytest.raises(InputError, match="feature version"):
+        train_model(old, settings=FAST, fingerprint=False)
+    with pytest.raises(InputError, match="signal sets"):
+        DiagnosisModel(sets=("imu",)).fit(table)

@@ -1,0 +1,105 @@
+"""``aero2 train`` and ``aero2 predict`` through ``pipeline.cli.main``: logs in, a model file, answers out."""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import pytest
+from _classify_data import FAST, synthetic_table
+
+from pipeline.classify import load_model, save_model, train_model
+from pipeline.classify.fingerprint import fingerprint_matches
+from pipeline.classify.modelfile import default_model_path
+from pipeline.cli import main
+
+PREDICT_KEYS = {"location", "kind", "severity", "probabilities", "missing_signals", "windows", "model", "verdict"}
+
+
+def _one_error_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+@pytest.fixture(scope="module")
+def small_model(tmp_path_factory):
+    path = tmp_path_factory.mktemp("model") / "m.skops"
+    return save_model(train_model(synthetic_table(40), settings=FAST, fingerprint=False), path)
+
+
+@pytest.fixture(scope="module")
+def sim_logs(tmp_path_factory):
+    """Four designed training runs of 20 s, written as MCAP by ``aero2 simulate``."""
+    out = tmp_path_factory.mktemp("logs")
+    args = ["-q", "simulate", "--scenario", "train", "--runs", "4", "--duration", "20", "--seed", "3", "--out"]
+    assert main([*args, str(out)]) == 0
+    return sorted(out.glob("*.mcap"))
+
+
+def test_predict_refuses_bad_input_with_one_line(small_model, tmp_path, capsys):
+    text = tmp_path / "notes.mcap"
+    text.write_text("not a log")
+    assert main(["predict", str(text), "--model", str(small_model)]) == 2
+    assert "notes.mcap" in _one_error_line(capsys)
+    pk = tmp_path / "model.skops"
+    pk.write_bytes(pickle.dumps({"a": 1}))
+    assert main(["predict", str(text), "--model", str(pk)]) == 2
+    assert "never unpickles" in _one_error_line(capsys)
+    assert main(["train", str(text), "--out", str(tmp_path / "m.pkl")]) == 2
+    assert ".skops" in _one_error_line(capsys)
+    assert not (tmp_path / "m.pkl").exists()
+
+
+def test_predict_scores_a_labelled_table(small_model, tmp_path, capsys):
+    from pipeline.features import write_table
+
+    table = tmp_path / "held.parquet"
+    write_table(synthetic_table(12, seed=5), table, "--table")
+    metrics = tmp_path / "metrics.json"
+    assert main(["predict", str(table), "--model", str(small_model), "--metrics", str(metrics)]) == 0
+    doc = json.loads(metrics.read_text())
+    assert doc["n_test"] == 12 and doc["location"]["labels"][0] == "none"
+    assert "location" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_train_from_logs_then_predict_json(sim_logs, tmp_path, capsys):
+    model = tmp_path / "logs.skops"
+    assert main(["train", *map(str, sim_logs), "--out", str(model), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["runs"] == 4
+    assert main(["predict", str(sim_logs[0]), "--model", str(model), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out.splitlines()[0])
+    assert PREDICT_KEYS <= set(doc)
+    assert set(doc["severity"] or {"motor0": 0, "motor1": 0}) == {"motor0", "motor1"}
+    assert doc["missing_signals"] == [] and len(doc["windows"]) == 2
+    # labels from a CSV instead of the logs' metadata; a log the CSV lacks is refused
+    csv = tmp_path / "labels.csv"
+    csv.write_text("log,blades0,blades1,gamma0\n" + "".join(f"{p.stem},0,0,0\n" for p in sim_logs[:3]))
+    assert main(["train", *map(str, sim_logs), "--labels", str(csv), "--out", str(tmp_path / "c.skops")]) == 2
+    assert sim_logs[3].name in _one_error_line(capsys)
+
+
+@pytest.mark.slow
+def test_shipped_model_is_current_and_predicts_out_of_the_box(sim_logs, capsys):
+    path = default_model_path()
+    assert path.is_file(), "no shipped model: run `dvc repro train` and copy models/diagnosis.skops there"
+    model = load_model()
+    assert fingerprint_matches(model.info.get("fingerprint")), (
+        f"the shipped model was built by other feature code: `dvc repro train && cp models/diagnosis.skops {path}`"
+    )
+    assert path.stat().st_size < 8e6
+    assert main(["predict", str(sim_logs[1]), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["model"]["file"] == str(path)
+
+
+@pytest.mark.slow
+def test_real_healthy_logs_are_never_called_a_motor_fault(real_logs, capsys):
+    logs = sorted(real_logs.glob("*.mat"))
+    assert main(["predict", *map(str, logs), "--json"]) == 0
+    docs = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert len(docs) == len(logs)
+    for d in docs:
+        assert d["location"] in ("none", "unknown"), (d["log"], d["location"], d["probabilities"]["location"])
