@@ -68,3 +68,53 @@ stages:
     metrics:
       - reports/paper_tables.json:
           cache: false
+  train_set:
+    desc: Designed training runs (healthy; broken blades in every pattern; loss of effectiveness; sensor faults; both motors; every reference and controller, rig variation) simulated into the classifier's windowed feature table
+    cmd: aero2 train --scenario train --runs ${train.runs} --seed ${train.seed} --duration ${train.duration} --table data/classify/train.parquet --json
+    deps:
+      - aero2sim
+      - pipeline/simulation.py
+      - pipeline/features
+      - pipeline/diagnosis.py
+      - pipeline/classify/dataset.py
+      - pipeline/classify/schema.py
+    params:
+      - train
+    outs:
+      - data/classify/train.parquet
+  heldout_set:
+    desc: The shifted held-out runs (unseen seeds, wider parameter mismatch, more noise) and the paper's five conditions, as a feature table
+    cmd: aero2 train --scenario heldout --runs ${train.heldout} --seed ${train.seed} --duration ${train.duration} --table data/classify/heldout.parquet --json
+    deps:
+      - aero2sim
+      - pipeline/simulation.py
+      - pipeline/features
+      - pipeline/diagnosis.py
+      - pipeline/classify/dataset.py
+      - pipeline/classify/schema.py
+    params:
+      - train
+    outs:
+      - data/classify/heldout.parquet
+  train:
+    desc: The diagnosis model (per signal set - location, kind, blades and gamma per motor, novelty) trained on the training table; pipeline/classify/models/default.skops is a copy of it
+    cmd: aero2 train data/classify/train.parquet --out models/diagnosis.skops --json
+    deps:
+      - data/classify/train.parquet
+      - pipeline/classify
+      - pipeline/commands/train.py
+    outs:
+      - models/diagnosis.skops
+  evaluate:
+    desc: Held-out scores of the model (confusion matrices, blade counts, gamma, the paper's conditions, permutation ranking) -> reports/metrics.json
+    cmd: aero2 predict data/classify/heldout.parquet --model models/diagnosis.skops --metrics reports/metrics.json --figures reports/classifier
+    deps:
+      - data/classify/heldout.parquet
+      - models/diagnosis.skops
+      - pipeline/classify
+      - pipeline/commands/predict.py
+    outs:
+      - reports/classifier
+    metrics:
+      - reports/metrics.json:
+          cache: false

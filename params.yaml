@@ -3,3 +3,8 @@ simulate:
   duration: 60      # seconds per run
   seed: 0           # seed of the paper scenario set
   model: hardware   # plant model: hardware | paper | table1
+train:             # the classifier (aero2 train / predict; docs/classifier.md)
+  runs: 200         # designed training runs (aero2sim.design train set); dvc exp run -S train.runs=600
+  heldout: 100      # shifted held-out runs (plus the paper's five conditions)
+  duration: 30      # seconds per run
+  seed: 0           # seed of both designs (the held-out one draws from its own stream)
