@@ -97,11 +97,17 @@ stages:
     outs:
       - data/classify/heldout.parquet
   train:
-    desc: The diagnosis model (per signal set - location, kind, blades and gamma per motor, novelty) trained on the training table; pipeline/classify/models/default.skops is a copy of it
+    desc: The diagnosis model (per signal set - location, kind, blades and gamma per motor, novelty) trained on the training table; pipeline/classify/models/default.skops is a copy of it (not a dependency, so copying it does not re-run the stage)
     cmd: aero2 train data/classify/train.parquet --out models/diagnosis.skops --json
     deps:
       - data/classify/train.parquet
-      - pipeline/classify
+      - pipeline/classify/schema.py
+      - pipeline/classify/heads.py
+      - pipeline/classify/novelty.py
+      - pipeline/classify/model.py
+      - pipeline/classify/training.py
+      - pipeline/classify/fingerprint.py
+      - pipeline/classify/modelfile.py
       - pipeline/commands/train.py
     outs:
       - models/diagnosis.skops
@@ -111,7 +117,9 @@ stages:
     deps:
       - data/classify/heldout.parquet
       - models/diagnosis.skops
-      - pipeline/classify
+      - pipeline/classify/model.py
+      - pipeline/classify/evaluate.py
+      - pipeline/classify/modelfile.py
       - pipeline/commands/predict.py
     outs:
       - reports/classifier

@@ -11,6 +11,7 @@ from pipeline.classify.schema import COLUMNS, LOCATIONS
 from pipeline.features.table import FEATURE_VERSION
 
 FAST = TreeSettings(n_estimators=20, max_leaf_nodes=16, folds=3)
+TINY = TreeSettings(n_estimators=5, max_leaf_nodes=8, folds=2)
 
 
 def synthetic_table(n_runs: int = 80, seed: int = 0) -> pd.DataFrame:

@@ -11,17 +11,15 @@ import pickle
 
 import numpy as np
 import pytest
-from _classify_data import FAST, synthetic_table
+from _classify_data import FAST, TINY, synthetic_table
 
-from pipeline.classify import DiagnosisModel, TreeSettings, evaluate, load_model, save_model, train_model
-from pipeline.classify.modelfile import _document
+from pipeline.classify import DiagnosisModel, evaluate, load_model, save_model, train_model
+from pipeline.classify.modelfile import model_document
 from pipeline.classify.novelty import NoveltyCheck
 from pipeline.classify.schema import SET_FEATURES, missing_signals, signal_set_of
 from pipeline.errors import InputError
 from pipeline.features.table import FEATURE_VERSION
 from pipeline.signals import COMMAND_SIGNALS, STATE_SIGNALS
-
-TINY = TreeSettings(n_estimators=5, max_leaf_nodes=8, folds=2)
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +97,7 @@ def test_model_file_round_trip_and_refusals(table, tmp_path):
     # another feature schema: refused with one line naming the versions
     import skops.io as sio
 
-    doc = _document(model)
+    doc = model_document(model)
     doc["feature_version"] = FEATURE_VERSION - 1
     other = tmp_path / "other.skops"
     other.write_bytes(sio.dumps(doc))

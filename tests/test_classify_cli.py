@@ -6,7 +6,7 @@ import json
 import pickle
 
 import pytest
-from _classify_data import FAST, synthetic_table
+from _classify_data import TINY, synthetic_table
 
 from pipeline.classify import load_model, save_model, train_model
 from pipeline.classify.fingerprint import fingerprint_matches
@@ -25,7 +25,7 @@ def _one_error_line(capsys) -> str:
 @pytest.fixture(scope="module")
 def small_model(tmp_path_factory):
     path = tmp_path_factory.mktemp("model") / "m.skops"
-    return save_model(train_model(synthetic_table(40), settings=FAST, fingerprint=False), path)
+    return save_model(train_model(synthetic_table(40), sets=("motor",), settings=TINY, fingerprint=False), path)
 
 
 @pytest.fixture(scope="module")
@@ -74,6 +74,16 @@ def test_train_from_logs_then_predict_json(sim_logs, tmp_path, capsys):
     assert PREDICT_KEYS <= set(doc)
     assert set(doc["severity"] or {"motor0": 0, "motor1": 0}) == {"motor0", "motor1"}
     assert doc["missing_signals"] == [] and len(doc["windows"]) == 2
+    # a plain Quanser log (state and command only): judged by the state set, the rest listed as missing
+    from pipeline.classify import predict_runs
+    from pipeline.logs import read_run
+    from pipeline.signals import COMMAND_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
+
+    run = read_run(sim_logs[0])
+    keep = [c for c in run.data.columns if c in (*STATE_SIGNALS, *COMMAND_SIGNALS, *REFERENCE_SIGNALS)]
+    run.data = run.data[keep]
+    (plain,) = predict_runs([run], ["plain"], load_model(model))
+    assert plain.verdict.signal_set == "state" and {"speed0", "angle1", "accel_z"} <= set(plain.missing_signals)
     # labels from a CSV instead of the logs' metadata; a log the CSV lacks is refused
     csv = tmp_path / "labels.csv"
     csv.write_text("log,blades0,blades1,gamma0\n" + "".join(f"{p.stem},0,0,0\n" for p in sim_logs[:3]))

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 from sklearn.ensemble import RandomForestClassifier, RandomForestRegressor
 from sklearn.isotonic import IsotonicRegression
-from sklearn.model_selection import GroupKFold
+from sklearn.model_selection import StratifiedGroupKFold
 
 from .novelty import NoveltyCheck
 
@@ -90,7 +90,10 @@ class TreeSettings:
 class CalibratedTrees:
     """Forest classifier with isotonic calibration fitted on grouped out-of-fold probabilities.
 
-    ``fit`` trains ``folds`` forests on the other folds' runs to predict each fold, fits one
+    ``fit`` trains ``folds`` forests on the other folds' runs to predict each fold (folds of whole runs,
+    shuffled and stratified by class: a plain :class:`~sklearn.model_selection.GroupKFold` deals
+    equal-sized groups in order, and a set whose classes cycle with the run index -- ``--scenario
+    random`` -- then put every healthy run in one fold, measured 0.14 out-of-fold accuracy), fits one
     :class:`~sklearn.isotonic.IsotonicRegression` per class on those out-of-fold probabilities, then
     trains the final forest on every row. ``oof_`` keeps the calibrated out-of-fold probabilities
     (rows x classes): an honest estimate of how the model does on runs it has not seen.
@@ -110,7 +113,8 @@ class CalibratedTrees:
             self.oof_ = None
             return self
         raw = np.zeros((len(y), k))
-        for tr, te in GroupKFold(n_splits=s.folds).split(X, y, groups):
+        folds = StratifiedGroupKFold(n_splits=s.folds, shuffle=True, random_state=s.seed)
+        for tr, te in folds.split(X, y, groups):
             m = s.classifier().fit(X[tr], y[tr])
             pos = np.searchsorted(self.classes_, m.classes_)
             raw[np.ix_(te, pos)] = m.predict_proba(X[te])

@@ -20,7 +20,15 @@ from ..features.table import FEATURE_VERSION, feature_names
 from .heads import SetModel
 from .model import DiagnosisModel
 
-__all__ = ["MODEL_FORMAT", "MODEL_FORMAT_VERSION", "DEFAULT_MODEL", "default_model_path", "save_model", "load_model"]
+__all__ = [
+    "MODEL_FORMAT",
+    "MODEL_FORMAT_VERSION",
+    "DEFAULT_MODEL",
+    "model_document",
+    "default_model_path",
+    "save_model",
+    "load_model",
+]
 
 #: The ``format`` of an aero2 model document, and its version.
 MODEL_FORMAT, MODEL_FORMAT_VERSION = "aero2-diagnosis-model", 1
@@ -35,7 +43,7 @@ def default_model_path() -> Path:
     return Path(str(resources.files("pipeline.classify") / "models" / DEFAULT_MODEL))
 
 
-def _document(model: DiagnosisModel) -> dict:
+def model_document(model: DiagnosisModel) -> dict:
     return {
         "format": MODEL_FORMAT,
         "format_version": MODEL_FORMAT_VERSION,
@@ -54,7 +62,7 @@ def save_model(model: DiagnosisModel, path) -> Path:
     path = Path(path)
     if path.suffix.lower() != ".skops":
         raise InputError(f"a model file must end in .skops; got {path.name!r}")
-    data = sio.dumps(_document(model), compression=zipfile.ZIP_DEFLATED, compresslevel=9)
+    data = sio.dumps(model_document(model), compression=zipfile.ZIP_DEFLATED, compresslevel=9)
     with atomic_write(path) as f:
         f.write(data)
     return path

@@ -44,6 +44,8 @@ class LogPrediction:
         Which model judged it and what it was trained on.
     warnings : list of str
         What reading the log and estimating found worth saying.
+    diagnosis : dict
+        The model-based diagnosis' ``verdict`` and ``reason`` (``aero2 diagnose``) on the same log.
     """
 
     name: str
@@ -52,6 +54,7 @@ class LogPrediction:
     missing_signals: list
     model: dict
     warnings: list = field(default_factory=list)
+    diagnosis: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """The ``aero2 predict --json`` object of this log."""
@@ -79,6 +82,7 @@ class LogPrediction:
                 for a, b, w in self.windows
             ],
             "model": self.model,
+            "diagnosis": dict(self.diagnosis),
             "warnings": list(self.warnings),
         }
 
@@ -153,13 +157,38 @@ def predict_runs(runs, names, model: DiagnosisModel, *, params=None, estimator_m
             )
         table = feature_table([run], [str(name)], window=window, columns=COLUMNS, model=estimator_model, params=params)
         verdicts = model.predict_frame(table, usable[0])
+        diagnosis = _estimator_verdict(run, estimator_model, params)
+        if diagnosis["verdict"] == "unreliable" and verdicts[0].location != "unknown":
+            v = verdicts[0]
+            verdicts[0] = Verdict(
+                "unknown",
+                "unknown",
+                None,
+                v.probabilities,
+                v.signal_set,
+                f"the fault estimator cannot judge this log: {diagnosis['reason']}",
+                {"location": v.location, "kind": v.kind},
+            )
         rows = table.reset_index()
         windows = [(float(rows["t_start"][k]), float(rows["t_stop"][k]), verdicts[k]) for k in range(1, len(rows))]
         keys = ("file", "trained_on", "runs", "feature_version", "created", "fault_threshold")
         info = {k: model.info.get(k) for k in keys}
         warnings = list(run.warnings) + list(table.attrs.get("warnings", {}).get(str(name), []))
-        out.append(LogPrediction(str(name), verdicts[0], windows, missing_signals(run.signals), info, warnings))
+        pred = LogPrediction(str(name), verdicts[0], windows, missing_signals(run.signals), info, warnings)
+        pred.diagnosis = diagnosis
+        out.append(pred)
     return out
+
+
+def _estimator_verdict(run: Run, model: str, params) -> dict:
+    """The model-based diagnosis' verdict on the whole log (:func:`pipeline.diagnosis.diagnose_run`, against
+    its healthy reference): ``{"verdict", "reason"}``. Its ``unreliable`` -- the plant model does not explain
+    this rig well enough -- makes the classifier's answer ``unknown``: its estimator features rest on the
+    same model."""
+    from ..diagnosis import diagnose_run
+
+    rd = diagnose_run(run, model=model, params=params)
+    return {"verdict": rd.verdict, "reason": rd.reason}
 
 
 def _poorer(sset: str) -> list[str]:
