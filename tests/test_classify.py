@@ -103,6 +103,11 @@ def test_model_file_round_trip_and_refusals(table, tmp_path):
     other.write_bytes(sio.dumps(doc))
     with pytest.raises(InputError, match="feature version"):
         load_model(other)
+    doc = model_document(model)
+    doc["format_version"] = 1  # the boosted-tree draft's layout
+    other.write_bytes(sio.dumps(doc))
+    with pytest.raises(InputError, match="format version 1"):
+        load_model(other)
     # a pickle is never unpickled
     pk = tmp_path / "m2.skops"
     pk.write_bytes(pickle.dumps({"format": "aero2-diagnosis-model"}))

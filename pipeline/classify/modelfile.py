@@ -31,7 +31,7 @@ __all__ = [
 ]
 
 #: The ``format`` of an aero2 model document, and its version.
-MODEL_FORMAT, MODEL_FORMAT_VERSION = "aero2-diagnosis-model", 1
+MODEL_FORMAT, MODEL_FORMAT_VERSION = "aero2-diagnosis-model", 2
 #: File name of the model shipped in the package (``pipeline/classify/models/``).
 DEFAULT_MODEL = "default.skops"
 #: Module prefixes of the types a model file may hold.
@@ -109,7 +109,10 @@ def load_model(path=None) -> DiagnosisModel:
             f"version {FEATURE_VERSION}: retrain it (aero2 train ...)"
         )
     model = DiagnosisModel(sets=tuple(doc["sets"]), fault_threshold=float(doc["fault_threshold"]), info=doc["info"])
-    model.models_ = {name: SetModel.from_state(state) for name, state in doc["sets"].items()}
+    try:
+        model.models_ = {name: SetModel.from_state(state) for name, state in doc["sets"].items()}
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
+        raise InputError(f"{path}: a damaged or foreign aero2 model ({type(e).__name__}: {str(e)[:80]})") from None
     model.threshold_ = float(doc["fault_threshold"])
     model.info["file"] = str(path)
     return model
