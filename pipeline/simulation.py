@@ -444,11 +444,11 @@ def _simulate_designed_logs(out, scenario_set, duration, fmt, model, controller,
     )
     out.mkdir(parents=True, exist_ok=True)
     width = len(str(len(runs)))
-    written = [
-        write_run(r, out / f"run{i:0{width}d}-{d.scenario.name}.{fmt}") for i, (r, d) in enumerate(zip(runs, design))
-    ]
+    paths = [out / f"run{i:0{width}d}-{d.scenario.name}.{fmt}" for i, d in enumerate(design)]
+    items = [run_item(write_run(r, p), r) for r, p in zip(runs, paths)]
+    written = [Path(it["file"]) for it in items]
     ctrl = controller or "mixed"
-    return SimulatedLogs(written, runs, model, ctrl, duration, runs[0].meta.sample_rate)
+    return SimulatedLogs(written, items, runs, model, ctrl, duration, runs[0].meta.sample_rate, None)
 
 
 def run_estimates(run: Run) -> dict:
