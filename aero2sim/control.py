@@ -54,11 +54,26 @@ LQI_WEIGHTS = (100.0, 300.0)
 
 
 def lqr_gain(A=PUBLISHED_A, B=PUBLISHED_B, Q=LQR_Q, R=LQR_R) -> np.ndarray:
-    """Continuous LQR gain ``K`` (2 x n) from python-control's ``lqr``."""
-    import control as ct  # python-control, imported when a gain is designed (it is slow to import)
+    """Continuous LQR gain ``K = R^-1 B^T X`` (m x n), ``X`` the stabilising solution of the continuous ARE.
 
-    K, _, _ = ct.lqr(np.asarray(A, float), np.asarray(B, float), np.asarray(Q, float), np.asarray(R, float))
-    return np.asarray(K)
+    Exactly what python-control's ``lqr(A, B, Q, R)`` computes without slycot (``scipy.linalg.
+    solve_continuous_are``, then ``numpy.linalg.solve``; ``tests/test_control.py`` checks the two agree
+    bit for bit), without importing python-control, which takes 1-3 s (it loads matplotlib and
+    scipy.signal) and so dominated the start of every simulation.
+    """
+    A, B, Q, R = (np.array(m, ndmin=2, dtype=float) for m in (A, B, Q, R))
+    key = tuple((m.shape, m.tobytes()) for m in (A, B, Q, R))
+    K = _GAINS.get(key)
+    if K is None:  # designed once per process and weights (the ARE solve is ~2 ms, ~40 ms on a busy machine)
+        from scipy.linalg import solve_continuous_are
+
+        X = solve_continuous_are(A, B, Q, R)
+        K = _GAINS[key] = np.linalg.solve(R, B.T @ X)
+    return K.copy()
+
+
+#: gains designed so far in this process, by the bytes of (A, B, Q, R)
+_GAINS: dict[tuple, np.ndarray] = {}
 
 
 def equilibrium(A=PUBLISHED_A, B=PUBLISHED_B) -> np.ndarray:
@@ -141,6 +156,13 @@ class LQRController:
         self._xi = np.zeros((1, 2))
         # columns of [K_p | K_d | M | Ki] as rows: _G[j] is the gain on input j, shape (8, 2)
         self._G = np.concatenate([self.K_[:, :2], self.K_[:, 2:], self.M_, self.Ki_], 1).T.copy()
+
+    @property
+    def input_gains(self) -> np.ndarray:
+        """Gains (8, 2) on ``[r - angles, -rates, r, -xi]``: ``u_j = sum_i z_i G[i, j]`` (read-only view)."""
+        g = self._G.view()
+        g.flags.writeable = False
+        return g
 
     def reset(self, n_runs: int) -> None:
         """Clear the integrators for ``n_runs`` runs."""
@@ -230,6 +252,11 @@ class PDController:
         self._a = (self.wc * self.dt - 2.0) / (self.wc * self.dt + 2.0)
         self._prev = None
         self._d = np.zeros((1, 2))
+
+    @property
+    def derivative_filter(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(b, a)`` (2,) of the filtered differentiator ``d_k = b (x_k - x_{k-1}) - a d_{k-1}``."""
+        return self._b.copy(), self._a.copy()
 
     def reset(self, n_runs: int) -> None:
         """Clear the derivative filters for ``n_runs`` runs."""

@@ -15,6 +15,12 @@ Order of one control period ``k`` (time ``t_k = k dt``)::
 
 and the log at ``t_k`` holds ``y_k``, ``r_k`` and ``u_k`` (and ``gamma0``,
 ``gamma1`` = ``g_hat_k``, ``detected`` = either motor's alarm active).
+
+Two engines run this loop: the numpy reference (batched over runs, below) and the compiled
+kernel (:mod:`aero2sim.kernel`, numba, run by run, the logged channels computed in the same
+pass). Without an online estimator the kernel runs (``engine="auto"``); with one, or with a
+controller of another class, the numpy loop does. They give the same records bit for bit
+(``tests/test_kernel.py``; ``docs/performance.md``).
 """
 
 from __future__ import annotations
@@ -37,8 +43,9 @@ from .plant import HardwarePlant, PaperPlant
 from .result import SimulationResult
 from .scenarios import Scenario, reference_signal, vary_params
 from .sensors import EncoderTach, MotorTach, imu_channels
+from .workers import simulate_parallel
 
-__all__ = ["MODELS", "simulate", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
+__all__ = ["MODELS", "ENGINES", "simulate", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
 
 log = logging.getLogger("aero2sim")
 
@@ -47,6 +54,9 @@ log = logging.getLogger("aero2sim")
 _BLOCK = 256
 
 MODELS = PLANT_MODELS
+#: how the time loop runs: ``compiled`` (:mod:`aero2sim.kernel`, numba), ``numpy`` (the reference loop,
+#: the kernel's oracle) or ``auto`` (compiled where it can: no online estimator, a controller it knows)
+ENGINES = ("auto", "compiled", "numpy")
 STATE = ("pitch", "yaw", "pitch_rate", "yaw_rate")
 LOGGED_PAPER = STATE + ("pitch_ref", "yaw_ref", "voltage0", "voltage1")
 LOGGED_HARDWARE = LOGGED_PAPER + (
@@ -67,7 +77,7 @@ LOGGED_HARDWARE = LOGGED_PAPER + (
 
 def _ou(rng: np.random.Generator, n: int, dt: float, sd: float, tau: float = 0.5) -> np.ndarray:
     """Ornstein-Uhlenbeck disturbance (n, 2) with stationary SD ``sd`` and time constant ``tau``."""
-    from scipy.signal import lfilter
+    from .kernel.filters import lfilter
 
     a = np.exp(-dt / tau)
     w = rng.standard_normal((n, 2)) * sd * np.sqrt(1 - a * a)
@@ -104,6 +114,7 @@ def simulate(
     rate: float = CONTROL_RATE,
     progress: bool = False,
     workers: int = 1,
+    engine: str = "auto",
     _signals_out: np.ndarray | None = None,
 ) -> SimulationResult:
     """Simulate a batch of runs in closed loop.
@@ -154,6 +165,12 @@ def simulate(
         identical bytes for any number of workers, since a run's arithmetic does
         not depend on its batch; an estimator's BLAS products may differ in the
         last bits (~1e-15).
+    engine : {"auto", "compiled", "numpy"}
+        :data:`ENGINES`. ``compiled`` runs the time loop in the numba kernel (:mod:`aero2sim.kernel`;
+        compiled once per machine, then loaded from numba's on-disk cache) and refuses what it cannot
+        run (an online estimator, a controller of another class); ``numpy`` runs the reference loop.
+        Both give the same records: bit for bit (with Dahl friction within 1e-12, since numpy's and
+        libm's ``exp`` may differ in the last bit; ``docs/performance.md``).
 
     Returns
     -------
@@ -174,12 +191,13 @@ def simulate(
     if detector is not None and estimator is None:
         raise ParameterError("a detector needs an estimator (it decides on the estimates)")
     check_option("accommodation", accommodation, ACCOMMODATION_SPACES)
+    check_option("engine", engine, ENGINES)
     n = len(scenarios)
     workers = int(workers)
     if workers < 1:
         raise ParameterError(f"workers must be at least 1; got {workers}")
     if workers > 1 and n > 1:
-        return _simulate_parallel(
+        return simulate_parallel(
             scenarios,
             min(workers, n),
             dict(
@@ -194,6 +212,7 @@ def simulate(
                 accommodation=accommodation,
                 n_sub=n_sub,
                 rate=rate,
+                engine=engine,
             ),
         )
     dt = 1.0 / rate
@@ -227,19 +246,16 @@ def simulate(
             x0[i] = sc.initial
         elif sc.reference == "freedecay":
             x0[i, 0] = 0.35
-    gust = None
+    gust = None  # disturbance torques and LOE fault activation, run-major (runs, T, 2), computed once
     if any(sc.gust > 0 for sc in scenarios):
         gust = np.stack(
-            [_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2)) for sc, rng in zip(scenarios, rngs)], 1
-        )  # (T, runs, 2)
-
-    # LOE fault activation, (T, runs, 2), computed once
+            [_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2)) for sc, rng in zip(scenarios, rngs)]
+        )
     gam = np.stack(
         [
             np.asarray(sc.gamma)[None, :] * loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty)[:, None]
             for sc in scenarios
-        ],
-        1,
+        ]
     )
 
     # ---- plant, sensors, controller ----
@@ -274,85 +290,25 @@ def simulate(
         if sf.signal in STATE
     ]
 
-    # ---- records (time-major in the loop: contiguous writes) ----
-    Y = np.empty((T, n, 4))
-    U = np.empty((T, n, 2))
-    GH = np.empty((T, n, 2)) if estimator is not None else None
-    DET = np.zeros((T, n, 1)) if detector is not None else None
     hw = model == "hardware"
-    XR = np.empty((T, n, 10 if hw else 4))  # true state: q, w (, om, phi, Dahl z)
-    ref_tm = np.ascontiguousarray(ref.transpose(1, 0, 2))  # (T, runs, 2)
-    u_prev = np.zeros((n, 2))
-    steps = range(T)
-    if progress:
-        from tqdm.auto import tqdm
-
-        steps = tqdm(steps, total=T, unit="step", desc=f"simulating {n} run(s)", leave=False)
-    zero_u = np.zeros((n, 2))
-    any_open = bool(open_loop.any())
-    for k in steps:
-        if hw:
-            xr = XR[k]
-            xr[:, 0:2], xr[:, 2:4], xr[:, 4:6], xr[:, 6:8], xr[:, 8:10] = plant.q, plant.w, plant.om, plant.phi, plant.z
-            y = sensors.measure(plant.q, plant.w)
-        else:
-            XR[k] = plant.x
-            y = sensors.measure(plant.x[:, :2], plant.x[:, 2:])
-        for i, j, sf in loop_faults:
-            y[i, j] = sf.sample(y[i, j], t[k], dt, rngs[i], Y[:k, i, j])
-        Y[k] = y
-        u = ctrl.step(ref_tm[k], y)
-        if estimator is not None:
-            gh = estimator.step(u_prev, y)
-            GH[k] = gh
-            if detector is not None:
-                DET[k, :, 0] = np.any(detector.step(gh, getattr(estimator, "weight_", None)), axis=1)
-            if accommodate:
-                u = _accommodate(u, gh, v_max, gamma_cap, acc_actuator)
-        if any_open:
-            u = np.where(open_loop[:, None], zero_u, u)
-        U[k] = u
-        u_prev = u
-        plant.step(u, gam[k], None if gust is None else gust[k])
-
-    # ---- logged signals: computed in time blocks (small temporaries), stored run-major ----
     names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
-    if GH is not None:
-        names += ["gamma0", "gamma1"]
-    if DET is not None:
-        names += ["detected"]
+    names += ["gamma0", "gamma1"] if estimator is not None else []
+    names += ["detected"] if detector is not None else []
     shape = (n, T, len(names))
     if _signals_out is not None and _signals_out.shape != shape:
         raise ParameterError(f"_signals_out must have shape {shape}; got {_signals_out.shape}")
     signals = np.empty(shape) if _signals_out is None else _signals_out
-    # truth as run-major views of the time-major records (no copies)
-    truth = {"gamma": gam.transpose(1, 0, 2), "states": XR.transpose(1, 0, 2)[..., :4]}
-    if hw:
-        truth["speed"] = XR.transpose(1, 0, 2)[..., 4:6]
-        noise = np.array([sc.noise for sc in scenarios])[:, None]
-        menc = np.stack([rng.uniform(0, 2 * np.pi / base.motor_counts, 2) for rng in rngs])
-        tach = MotorTach(n, base.motor_counts, menc, dt, base.tach_cutoff)
-    for k0 in range(0, T, _BLOCK):
-        b = slice(k0, min(T, k0 + _BLOCK))
-        parts = [Y[b], ref_tm[b], U[b]]
-        if hw:
-            xr = XR[b]
-            q, w, om, phi, z = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8], xr[..., 8:10]
-            dw, current, f1p = plant.record_signals(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b], z)
-            tb = q.shape[0]
-            # per-run noise streams, (tb, runs, 8): current (2), accel (3), gyro (3)
-            z = np.stack([rng.standard_normal((tb, 8), dtype=np.float32) for rng in rngs], 1)
-            angle, speed = tach.step(phi)
-            cur = current + z[..., 0:2] * (base.current_noise * noise)
-            acc, gyro = imu_channels(
-                q, w, dw, f1p, base, z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise)
-            )
-            parts += [speed, cur, angle, acc, gyro]
-        if GH is not None:
-            parts.append(GH[b])
-        if DET is not None:
-            parts.append(DET[b])
-        signals[:, b] = np.concatenate(parts, -1).transpose(1, 0, 2)
+    if _use_kernel(engine, ctrl, estimator):
+        from .kernel.pack import run_compiled
+
+        truth = run_compiled(
+            plant, sensors, ctrl, base, scenarios, rngs, x0, ref, gam, gust, open_loop, t, dt, loop_faults, signals
+        )
+    else:
+        truth = _numpy_loop(
+            plant, sensors, ctrl, estimator, detector, accommodate, gamma_cap, acc_actuator, v_max,
+            base, scenarios, rngs, loop_faults, ref, gam, gust, open_loop, t, dt, progress, signals,
+        )  # fmt: skip
     # sensor faults on logged-only signals
     for i, sc in enumerate(scenarios):
         for sf in sc.sensor_faults:
@@ -390,87 +346,101 @@ def simulate(
     )
 
 
-def _simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
-    """Split a batch over processes; signals and truth come back through shared memory."""
-    import multiprocessing as mp
-    from multiprocessing import shared_memory
+def _numpy_loop(
+    plant, sensors, ctrl, estimator, detector, accommodate, gamma_cap, acc_actuator, v_max,
+    base, scenarios, rngs, loop_faults, ref, gam_rm, gust_rm, open_loop, t, dt, progress, signals,
+):  # fmt: skip
+    """The reference time loop (numpy, batched over runs) and the logged signals computed after it.
 
-    n = len(scenarios)
-    T = int(round(scenarios[0].duration * kw["rate"]))
-    hw = kw["model"] == "hardware"
-    names = list(LOGGED_HARDWARE if hw else LOGGED_PAPER)
-    if kw["estimator"] is not None:
-        names += ["gamma0", "gamma1"]
-    if kw.get("detector") is not None:
-        names += ["detected"]
-    shapes = {"signals": (n, T, len(names)), "states": (n, T, 4), "gamma": (n, T, 2)}
+    Fills ``signals`` (runs, T, S) in place and returns the truth records; arguments as
+    :func:`simulate` builds them (``gam_rm``, ``gust_rm`` run-major (runs, T, 2)).
+    """
+    # ---- records (time-major in the loop: contiguous writes) ----
+    n, T = gam_rm.shape[:2]
+    hw = isinstance(plant, HardwarePlant)
+    gam = gam_rm.transpose(1, 0, 2)  # (T, runs, 2) views
+    gust = None if gust_rm is None else gust_rm.transpose(1, 0, 2)
+    Y = np.empty((T, n, 4))
+    U = np.empty((T, n, 2))
+    GH = np.empty((T, n, 2)) if estimator is not None else None
+    DET = np.zeros((T, n, 1)) if detector is not None else None
+    XR = np.empty((T, n, 10 if hw else 4))  # true state: q, w (, om, phi, Dahl z)
+    ref_tm = np.ascontiguousarray(ref.transpose(1, 0, 2))  # (T, runs, 2)
+    u_prev = np.zeros((n, 2))
+    steps = range(T)
+    if progress:
+        from tqdm.auto import tqdm
+
+        steps = tqdm(steps, total=T, unit="step", desc=f"simulating {n} run(s)", leave=False)
+    zero_u = np.zeros((n, 2))
+    any_open = bool(open_loop.any())
+    for k in steps:
+        if hw:
+            xr = XR[k]
+            xr[:, 0:2], xr[:, 2:4], xr[:, 4:6], xr[:, 6:8], xr[:, 8:10] = plant.q, plant.w, plant.om, plant.phi, plant.z
+            y = sensors.measure(plant.q, plant.w)
+        else:
+            XR[k] = plant.x
+            y = sensors.measure(plant.x[:, :2], plant.x[:, 2:])
+        for i, j, sf in loop_faults:
+            y[i, j] = sf.sample(y[i, j], t[k], dt, rngs[i], Y[:k, i, j])
+        Y[k] = y
+        u = ctrl.step(ref_tm[k], y)
+        if estimator is not None:
+            gh = estimator.step(u_prev, y)
+            GH[k] = gh
+            if detector is not None:
+                DET[k, :, 0] = np.any(detector.step(gh, getattr(estimator, "weight_", None)), axis=1)
+            if accommodate:
+                u = _accommodate(u, gh, v_max, gamma_cap, acc_actuator)
+        if any_open:
+            u = np.where(open_loop[:, None], zero_u, u)
+        U[k] = u
+        u_prev = u
+        plant.step(u, gam[k], None if gust is None else gust[k])
+
+    # ---- logged signals: computed in time blocks (small temporaries), stored run-major ----
+    # truth as run-major views of the time-major records (no copies)
+    truth = {"gamma": gam_rm, "states": XR.transpose(1, 0, 2)[..., :4]}
     if hw:
-        shapes["speed"] = (n, T, 2)
-    bounds = np.linspace(0, n, workers + 1).astype(int)
-    spans = [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-    if "fork" in mp.get_all_start_methods():
-        # anonymous shared mappings made before the fork: the workers write their runs in
-        # place, and the parent's arrays need no copy
-        import mmap
-
-        global _SHARED
-        out = {
-            k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float, count=int(np.prod(v))).reshape(v)
-            for k, v in shapes.items()
-        }
-        _SHARED = out
-        try:
-            with mp.get_context("fork").Pool(len(spans)) as pool:
-                parts = pool.starmap(_worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
-        finally:
-            _SHARED = None
-    else:
-        blocks = {
-            k: shared_memory.SharedMemory(create=True, size=max(1, int(np.prod(v)) * 8)) for k, v in shapes.items()
-        }
-        try:
-            jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()}) for a, b in spans]
-            with mp.get_context("spawn").Pool(len(jobs)) as pool:
-                parts = pool.starmap(_worker, jobs)
-            out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
-        finally:
-            for m in blocks.values():
-                m.close()
-                m.unlink()
-    meta = [m for part in parts for m in part[0]]
-    labels = [lab for part in parts for lab in part[1]]
-    truth = {k: out[k] for k in shapes if k != "signals"}
-    return SimulationResult(
-        t=np.arange(T) * (1.0 / kw["rate"]),  # as the one-process loop computes it (same bytes)
-        signals=out["signals"],
-        names=tuple(names),
-        sample_rate=float(kw["rate"]),
-        meta=meta,
-        labels=labels,
-        truth=truth,
-    )
+        truth["speed"] = XR.transpose(1, 0, 2)[..., 4:6]
+        noise = np.array([sc.noise for sc in scenarios])[:, None]
+        menc = np.stack([rng.uniform(0, 2 * np.pi / base.motor_counts, 2) for rng in rngs])
+        tach = MotorTach(n, base.motor_counts, menc, dt, base.tach_cutoff)
+    for k0 in range(0, T, _BLOCK):
+        b = slice(k0, min(T, k0 + _BLOCK))
+        parts = [Y[b], ref_tm[b], U[b]]
+        if hw:
+            xr = XR[b]
+            q, w, om, phi, z = xr[..., 0:2], xr[..., 2:4], xr[..., 4:6], xr[..., 6:8], xr[..., 8:10]
+            dw, current, f1p = plant.record_signals(q, w, om, phi, U[b], gam[b], None if gust is None else gust[b], z)
+            tb = q.shape[0]
+            # per-run noise streams, (tb, runs, 8): current (2), accel (3), gyro (3)
+            z = np.stack([rng.standard_normal((tb, 8), dtype=np.float32) for rng in rngs], 1)
+            angle, speed = tach.step(phi)
+            cur = current + z[..., 0:2] * (base.current_noise * noise)
+            acc, gyro = imu_channels(
+                q, w, dw, f1p, base, z[..., 2:5] * (base.accel_noise * noise), z[..., 5:8] * (base.gyro_noise * noise)
+            )
+            parts += [speed, cur, angle, acc, gyro]
+        if GH is not None:
+            parts.append(GH[b])
+        if DET is not None:
+            parts.append(DET[b])
+        signals[:, b] = np.concatenate(parts, -1).transpose(1, 0, 2)
+    return truth
 
 
-_SHARED: dict | None = None  # output arrays a forked worker writes into
+def _use_kernel(engine: str, ctrl, estimator) -> bool:
+    """Whether the time loop runs compiled; ``engine="compiled"`` raises where it cannot."""
+    if engine == "numpy":
+        return False
+    from .kernel import available, unsupported
 
-
-def _worker_fork(scenarios, a, b, kw):
-    out = _SHARED
-    res = simulate(scenarios, workers=1, _signals_out=out["signals"][a:b], **kw)
-    for k, v in res.truth.items():
-        out[k][a:b] = v
-    return res.meta, res.labels
-
-
-def _worker(scenarios, a, b, kw, blocks):
-    from multiprocessing import shared_memory
-
-    res = simulate(scenarios, workers=1, **kw)
-    sources = {"signals": res.signals, **res.truth}
-    for k, (name, shape) in blocks.items():
-        m = shared_memory.SharedMemory(name=name)
-        try:
-            np.ndarray(shape, dtype=float, buffer=m.buf)[a:b] = sources[k]
-        finally:
-            m.close()
-    return res.meta, res.labels
+    why = unsupported(ctrl, estimator) or (None if available() else "numba is not installed")
+    if why is None:
+        return True
+    if engine == "compiled":
+        raise ParameterError(f"engine='compiled' cannot run this batch: {why}")
+    log.debug("numpy loop: %s", why)
+    return False

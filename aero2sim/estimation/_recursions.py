@@ -10,7 +10,8 @@ sensitivities and the online recursion (:func:`inv2`).
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import lfilter
+
+from ..kernel.filters import lfilter
 
 __all__ = [
     "lmul",
