@@ -19,7 +19,7 @@ import sys
 
 from aero2sim.errors import Aero2SimError
 
-from .commands import calibrate, diagnose, features, info, ingest, report, simulate
+from .commands import calibrate, diagnose, features, info, ingest, predict, report, simulate, train
 from .errors import PipelineError
 from .progress import PROGRESS_LOGGER
 
@@ -33,6 +33,8 @@ SUBCOMMANDS = {
     "calibrate": calibrate,
     "diagnose": diagnose,
     "features": features,
+    "train": train,
+    "predict": predict,
     "report": report,
 }
 
