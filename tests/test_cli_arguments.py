@@ -81,7 +81,7 @@ def test_a_negative_value_is_a_value_not_an_option(tmp_path, monkeypatch, capsys
         (["--blades", "1,0", "--onset", "3"], "broken blades, --blades, are present from t = 0"),
         (["--profile", "incipient", "--gamma", "0,0"], "--profile shapes the loss of effectiveness"),
         (["--pattern", "adjacent"], "--pattern describes broken blades, and no --blades > 0 is given"),
-        (["--runs", "3"], "--runs applies to --scenario random only"),
+        (["--runs", "3"], "--runs applies to --scenario random"),
         (["--format", "csv"], "--format applies to --scenario sets; one run's follows --out's suffix"),
         (["--baseline", "0,5"], "--baseline is the online estimator's window: add --estimate or --accommodate"),
         (["--model", "paper", "--params", "rig.yaml"], "--params describe the hardware plant; --model paper"),
@@ -98,7 +98,7 @@ def test_simulate_inconsistent_arguments_for_one_run(tmp_path, monkeypatch, caps
     "scenario,argv,msg",
     [
         ("paper", ["--gamma", "0.5,0"], "--gamma does not apply to --scenario paper: its five propeller conditions"),
-        ("paper", ["--runs", "3"], "--runs applies to --scenario random only"),
+        ("paper", ["--runs", "3"], "--runs applies to --scenario random"),
         ("fig7", ["--blades", "1,0"], "--blades does not apply to --scenario fig7: Fig. 7 fixes"),
         ("fig7", ["--pattern", "adjacent"], "--pattern does not apply to --scenario fig7"),
         ("random", ["--noise", "2"], "--noise does not apply to --scenario random: it draws each run's"),

@@ -274,8 +274,8 @@ def check_arguments(args: argparse.Namespace) -> dict:
         for k in fixed:
             if k in given:
                 raise InputError(f"{_flag(k)} does not apply to --scenario {s}: {why}")
-        if "runs" in given and s != "random":
-            raise InputError(f"--runs applies to --scenario random only; --scenario {s} has its own runs")
+        if "runs" in given and s not in ("random", "train", "heldout"):
+            raise InputError(f"--runs applies to --scenario random, train, heldout only; --scenario {s} has its own")
     if args.baseline is not None and not (args.estimate or args.accommodate or s == "fig7"):
         raise InputError("--baseline is the online estimator's window: add --estimate or --accommodate")
     model = args.model or ("paper" if s == "fig7" else "hardware")
