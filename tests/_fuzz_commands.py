@@ -39,7 +39,7 @@ from pipeline.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 #: Watchdog per case [s]: far above the slowest clean case (a feature row, ~0.3 s)
 CASE_S = 20.0
-COMMANDS = ("info", "diagnose", "features", "calibrate", "report")
+COMMANDS = ("info", "diagnose", "features", "calibrate", "report", "predict")
 
 
 def _params_file() -> Path:
@@ -74,6 +74,7 @@ VARIANTS: dict[str, list[tuple[list[str], list[str]]]] = {
         (["--out", "{out}/report.html", "--json"], ["report.html"]),
         (["--out", "{out}/report.html"], ["report.html"]),
     ],
+    "predict": [(["--json"], []), ([], [])],  # the shipped model
 }
 
 

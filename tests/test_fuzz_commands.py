@@ -48,7 +48,9 @@ def test_the_seeds_reach_the_work():
 @pytest.mark.slow
 @pytest.mark.parametrize("command", COMMANDS)
 def test_fuzz_command(command):
-    _run(cases(PER_COMMAND, seed=COMMANDS.index(command), commands=(command,)))
+    # predict runs the diagnosis and the model on each case (~1.4 s): fewer cases keep the suite's time
+    n = PER_COMMAND if command != "predict" else 60
+    _run(cases(n, seed=COMMANDS.index(command), commands=(command,)))
 
 
 def test_diagnose_a_log_shorter_than_the_warmup_warns_nothing(tmp_path, capsys):
