@@ -92,7 +92,7 @@ def label_columns(run: Run, t_stop: float = np.inf) -> dict:
     run is unlabelled -- a log without labels is not a healthy one."""
     lab = run.labels
     if lab is None:
-        return {c: (float("nan") if c.startswith(("label_blades", "label_gamma")) else None) for c in LABEL_COLUMNS}
+        return {c: (None if c == "label_location" else float("nan")) for c in LABEL_COLUMNS}
     onset = lab.onset if lab.onset is not None else 0.0
     g_blade = _blade_gamma(run)
     loe_on = t_stop > onset

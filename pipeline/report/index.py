@@ -199,6 +199,7 @@ def build_report(
         from .real_logs import REAL_COLUMNS, real_logs
 
         real_rows = real_logs(real, model=model)
+        check_numbers(features, [c for c, _, _ in REAL_COLUMNS if c in features.columns], "closed-loop")
         healthy = [features.loc["healthy", c] * s if c in features.columns else np.nan for c, _, s in REAL_COLUMNS]
         real_sim = [float(v) if np.isfinite(v) else None for v in healthy]
         real_headers = [h for _, h, _ in REAL_COLUMNS]
@@ -208,6 +209,7 @@ def build_report(
     uri = lambda fig: figure_data_uri(fig, dpi=dpi)  # noqa: E731
     figs = {"comparison": uri(comparison_figure(tables))}
     if all(f"rotor{m}_1p_accel" in features.columns for m in range(2)):
+        check_numbers(features, [f"rotor{m}_1p_accel" for m in range(2)], "closed-loop")
         figs["one_p"] = uri(one_p_figure(features))
     if runs is not None:
         from .figures import fig6_figure, order_figure, spectrum_figure
