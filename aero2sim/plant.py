@@ -227,8 +227,9 @@ class HardwarePlant:
             tau += tau_d
         if self.stick:
             fric, self._stuck = stick_slip(w, tau, self.static, self.coulomb)
-            if self.dahl and z is not None:
+            if self.dahl and z is not None:  # a Dahl axis keeps Dahl friction and never sticks
                 fric = np.where(self.sigma > 0, self.sigma * z, fric)
+                self._stuck &= self.sigma <= 0
             if self._stick_all:
                 tau -= fric
             else:

@@ -53,3 +53,16 @@ def test_presliding_stiffness_takes_precedence_over_a_breakaway_torque():
     """An axis with both keeps Dahl friction: the calibration may search both without a conflict."""
     both = HardwarePlant([HardwareParams(static_yaw=0.01, presliding_yaw=0.01, coulomb_yaw=0.004)])
     assert both.static[0, 1] == 0.0 and both.dahl and not both.stick
+
+
+def test_a_dahl_axis_of_a_stick_slip_run_does_not_stick():
+    """Pitch with a breakaway torque, yaw with a pre-sliding stiffness: under a torque below its Coulomb
+    level the yaw deflects on its Dahl spring (torque / sigma), it is never frozen as stuck."""
+    p = HardwareParams(static_pitch=0.002, presliding_yaw=0.05, coulomb_yaw=0.004, Kyp=0.0, Kpy=0.0, Ksp=0.0)
+    plant = HardwarePlant([p])
+    assert plant.stick and plant.dahl
+    plant.set_state([0.0, 0.3, 0.0, 0.0])
+    tau = np.array([[0.0, 0.002]])
+    for _ in range(1000):
+        plant.step(np.zeros((1, 2)), np.zeros((1, 2)), tau)
+    assert 0.3 + 0.01 < plant.q[0, 1] < 0.3 + 3 * 0.002 / 0.05  # it moved, within a few spring deflections

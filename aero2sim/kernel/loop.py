@@ -106,11 +106,13 @@ def accel(P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use
     if stick:
         f0, st0 = _stick_slip(t0, w0, P[C_STATIC], P[C_COUL])
         f1, st1 = _stick_slip(t1, w1, P[C_STATIC + 1], P[C_COUL + 1])
-        if dahl:  # a Dahl axis of a stick-slip run keeps Dahl friction (its breakaway torque is 0 here)
+        if dahl:  # a Dahl axis of a stick-slip run keeps Dahl friction and never sticks (its breakaway is 0)
             if P[C_SIGMA] > 0.0:
                 f0 = P[C_SIGMA] * z0
+                st0 = False
             if P[C_SIGMA + 1] > 0.0:
                 f1 = P[C_SIGMA + 1] * z1
+                st1 = False
         t0 = t0 - f0
         t1 = t1 - f1
     return t0 / P[C_J], t1 / P[C_J + 1], dom0, dom1, st0, st1, Fr0, Fi0, Fr1, u1 * (P[C_UR + 1] * s1 + P[C_UI + 1] * c1)
