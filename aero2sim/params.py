@@ -209,6 +209,11 @@ class HardwareParams:
         return None if np.all(rho == 1.0) else rho
 
     @property
+    def sticks(self) -> bool:
+        """A breakaway torque is set on either axis (stick-slip friction, :func:`aero2sim.friction.stick_slip`)."""
+        return self.static_pitch > 0 or self.static_yaw > 0
+
+    @property
     def encoder_resolution(self) -> np.ndarray:
         """Pitch and yaw encoder steps [rad]: ``2 pi / counts``."""
         return np.array([2 * np.pi / self.pitch_counts, 2 * np.pi / self.yaw_counts])

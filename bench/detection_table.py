@@ -25,8 +25,10 @@ from aero2sim.scenarios import Scenario
 from aero2sim.simulation import simulate
 from pipeline.diagnosis import diagnose_run
 from pipeline.run import Run, RunMeta, runs_from_simulation
+from pipeline.signals import COMMAND_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
 
-LOGGED = ["pitch", "yaw", "pitch_rate", "yaw_rate", "pitch_ref", "yaw_ref", "voltage0", "voltage1"]
+#: what a lab logs: state, references, voltages
+LOGGED = [*STATE_SIGNALS, *REFERENCE_SIGNALS, *COMMAND_SIGNALS]
 GAMMAS = (0.1, 0.3, 0.5, 0.7)
 
 

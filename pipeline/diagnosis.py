@@ -190,9 +190,7 @@ def diagnose_run(
     # one pass gives the estimate and, beside it, the one against the model itself (no baseline window):
     # whether the model fits the log at all
     diag = diagnose(u, y, t, estimator=est, detector=detector, against_model=True)
-    after = t - t[0] >= diag.warmup
-    if not after.any():  # a log shorter than the warm-up: judge what there is
-        after = np.ones_like(after)
+    after = diag.settled
     gamma_model = [None if m in undriven else float(np.median(diag.gamma_model[0, after, m])) for m in range(2)]
     driven = [m for m in range(2) if m not in undriven and np.abs(u[:, m]).max() > 0.5]
     wrong = [m for m in driven if gamma_model[m] is not None and gamma_model[m] > _WRONG_SIGN]

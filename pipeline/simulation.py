@@ -285,7 +285,7 @@ def online_diagnosis(model: str, params: HardwareParams | None, baseline=None, *
     kw = {} if baseline is None else {"baseline": baseline}
     if model == "hardware":
         p = params or HardwareParams()
-        kw["stick_gate"] = bool(p.static_pitch > 0 or p.static_yaw > 0) if sticky is None else bool(sticky)
+        kw["stick_gate"] = p.sticks if sticky is None else bool(sticky)
     estimator = AugmentedKalmanFilter.for_model(model, params, **kw)
     # no decision while the estimator calibrates its model in the baseline window
     detector = FaultDetector(ignore_before=max(0.5, baseline[1] if baseline else 0.0))
@@ -361,9 +361,7 @@ def simulate_logs(
     scs = scenarios(scenario_set, duration=duration, **scenario_kw)
     dask = check_address(dask)
     p = params or HardwareParams()
-    sticky = any(
-        max(sc.rig.get("static_pitch", p.static_pitch), sc.rig.get("static_yaw", p.static_yaw)) > 0 for sc in scs
-    )
+    sticky = any(p.replace(**sc.rig).sticks for sc in scs)
     workers = workers if workers else min(len(scs), os.cpu_count() or 1, 4)
     if progress is None:
         progress = workers == 1 and len(scs) > 1 and sys.stderr.isatty()

@@ -14,8 +14,10 @@ from aero2sim.simulation import simulate
 from pipeline.cli import main
 from pipeline.diagnosis import diagnose_run
 from pipeline.run import Run, RunMeta, runs_from_simulation
+from pipeline.signals import COMMAND_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
 
-LOGGED = ["pitch", "yaw", "pitch_rate", "yaw_rate", "pitch_ref", "yaw_ref", "voltage0", "voltage1"]
+#: what a lab logs: state, references, voltages
+LOGGED = [*STATE_SIGNALS, *REFERENCE_SIGNALS, *COMMAND_SIGNALS]
 #: the real PD rig as far as the log shows it: a yaw held by friction against a few volts, slow rotors
 STICKY = {"static_pitch": 0.0015, "static_yaw": 0.008, "coulomb_pitch": 0.001, "coulomb_yaw": 0.005, "Jr": 3.3e-5}
 

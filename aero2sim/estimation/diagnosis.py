@@ -58,15 +58,19 @@ class Diagnosis:
         """(runs, T) 1.0 while either motor's alarm is active, else 0.0 (the log's ``detected``)."""
         return np.any(self.detection.active, axis=-1).astype(float)
 
+    @property
+    def settled(self) -> np.ndarray:
+        """(T,) bool: the samples after :attr:`warmup` (every sample of a log shorter than it)."""
+        after = self.t >= self.t[0] + self.warmup
+        return after if after.any() else np.ones_like(after)
+
     def summary(self, run: int = 0) -> dict:
         """Per motor: final, mean and max estimate after :attr:`warmup`, decision and its time.
 
         ``{"motor0": {"gamma": float, "gamma_mean": float, "gamma_max": float,
         "detected": bool, "detection_time": float | None}, "motor1": {...}}``
         """
-        after = self.t >= self.t[0] + self.warmup
-        if not after.any():
-            after = np.ones_like(self.t, bool)
+        after = self.settled
         det = self.detection.summary(run)
         out = {}
         for m in range(2):

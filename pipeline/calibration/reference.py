@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from aero2sim.estimation import AugmentedKalmanFilter, HealthyReference
-from aero2sim.estimation.reference import allowance_from_spread
+from aero2sim.estimation.reference import INFORMED_SD, allowance_from_spread
 
 from .result import Calibration
 
@@ -36,7 +36,7 @@ def calibration_reference(cal: Calibration) -> HealthyReference | None:
         res = est.run(seg.V, y)
         judge = (np.arange(seg.n) * seg.dt >= 1.0) & (res.weight > 0)
         for m in range(2):
-            ok = judge & (res.gamma_std[:, m] < 0.05) & (np.abs(seg.V[:, m]) > 0.5)
+            ok = judge & (res.gamma_std[:, m] < INFORMED_SD) & (np.abs(seg.V[:, m]) > 0.5)
             if ok.any():
                 spread[m] = max(spread[m], float(np.abs(res.gamma_raw[ok, m]).max()))
                 seen[m] = True
