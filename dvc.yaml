@@ -57,11 +57,28 @@ stages:
       - pipeline/commands/features.py
     outs:
       - data/features/freedecay.parquet
+  detection:
+    desc: Detection table of aero2 diagnose -- healthy and faulty simulated rigs (stiction, slow rotors, +-15 % variation, PD / LQI, square / steps / sine), false alarms per hour (and of the real logs of report.real) against detection rate, delay and gamma error per fault size
+    cmd: aero2 detection-table --healthy ${detection.healthy} --faulty ${detection.faulty} --seed ${detection.seed} --duration ${detection.duration} --real "${report.real}" --out reports/detection.json
+    deps:
+      - aero2sim
+      - pipeline/detection_table.py
+      - pipeline/diagnosis.py
+      - pipeline/calibration
+      - pipeline/commands/detection_table.py
+      - pipeline/run.py
+      - pipeline/logs
+    params:
+      - detection
+      - report.real
+    metrics:
+      - reports/detection.json
   report:
     desc: HTML report beside the paper -- Tables 2-6 with ours and the differences, the findings checked, Figs 6 and 7, vibration orders, real logs (report.real), one offline page
-    cmd: aero2 report data/features/paper.parquet --open-loop data/features/freedecay.parquet --logs data/paper --fig7 data/fig7 --real "${report.real}" --dpi ${report.dpi} --classifier reports/metrics.json --out reports/index.html --metrics reports/paper_tables.json
+    cmd: aero2 report data/features/paper.parquet --open-loop data/features/freedecay.parquet --logs data/paper --fig7 data/fig7 --real "${report.real}" --dpi ${report.dpi} --classifier reports/metrics.json --detection reports/detection.json --out reports/index.html --metrics reports/paper_tables.json
     deps:
       - reports/metrics.json
+      - reports/detection.json
       - data/features/paper.parquet
       - data/features/freedecay.parquet
       - data/paper

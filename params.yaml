@@ -8,6 +8,11 @@ cluster:
 report:
   real: ""          # a folder of real logs (MCAP, Quanser MAT, CSV) shown beside the simulated runs; "" = none
   dpi: 80           # resolution of the report's figures
+detection:         # the detection table of aero2 diagnose (aero2 detection-table; docs/estimator.md section 14)
+  healthy: 24       # healthy simulated rigs (0.4 h of data at 60 s)
+  faulty: 24        # faulty runs: 8 faulty motors per gamma in 0.1, 0.3, 0.5, 0.7
+  seed: 7           # seed of the healthy runs; the faulty ones use seed + 1
+  duration: 60      # seconds per run (faults start at 25-40 s)
 train:             # the classifier (aero2 train / predict; docs/classifier.md)
   runs: 200         # designed training runs (aero2sim.design train set); dvc exp run -S train.runs=600
   heldout: 100      # shifted held-out runs (plus the paper's five conditions)

@@ -19,7 +19,7 @@ import sys
 
 from aero2sim.errors import Aero2SimError
 
-from .commands import calibrate, diagnose, features, info, ingest, predict, report, simulate, train
+from .commands import calibrate, detection_table, diagnose, features, info, ingest, predict, report, simulate, train
 from .errors import PipelineError
 from .progress import PROGRESS_LOGGER
 
@@ -36,6 +36,7 @@ SUBCOMMANDS = {
     "train": train,
     "predict": predict,
     "report": report,
+    "detection-table": detection_table,
 }
 
 

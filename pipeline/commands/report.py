@@ -62,6 +62,25 @@ def register(sub) -> None:
         metavar="METRICS",
         help="the classifier's metrics file (reports/metrics.json): confusion matrices and feature ranking",
     )
+    p.add_argument(
+        "--detection",
+        type=_path_or_none,
+        metavar="TABLE",
+        help="the detection table of 'aero2 detection-table' (reports/detection.json): table and figure",
+    )
+    p.add_argument(
+        "--params",
+        type=_path_or_none,
+        metavar="RIG",
+        help="a rig file (from 'aero2 calibrate'): its parameters beside the defaults and its fit figures",
+    )
+    p.add_argument(
+        "--calibration-log",
+        type=_path_or_none,
+        metavar="LOG",
+        help="the log --params was calibrated on: measured vs model response (default: the log the file names, "
+        "if it is there)",
+    )
     p.add_argument("--dpi", type=int, default=80, help="resolution of the embedded figures (default 80)")
     p.add_argument("--metrics", type=Path, help="also write the compared numbers as JSON (e.g. for dvc metrics)")
     p.add_argument(
@@ -86,6 +105,8 @@ def run(args) -> int:
     for opt, folder in (("--logs", args.logs), ("--fig7", args.fig7), ("--real", args.real)):
         if folder is not None and not folder.is_dir():
             raise InputError(f"{opt} {folder}: not a directory")
+    if args.calibration_log is not None and args.params is None:
+        raise InputError("--calibration-log needs --params (the rig file calibrated on it)")
     table = read_table(args.features, "FEATURES")
     open_loop = read_table(args.open_loop, "--open-loop") if args.open_loop is not None else None
     page = build_report(
@@ -95,6 +116,9 @@ def run(args) -> int:
         fig7=args.fig7,
         real=args.real,
         classifier=args.classifier,
+        detection=args.detection,
+        rig=args.params,
+        calibration_log=args.calibration_log,
         source=str(args.features),
         dpi=args.dpi,
     )

@@ -8,7 +8,10 @@ Sections, each present when its input is given:
 * figures from the logs: Fig. 6 (``logs``: the paper's five conditions), Fig. 7 (``fig7``), the
   rotor-order vibration spectra (``logs``), the 1P amplitudes (from the feature table);
 * real logs (``real``: a folder; :mod:`pipeline.report.real_logs`);
-* the classifier's evaluation (``classifier``: ``reports/metrics.json``; :mod:`pipeline.report.classifier`).
+* the classifier's evaluation (``classifier``: ``reports/metrics.json``; :mod:`pipeline.report.classifier`);
+* the detection table of ``aero2 diagnose`` (``detection``: ``reports/detection.json``;
+  :mod:`pipeline.report.detection`);
+* a rig file (``rig``, ``calibration_log``: :mod:`pipeline.report.rig`).
 
 Figures are PNG data URIs (:func:`~pipeline.report.toolkit.figure_data_uri`), so the page has no
 external resource; strings from logs and files are escaped by the template engine.
@@ -151,6 +154,9 @@ def build_report(
     fig7=None,
     real=None,
     classifier=None,
+    detection=None,
+    rig=None,
+    calibration_log=None,
     source: str = "",
     dpi: int = 80,
     model: str = "hardware",
@@ -169,6 +175,12 @@ def build_report(
         Folder of real logs (:func:`pipeline.report.real_logs.real_logs`).
     classifier : path-like or dict, optional
         The classifier's metrics file or its content (:mod:`pipeline.report.classifier`).
+    detection : path-like or dict, optional
+        The detection table (``aero2 detection-table``) or its content (:mod:`pipeline.report.detection`).
+    rig : path-like, optional
+        A rig file (``aero2 calibrate``): what it holds, its fit figures (:mod:`pipeline.report.rig`).
+    calibration_log : path-like, optional
+        The log the rig file was calibrated on: measured vs model response (default: the file it names).
     source : str
         Name of the feature table, shown on the page.
     dpi : int
@@ -180,7 +192,7 @@ def build_report(
     ------
     InputError
         A table without the five conditions or a feature; a log folder without the expected logs; a
-        metrics file of the wrong shape.
+        metrics file or detection table of the wrong shape; a rig file that is not one.
     """
     from .findings import check_findings, fig7_errors
 
@@ -192,6 +204,17 @@ def build_report(
         from .classifier import check_metrics, read_metrics
 
         metrics = check_metrics(classifier) if isinstance(classifier, dict) else read_metrics(classifier)
+    det = None
+    if detection is not None:
+        from ..detection_table import check_table
+        from .detection import read_detection
+
+        det = check_table(detection) if isinstance(detection, dict) else read_detection(detection)
+    rig_sec = None
+    if rig is not None:
+        from .rig import rig_section
+
+        rig_sec = rig_section(rig, calibration_log, dpi=dpi)
     runs = paper_runs(logs) if logs is not None else None
     fig7_pair = fig7_runs(fig7) if fig7 is not None else None
     real_rows = real_sim = real_headers = None
@@ -233,7 +256,11 @@ def build_report(
             figs["confusion"] = uri(confusion_figure(metrics))
         if metrics.get("ranking"):
             figs["ranking"] = uri(ranking_figure(metrics))
-    n_figs = len(figs) + sum(1 for r in (real_rows or []) if r.figure)
+    if det is not None:
+        from .detection import detection_figure
+
+        figs["detection"] = uri(detection_figure(det))
+    n_figs = len(figs) + sum(1 for r in (real_rows or []) if r.figure) + (len(rig_sec.figures) if rig_sec else 0)
     html = render(
         "index.html.j2",
         tables=tables.values(),
@@ -248,6 +275,8 @@ def build_report(
         real_sim=real_sim,
         real_folder=str(real) if real is not None else "",
         metrics=metrics,
+        detection=det,
+        rig=rig_sec,
         warnings=warnings,
     )
     return ReportPage(html, tables, findings, warnings, n_figs)
