@@ -115,7 +115,7 @@ def _diagnose_chunk(task) -> list[dict]:
             {
                 "controller": ctrl,
                 "reference": sc.reference,
-                "gamma": [float(g) for g in r.labels.gamma],
+                "gamma": [round(float(g), 9) for g in r.labels.gamma],
                 "onset": float(r.labels.onset or 0.0),
                 "duration": float(sc.duration),
                 "verdict": d.verdict,

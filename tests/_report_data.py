@@ -31,3 +31,42 @@ def metrics(k: int = 3) -> dict:
         "n_train": 40,
         "n_test": 10,
     }
+
+
+def detection_rows(gamma: float, *, detected=(True, False), time=(31.0, None), onset: float = 30.0) -> dict:
+    """One diagnosed run as :func:`pipeline.detection_table.diagnose_runs` gives it."""
+    return {
+        "controller": "pd",
+        "reference": "square",
+        "gamma": [gamma, 0.0],
+        "onset": onset if gamma else 0.0,
+        "duration": 60.0,
+        "verdict": "fault" if any(detected) else "healthy",
+        "reason": "why",
+        "detected": list(detected),
+        "time": list(time),
+        "gamma_max": [gamma + 0.02, 0.03],
+        "final": [gamma + 0.01, 0.0],
+    }
+
+
+def detection_doc(real_name: str = "DataPD.mat") -> dict:
+    """A detection table (``aero2 detection-table``'s JSON) from made-up rows: 0.5 and 0.7 detected, 0.1 not."""
+    from pipeline.detection_table import FORMAT, GAMMAS, summarise
+
+    healthy = [detection_rows(0.0, detected=(False, False), time=(None, None)) for _ in range(6)]
+    faulty = [
+        detection_rows(g) if g >= 0.5 else detection_rows(g, detected=(False, False), time=(None, None)) for g in GAMMAS
+    ]
+    real = [
+        {
+            "name": real_name,
+            "hours": 0.016,
+            "verdict": "healthy",
+            "reason": "<i>fine</i>",
+            "detected": [False, False],
+            "gamma_max": [0.1, None],
+        }
+    ]
+    doc = summarise(healthy, faulty, real)
+    return {"format": FORMAT, "settings": {"healthy": 6, "faulty": 4, "seed": 7, "duration": 60.0}, **doc}

@@ -12,7 +12,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from _report_data import feature_table, metrics
+from _report_data import detection_doc, feature_table, metrics
 
 from pipeline.report.index import build_report
 
@@ -44,7 +44,7 @@ def _browser(*args, timeout=60):
 def page(tmp_path_factory):
     df = feature_table(1)
     out = tmp_path_factory.mktemp("browser") / "index.html"
-    rep = build_report(df, df, classifier=metrics(), source="<i>table</i>.parquet")
+    rep = build_report(df, df, classifier=metrics(), detection=detection_doc(), source="<i>table</i>.parquet")
     out.write_text(rep.html)
     return out, rep
 
@@ -58,8 +58,8 @@ def test_page_renders_with_tables_and_figures_visible(page):
     found = re.search(r'<pre id="aero2-check">([^<]*)</pre>', dom.stdout)
     assert found, f"no check result in the DOM; stderr: {dom.stderr[-500:]}"
     seen = json.loads(found.group(1))
-    assert seen["images"] == rep.n_figures == 4 and seen["shown"] == seen["images"]  # every figure decoded, shown
-    assert seen["tables"] == rep.html.count("<table") and seen["tables"] >= 9  # Tables 2-6, findings, ...
+    assert seen["images"] == rep.n_figures == 5 and seen["shown"] == seen["images"]  # every figure decoded, shown
+    assert seen["tables"] == rep.html.count("<table") and seen["tables"] >= 12  # Tables 2-6, findings, detection ...
     assert "<i>table</i>" not in dom.stdout and "&lt;i&gt;table&lt;/i&gt;" in dom.stdout  # escaped, not markup
 
 

@@ -128,12 +128,13 @@ def fit_figure(fits: dict):
     return fig
 
 
-def response_figures(params, meta: dict, log_path) -> list[str]:
+def response_figures(params, meta: dict, log_path) -> tuple[list[str], str]:
     """Measured vs model (calibrated parameters, defaults) on the calibration log's held-out part.
 
     The log is read and prepared as ``aero2 calibrate --validate`` does (the file's sign convention,
     pitch offset and rate window; only the part after its training samples if the file was
-    calibrated on it). Two data URIs (:func:`pipeline.report.calibration.trace_figures`).
+    calibrated on it). Two data URIs (:func:`pipeline.report.calibration.trace_figures`) and which part
+    of the log they show.
     """
     from aero2sim import identification as ident
     from aero2sim.params import HardwareParams
@@ -157,7 +158,12 @@ def response_figures(params, meta: dict, log_path) -> list[str]:
     onset = same[0].get("onset") if same else None
     models = models_for(params, HardwareParams(), offset, onset, 2)
     scores = {k: ident.score(models[k], [seg], start_step=0.05) for k in ("prior", "calibrated")}
-    return trace_figures(f"{name} ({'held-out part' if seg is not lg.segment else 'whole log'})", seg, scores)
+    part = (
+        f"its held-out part, {seg.t0:.1f} s on (the fit did not see it)"
+        if seg is not lg.segment
+        else "the whole log (it was not one the file was calibrated on, or has no held-out part)"
+    )
+    return trace_figures(name, seg, scores), part
 
 
 def rig_section(path, log=None, *, dpi: int = 80) -> RigSection:
@@ -193,6 +199,9 @@ def rig_section(path, log=None, *, dpi: int = 80) -> RigSection:
                 f"; the file names {named[0]}, which is not there" if named else ""
             )
     if log is not None:
-        sec.figures += response_figures(params, meta, log)
-        sec.log = str(log)
+        figs, part = response_figures(params, meta, log)
+        sec.figures += figs
+        sec.log = (
+            f"{log}, {part}: free run from its first sample and 1 s-ahead predictions, calibrated and default constants"
+        )
     return sec
