@@ -76,3 +76,15 @@ def test_a_rig_calibrated_from_a_simulated_log_shows_its_fits_and_the_response(t
     assert "kept the prior" in html  # what the calibration did not fit, with its reason
     assert html.count('alt="rig file fit') == 3  # recorded fits; free run and 1 s ahead, measured vs model
     assert f"Measured vs model: {log}, its held-out part, 5.0 s on" in html  # where the fit did not see the data
+
+
+def test_a_damaged_calibration_section_is_one_line(tmp_path, capsys):
+    feats = tmp_path / "f.csv"
+    feature_table().to_csv(feats)
+    out = tmp_path / "r.html"
+    for section in ({"fitted": {"Kpp": {"stderr": "big"}}}, {"fit_held_out": {"calibrated": [1, 2]}}):
+        rig = write_rig_file(HardwareParams(), tmp_path / "rig.yaml", calibration=section)
+        assert main(["report", str(feats), "--out", str(out), "--params", str(rig)]) == 2
+        err = capsys.readouterr().err
+        assert "its calibration section is not readable" in err and err.count("\n") == 1
+        assert not out.exists()

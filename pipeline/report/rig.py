@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from .figures import pyplot
 
 __all__ = ["RigSection", "rig_section", "fit_figure", "response_figures"]
@@ -87,21 +88,34 @@ def _rows(params, meta: dict) -> tuple[list, int]:
         change = "–" if not moved else (f"{100 * (v - d) / d:+.1f} %" if d else "new")
         if f.name in fitted:
             fi = fitted[f.name]
-            se = fi.get("stderr")
-            stderr = (
-                "–"
-                if se is None
-                else f"{se:.2g}" + (f" ({100 * fi['rel_stderr']:.0f} %)" if fi.get("rel_stderr") is not None else "")
-            )
-            note = fi.get("method", "fitted")
+            se, rel = _number(fi.get("stderr")), _number(fi.get("rel_stderr"))
+            stderr = "–" if se is None else f"{se:.2g}" + ("" if rel is None else f" ({100 * rel:.0f} %)")
+            note = str(fi.get("method", "fitted"))
         elif f.name in kept:
-            stderr, note = "–", f"kept the prior: {kept[f.name]}"
+            stderr, note = "–", f"kept the prior: {kept[f.name]}"  # escaped by the template
         else:
             stderr, note = "–", "set in the file"
         rows.append(
             {"name": f.name, "default": _g(d), "value": _g(v), "change": change, "stderr": stderr, "note": note}
         )
     return rows, same
+
+
+def _number(v):
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f"{v!r} is not a number")
+    return float(v)
+
+
+def _fits(meta: dict) -> dict:
+    """``fit_held_out`` of the calibration section as ``model -> fit_<h> -> {"pitch", "yaw"}`` of numbers or None."""
+    fits = meta.get("fit_held_out") or {}
+    return {
+        str(m): {str(k): {ax: _number(v.get(ax)) for ax in ("pitch", "yaw")} for k, v in fk.items()}
+        for m, fk in fits.items()
+    }
 
 
 def fit_figure(fits: dict):
@@ -179,13 +193,15 @@ def rig_section(path, log=None, *, dpi: int = 80) -> RigSection:
 
     params, meta = read_rig_file(path)
     ref = read_reference(path)
-    rows, same = _rows(params, meta)
+    try:  # the calibration section is a user's file: a damaged entry is one line, not a traceback
+        rows, same = _rows(params, meta)
+        fits = _fits(meta)
+        keys = ("name", "file", "duration_s", "train_s", "holdout_s", "signs", "pitch_offset", "notes")
+        sources = [{k: s.get(k) for k in keys} for s in meta.get("source_logs") or []]
+    except (AttributeError, TypeError, ValueError, KeyError) as e:
+        raise InputError(f"--params {path}: its calibration section is not readable ({e})") from None
     sec = RigSection(Path(path).name, "written by aero2 calibrate" if meta else "a plain parameter file", rows, same)
-    sec.fits = meta.get("fit_held_out") or {}
-    sec.sources = [
-        {k: s.get(k) for k in ("name", "file", "duration_s", "train_s", "holdout_s", "signs", "pitch_offset", "notes")}
-        for s in meta.get("source_logs") or []
-    ]
+    sec.fits, sec.sources = fits, sources
     sec.reference = None if ref is None else ref.to_dict()
     if sec.fits:
         sec.figures.append(figure_data_uri(fit_figure(sec.fits), dpi=dpi))
