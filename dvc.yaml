@@ -75,7 +75,7 @@ stages:
       - reports/detection.json
   report:
     desc: HTML report beside the paper -- Tables 2-6 with ours and the differences, the findings checked, Figs 6 and 7, vibration orders, real logs (report.real), one offline page
-    cmd: aero2 report data/features/paper.parquet --open-loop data/features/freedecay.parquet --logs data/paper --fig7 data/fig7 --real "${report.real}" --dpi ${report.dpi} --classifier reports/metrics.json --detection reports/detection.json --out reports/index.html --metrics reports/paper_tables.json
+    cmd: aero2 report data/features/paper.parquet --open-loop data/features/freedecay.parquet --logs data/paper --fig7 data/fig7 --real "${report.real}" --dpi ${report.dpi} --classifier reports/metrics.json --detection reports/detection.json --params "${report.params}" --out reports/index.html --metrics reports/paper_tables.json
     deps:
       - reports/metrics.json
       - reports/detection.json

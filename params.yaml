@@ -8,6 +8,7 @@ cluster:
 report:
   real: ""          # a folder of real logs (MCAP, Quanser MAT, CSV) shown beside the simulated runs; "" = none
   dpi: 80           # resolution of the report's figures
+  params: ""        # a rig file (aero2 calibrate) shown in the report: fitted parameters, fits, measured vs model; "" = none
 detection:         # the detection table of aero2 diagnose (aero2 detection-table; docs/estimator.md section 14)
   healthy: 24       # healthy simulated rigs (0.4 h of data at 60 s)
   faulty: 24        # faulty runs: 8 faulty motors per gamma in 0.1, 0.3, 0.5, 0.7

@@ -4,7 +4,9 @@ figures as data URIs).
 * :mod:`.index` -- ``aero2 report``: the report beside the paper (:func:`build_report`), built from
   :mod:`.paper_tables` (the paper's Tables 2-6 beside ours, :func:`compare`), :mod:`.findings` (the
   paper's claims checked, :func:`check_findings`), :mod:`.figures` (Figs. 6 and 7, vibration orders),
-  :mod:`.real_logs` (real logs, :func:`real_logs`) and :mod:`.classifier` (:func:`read_metrics`);
+  :mod:`.real_logs` (real logs, :func:`real_logs`), :mod:`.classifier` (:func:`read_metrics`),
+  :mod:`.detection` (the detection table, :func:`read_detection`) and :mod:`.rig` (a rig file,
+  :func:`rig_section`);
 * :mod:`.calibration` -- ``aero2 calibrate --report``: the calibration report
   (:func:`render_calibration_report`).
 
@@ -25,6 +27,8 @@ _PUBLIC = {
     "check_findings": "findings",
     "real_logs": "real_logs",
     "read_metrics": "classifier",
+    "read_detection": "detection",
+    "rig_section": "rig",
     "render_calibration_report": "calibration",
     "figure_data_uri": "toolkit",
 }
