@@ -56,6 +56,7 @@ def detection_figure(doc: dict):
     b.plot(g, [nan(f["delay_max"]) for f in faults], "v--", color="C3", label="max")
     b.set_xlabel("γ (lost effectiveness)")
     b.set_ylabel("delay after the onset [s]")
+    b.set_xlim(a.get_xlim())  # the same gamma axis as the rates (a size never detected has no delay)
     b.legend(fontsize=7)
     bars = [("simulated", doc["simulated"])] + ([("real", doc["real"])] if doc.get("real") else [])
     x = np.arange(len(bars))
@@ -69,7 +70,8 @@ def detection_figure(doc: dict):
         )
     c.set_xticks(x, [f"{n}\n{s['hours']:.2f} h" for n, s in bars], fontsize=8)
     c.set_ylabel("false alarms per hour")
-    c.set_ylim(bottom=0)
+    top = np.nanmax([*upper, *per_hour, 0.0])
+    c.set_ylim(0, 1.4 * top if top > 0 else 1.0)  # room for the legend above the bound
     c.legend(fontsize=7)
     for ax in (a, b, c):
         ax.grid(alpha=0.3)

@@ -49,7 +49,8 @@ class RigSection:
     sources : list of dict
         The calibration logs (name, file, train / held-out span, notes).
     reference : dict or None
-        The ``diagnosis`` section (healthy spread and allowance per motor, rotor-inertia scale).
+        The ``diagnosis`` section: healthy ``spread``, ``allowance`` and ``rotor_inertia`` scale, each
+        "motor0 / motor1" to two decimals.
     log : str or None
         The calibration log drawn, or why none is.
     figures : list of str
@@ -202,7 +203,13 @@ def rig_section(path, log=None, *, dpi: int = 80) -> RigSection:
         raise InputError(f"--params {path}: its calibration section is not readable ({e})") from None
     sec = RigSection(Path(path).name, "written by aero2 calibrate" if meta else "a plain parameter file", rows, same)
     sec.fits, sec.sources = fits, sources
-    sec.reference = None if ref is None else ref.to_dict()
+    if ref is not None:
+        two = lambda v: " / ".join("–" if x is None else f"{x:.2f}" for x in v)  # noqa: E731
+        sec.reference = {
+            "spread": two(ref.spread),
+            "allowance": two(ref.allowance),
+            "rotor_inertia": two(ref.rotor_inertia),
+        }
     if sec.fits:
         sec.figures.append(figure_data_uri(fit_figure(sec.fits), dpi=dpi))
     if log is None:
