@@ -117,7 +117,12 @@ def test_dvc_repro_quietly(tmp_path):
             (copy / os.fsdecode(f)).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, copy / os.fsdecode(f))
     params = copy / "params.yaml"
-    params.write_text(re.sub(r"duration: \d+", "duration: 3", params.read_text()))
+    text = re.sub(r"duration: \d+", "duration: 3", params.read_text())
+    # the detection table: two healthy runs of 20 s (its faulty runs need > 45 s; the stage's own test has them)
+    text = re.sub(
+        r"(?ms)^detection:.*?(?=^\S)", "detection:\n  healthy: 2\n  faulty: 0\n  seed: 7\n  duration: 20\n", text
+    )
+    params.write_text(text)
     bin_dir = tmp_path / "bin"  # `aero2` of this checkout, whatever is installed
     bin_dir.mkdir()
     shim = bin_dir / "aero2"
