@@ -13,7 +13,7 @@ stiction; parameter variation, sensor noise, residual imbalance, gusts.
 scenario plus the controller that flies it and the blade at each rotor encoder's zero);
 :func:`pipeline.simulation.simulate_design` simulates them. The held-out set is shifted
 beyond training on purpose: unseen seeds and trajectories, a wider parameter mismatch,
-more noise, stronger gusts, and only faults a user would want found (a quarter of a
+more noise, more often gusts, and only faults a user would want found (a quarter of a
 blade's span or more, gamma >= 0.05).
 
 Every draw comes from ``numpy.random.default_rng(seed)``: the same call gives the same set.
@@ -27,7 +27,8 @@ import numpy as np
 
 from ._validation import check_range
 from .errors import ParameterError
-from .faults import LOE_PROFILES, PATTERNS, SensorFault
+from .faults import LOE_PROFILES, PATTERNS, SensorFault, blade_break_effects, broken_blade_indices, loe_profile
+from .params import HardwareParams
 from .scenarios import PAPER_CONDITIONS, Scenario
 
 __all__ = [
@@ -40,6 +41,8 @@ __all__ = [
     "train_design",
     "heldout_design",
     "paper_design",
+    "separable_gamma",
+    "BASELINE_SECONDS",
 ]
 
 #: Fault classes of a design, in the order their shares are given (:attr:`DesignSpec.shares`).
@@ -110,8 +113,8 @@ class DesignSpec:
     onset_share: float = 0.5
     variation: float = 0.1
     noise: tuple = (0.5, 2.0)
-    gust_share: float = 0.3
-    gust: tuple = (2e-4, 1e-3)
+    gust_share: float = 0.35
+    gust: tuple = (2e-4, 1.5e-3)
     jr_scale: tuple = (1.0, 4.0)
     stiction_share: float = 0.3
     static_yaw: tuple = (1e-3, 8e-3)
@@ -166,6 +169,80 @@ class DesignedRun:
     controller: str = "lqi"
     blade_zero: tuple = (0, 0)
     fault_class: str = "healthy"
+
+    def activity(self, t0: float, t1: float) -> float:
+        """Share of the stretch [t0, t1] s in which the run's fault acts: a loss of effectiveness's mean
+        activation (:func:`~aero2sim.faults.loe_profile`), a sensor fault's share after its onset, 1 for broken
+        blades (there from the start), 0 for a healthy run."""
+        sc = self.scenario
+        t = np.linspace(t0, t1, max(2, int((t1 - t0) * 50)))
+        if max(sc.gamma) > 0:
+            return float(loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty).mean())
+        if max(sc.blades) > 0:
+            return 1.0
+        if sc.sensor_faults:
+            return float(np.mean(t >= min(f.onset for f in sc.sensor_faults)))
+        return 0.0
+
+    def separable(self, t0: float, t1: float) -> bool:
+        """Whether the stretch's fault can be told from the rig's variation (``docs/classifier.md``, *Identifiability*).
+
+        Healthy: always. Acting less than half the stretch: no. A loss of effectiveness: if the stretch holds
+        :data:`BASELINE_SECONDS` before its onset (before and after on the same rig), or gamma reaches
+        :func:`separable_gamma` of the run's variation. Blades on one motor: yes (the motor0/motor1 ratios
+        of drag, inertia and imbalance cancel the variation). Blades on both: yes if a rotor's 1P imbalance
+        exceeds the largest residual one, or both rotors' drag retention lies below the healthy range
+        ``1 - v``. A sensor fault: yes.
+        """
+        sc = self.scenario
+        if self.fault_class == "healthy" or (max(sc.gamma) <= 0 and max(sc.blades) <= 0 and not sc.sensor_faults):
+            return True
+        if self.activity(t0, t1) < 0.5:
+            return False
+        v = sc.variation
+        if max(sc.gamma) > 0 and max(sc.blades) == 0:
+            return bool(sc.onset - t0 >= BASELINE_SECONDS or max(sc.gamma) >= separable_gamma(v))
+        if min(sc.blades) == 0:
+            return True
+        if max(sc.blades) > 0:
+            p = HardwareParams()
+            fx = [blade_break_effects(broken_blade_indices(b, sc.pattern, 8), sc.break_fraction, p) for b in sc.blades]
+            largest = 1.5 * (sc.rig or {}).get(
+                "residual_imbalance", p.residual_imbalance
+            )  # the simulator's x U(0.5, 1.5)
+            if max(abs(f.imbalance) for f in fx) > largest:
+                return True
+            return bool(max(f.drag_retention for f in fx) * (1 + 0.9 * v) < 1 - 0.99 * v)
+        return True
+
+
+#: Healthy stretch [s] a row needs before a loss of effectiveness' onset for the before/after comparison on the
+#: same rig (which cancels the rig's variation) to count as separable.
+BASELINE_SECONDS = 2.0
+#: No false alarm in 1/alpha healthy rigs while 1 - beta of the faulty ones are found (:func:`separable_gamma`).
+_ALPHA, _BETA = 0.005, 0.05
+
+
+def separable_gamma(variation: float, speed_logged: bool = True, draws: int = 100_000) -> float:
+    """Smallest loss of effectiveness separable from the rig's variation when the fault is there all along.
+
+    A rotor's thrust gain is judged against the nominal rig: ``(1 - gamma) f`` with ``f = K_direct / J``
+    of a rig drawn as the simulator draws it (each factor ``1 + v U(-1, 1)``), times the squared speed
+    factor of the nominal motor model (km, Rm, drag varied) where the speed is not logged. Separable
+    where ``(1 - gamma) q_{1-beta}(f) < q_alpha(f)``: ``1 - q_alpha / q_{1-beta}`` (alpha 0.005, beta 0.05;
+    ``docs/classifier.md``, *Identifiability*). A fixed seed: the same value on every call.
+    """
+    if variation <= 0:
+        return 0.0
+    rng = np.random.default_rng(12345)
+    u = lambda: 1.0 + variation * rng.uniform(-1.0, 1.0, draws)  # noqa: E731
+    f = u() / u()
+    if not speed_logged:
+        from .motor import steady_speed
+
+        p = HardwareParams()
+        f = f * (steady_speed(p.v_op, p.km * u(), p.Rm * u(), p.motor_drag * u()) / p.omega_op) ** 2
+    return float(1.0 - np.quantile(f, _ALPHA) / np.quantile(f, 1.0 - _BETA))
 
 
 def _pick(rng: np.random.Generator, shares: dict) -> str:

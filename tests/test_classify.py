@@ -16,7 +16,7 @@ from _classify_data import FAST, TINY, synthetic_table
 from pipeline.classify import DiagnosisModel, evaluate, load_model, save_model, train_model
 from pipeline.classify.modelfile import model_document
 from pipeline.classify.novelty import NoveltyCheck
-from pipeline.classify.schema import SET_FEATURES, missing_signals, signal_set_of
+from pipeline.classify.schema import DERIVED, SET_FEATURES, missing_signals, signal_set_of
 from pipeline.errors import InputError
 from pipeline.features.table import FEATURE_VERSION
 from pipeline.signals import COMMAND_SIGNALS, STATE_SIGNALS
@@ -82,8 +82,9 @@ def test_novelty_flags_what_training_never_saw(model, table):
     odd["balance_w_thrust0"] = 25.0  # a rotor 25x stronger than nominal: another rig
     verdicts = model.predict_frame(odd, "full")
     assert all(v.location == "unknown" and "balance_w_thrust0" in v.novelty for v in verdicts)
-    check = NoveltyCheck().fit(table[list(SET_FEATURES["state"])].to_numpy(float), SET_FEATURES["state"])
-    novel, _ = check.check(table[list(SET_FEATURES["state"])].to_numpy(float))
+    stored = [c for c in SET_FEATURES["state"] if c not in DERIVED]
+    check = NoveltyCheck().fit(table[stored].to_numpy(float), stored)
+    novel, _ = check.check(table[stored].to_numpy(float))
     assert novel.mean() < 0.05  # training rows are (almost all) not novel
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
 import pandas as pd
 
 from aero2sim.params import HardwareParams
@@ -19,7 +20,7 @@ from ..features.table import FEATURE_VERSION, feature_table
 from ..simulation import simulate_design
 from .schema import COLUMNS
 
-__all__ = ["DEFAULT_WINDOW", "simulate_table", "run_names"]
+__all__ = ["DEFAULT_WINDOW", "simulate_table", "run_names", "with_activity"]
 
 #: Window of the training rows [s]: each run gives its whole log and its 10 s windows.
 DEFAULT_WINDOW = 10.0
@@ -38,7 +39,24 @@ def run_names(design) -> list[str]:
 def _chunk(job) -> pd.DataFrame:
     design, names, window, model, params, estimator = job
     runs = simulate_design(design, model=model, params=params)
-    return feature_table(runs, names, window=window, columns=COLUMNS, model=model, params=params, estimator=estimator)
+    table = feature_table(runs, names, window=window, columns=COLUMNS, model=model, params=params, estimator=estimator)
+    return with_activity(table, dict(zip(names, design)))
+
+
+def with_activity(table: pd.DataFrame, design: dict) -> pd.DataFrame:
+    """``table`` with ``label_active`` (share of each row's stretch in which its run's fault acts,
+    :meth:`~aero2sim.design.DesignedRun.activity`) and ``label_separable`` (whether the rig's variation leaves
+    that fault separable, :meth:`~aero2sim.design.DesignedRun.separable`); ``design``: row name -> designed run."""
+    idx = table.index
+    runs = idx.get_level_values(0) if isinstance(idx, pd.MultiIndex) else idx
+    whole = np.array([design[r].scenario.duration for r in runs], float)  # a table of whole logs has no spans
+    t0 = table["t_start"].to_numpy(float) if "t_start" in table else np.zeros(len(table))
+    t1 = table["t_stop"].to_numpy(float) if "t_stop" in table else whole
+    spans = list(zip(runs, t0, t1))
+    table = table.copy()
+    table["label_active"] = [design[r].activity(a, b) for r, a, b in spans]
+    table["label_separable"] = [design[r].separable(a, b) for r, a, b in spans]
+    return table
 
 
 def simulate_table(

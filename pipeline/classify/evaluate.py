@@ -19,7 +19,7 @@ import pandas as pd
 
 from .heads import targets_for_set
 from .model import DiagnosisModel, whole_rows
-from .schema import KINDS, LOCATIONS, SET_FEATURES, SET_SIGNALS
+from .schema import KINDS, LOCATIONS, SET_SIGNALS, feature_matrix
 
 __all__ = ["Evaluation", "SetScores", "evaluate", "permutation_ranking", "evaluation_figures"]
 
@@ -78,11 +78,16 @@ class Evaluation:
         macro-F1 when a feature's column is shuffled), richest set, most important first.
     model_info : dict
         What the model was trained on.
+    separable : dict
+        Signal set -> :class:`SetScores` on the *separable* held-out runs only (``label_separable``: faults
+        the rig's variation leaves distinguishable, ``docs/classifier.md``, *Identifiability*); empty where
+        the table has no such column.
     """
 
     sets: dict
     ranking: pd.DataFrame | None
     model_info: dict
+    separable: dict = field(default_factory=dict)
 
     def metrics(self) -> dict:
         """The document of ``reports/metrics.json``.
@@ -140,6 +145,7 @@ class Evaluation:
             "n_train": int(self.model_info.get("runs", 0)),
             "n_test": int(first.n_runs),
             "sets": sets,
+            "separable": {name: _headline(s) for name, s in self.separable.items()},
             "details": {name: s.as_dict() for name, s in self.sets.items()},
             "model": self.model_info,
         }
@@ -277,8 +283,8 @@ def permutation_ranking(
     from sklearn.metrics import f1_score
 
     head = model.models_[signal_set].heads_["location"]
-    feats = list(SET_FEATURES[signal_set])
-    X = whole[feats].to_numpy(dtype=float)
+    feats = list(model.models_[signal_set].features)
+    X = feature_matrix(whole, feats)
     y = whole["label_location"].astype(str).to_numpy()
     score = lambda Z: f1_score(y, head.predict(Z), labels=list(LOCATIONS), average="macro", zero_division=0)  # noqa: E731
     base = score(X)
@@ -300,8 +306,12 @@ def evaluate(model: DiagnosisModel, table: pd.DataFrame, sets=None, ranking: boo
     whole = whole_rows(table)
     sets = [s for s in (sets or model.models_) if s in model.models_]
     scores = {s: _set_scores(model, whole, s) for s in sets}
+    separable = {}
+    if "label_separable" in whole.columns:
+        sub = whole[whole["label_separable"].astype(bool).to_numpy()]
+        separable = {s: _set_scores(model, sub, s) for s in sets} if len(sub) else {}
     rank = permutation_ranking(model, whole, sets[0]) if ranking and sets else None
-    return Evaluation(scores, rank, dict(model.info))
+    return Evaluation(scores, rank, dict(model.info), separable)
 
 
 def evaluation_figures(ev: Evaluation) -> dict:

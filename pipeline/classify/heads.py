@@ -8,9 +8,12 @@ answer each question for one signal set (:data:`~pipeline.classify.schema.SIGNAL
   balance) whose probabilities are calibrated by isotonic regression (one per class, renormalised)
   on out-of-fold predictions of grouped cross-validation -- no run's rows on both sides
   (:class:`CalibratedTrees`);
-* ``severity``: one multi-output forest regression of the broken-blade count per motor (a count is
-  ordered: one blade off is a smaller error than seven; divided by 8 so that it weighs as gamma in
-  the split criterion) and the effective loss of effectiveness gamma per motor, clipped to [0, 1];
+* ``severity_propeller``, ``severity_actuator``: per fault kind, one multi-output forest regression of
+  the broken-blade count per motor (a count is ordered: one blade off is a smaller error than seven;
+  divided by 8 so that it weighs as gamma in the split criterion) and the effective loss of
+  effectiveness gamma per motor, clipped to [0, 1], trained on that kind's rows only (the rules ask for
+  a severity once the kind is decided; a forest of every row shrank a broken motor's count toward the
+  healthy rows' 0: blade count exact 0.08 on single-motor breaks);
 * ``novelty``: :class:`~pipeline.classify.novelty.NoveltyCheck` on the same features.
 
 Forests rather than boosted trees: a boosted multi-class model holds one tree per class and
@@ -30,11 +33,25 @@ from sklearn.isotonic import IsotonicRegression
 from sklearn.model_selection import StratifiedGroupKFold
 
 from .novelty import NoveltyCheck
+from .schema import DERIVED, feature_matrix
 
-__all__ = ["HEADS", "TreeSettings", "CalibratedTrees", "SetModel", "targets_for_set", "expand_classes", "one_thread"]
+__all__ = [
+    "SEVERITY_KINDS",
+    "HEADS",
+    "TreeSettings",
+    "CalibratedTrees",
+    "SetModel",
+    "targets_for_set",
+    "expand_classes",
+    "one_thread",
+]
 
 #: What each set's model predicts.
 HEADS = ("location", "kind", "blades0", "blades1", "gamma0", "gamma1")
+#: Fault kinds with a severity regression of their own, trained on that kind's rows only (a forest trained on
+#: every row shrinks a broken motor's count toward the healthy rows' 0); ``severity`` (every row) stays the
+#: fallback for a kind training had too few rows of.
+SEVERITY_KINDS = ("propeller", "actuator")
 #: The severity regression's outputs and the scale each is divided by in training.
 _SEVERITY = ("blades0", "blades1", "gamma0", "gamma1")
 _SCALE = {"blades0": 8.0, "blades1": 8.0, "gamma0": 1.0, "gamma1": 1.0}
@@ -60,11 +77,15 @@ class TreeSettings:
     folds : int
         Grouped cross-validation folds of the probability calibration.
     seed : int
+    max_features : float or str
+        Share of the features each split of a classifier forest draws from (0.5: grouped 3-fold
+        cross-validated location accuracy 0.862 vs 0.840 with ``"sqrt"``, 400 designed runs, ``full`` set).
     """
 
-    def __init__(self, n_estimators=80, max_leaf_nodes=48, min_samples_leaf=2, folds=3, seed=0):
+    def __init__(self, n_estimators=80, max_leaf_nodes=48, min_samples_leaf=2, folds=3, seed=0, max_features=0.5):
         self.n_estimators, self.max_leaf_nodes = int(n_estimators), int(max_leaf_nodes)
         self.min_samples_leaf, self.folds, self.seed = int(min_samples_leaf), int(folds), int(seed)
+        self.max_features = max_features if isinstance(max_features, str) else float(max_features)
 
     def to_dict(self) -> dict:
         return dict(vars(self))
@@ -80,7 +101,7 @@ class TreeSettings:
 
     def classifier(self) -> RandomForestClassifier:
         """A fresh (unfitted) forest classifier (classes weighted to balance)."""
-        return RandomForestClassifier(class_weight="balanced", max_features="sqrt", **self.tree_kw())
+        return RandomForestClassifier(class_weight="balanced", max_features=self.max_features, **self.tree_kw())
 
     def regressor(self) -> RandomForestRegressor:
         """A fresh multi-output forest regressor."""
@@ -185,33 +206,45 @@ class SetModel:
         self.features = list(features)
         self.settings = settings or TreeSettings()
 
+    def _stored(self) -> list[int]:
+        """Positions of the features a feature table stores (not :data:`~pipeline.classify.schema.DERIVED`)."""
+        return [j for j, f in enumerate(self.features) if f not in DERIVED]
+
     def fit(self, table: pd.DataFrame, groups: np.ndarray, set_signals) -> SetModel:
         """Train every head on ``table``'s rows (``groups``: the run of each row, for the folds)."""
-        X = table[self.features].to_numpy(dtype=float)
+        X = feature_matrix(table, self.features)
         y = targets_for_set(table, set_signals)
         self.heads_ = {}
         with one_thread():
             for h in ("location", "kind"):
                 self.heads_[h] = CalibratedTrees(self.settings).fit(X, y[h], groups)
             Y = np.stack([y[h].astype(float) / _SCALE[h] for h in _SEVERITY], 1)
-            self.heads_["severity"] = self.settings.regressor().fit(X, Y)
-        self.novelty_ = NoveltyCheck().fit(X, self.features)
+            for kind in SEVERITY_KINDS:  # conditional on the kind: what the rules ask once the kind is decided
+                rows = y["kind"] == kind
+                if rows.sum() >= 2 * self.settings.min_samples_leaf:
+                    self.heads_[f"severity_{kind}"] = self.settings.regressor().fit(X[rows], Y[rows])
+            if any(f"severity_{k}" not in self.heads_ for k in SEVERITY_KINDS):
+                self.heads_["severity"] = self.settings.regressor().fit(X, Y)
+        stored = self._stored()  # the derived ones are functions of these: checking them again only adds noise
+        self.novelty_ = NoveltyCheck().fit(X[:, stored], [self.features[j] for j in stored])
         return self
 
     def predict(self, table: pd.DataFrame) -> dict:
         """Per row: class probabilities of ``location`` and ``kind`` (``{head: DataFrame rows x classes}``), the
         blade count (unrounded) and gamma per motor, and the novelty check's findings (``novel``: bool per
         row, ``why``: a reason or '')."""
-        X = table[self.features].to_numpy(dtype=float)
+        X = feature_matrix(table, self.features)
         out = {}
         with one_thread():
             for h in ("location", "kind"):
                 est = self.heads_[h]
                 out[h] = pd.DataFrame(est.predict_proba(X), index=table.index, columns=list(est.classes_))
-            sev = self.heads_["severity"].predict(X).reshape(len(X), len(_SEVERITY))
-            for j, h in enumerate(_SEVERITY):
-                out[h] = np.clip(sev[:, j], 0.0, 1.0) * _SCALE[h]
-        out["novel"], out["why"] = self.novelty_.check(X)
+            for kind in SEVERITY_KINDS:
+                head = self.heads_.get(f"severity_{kind}") or self.heads_["severity"]
+                sev = head.predict(X).reshape(len(X), len(_SEVERITY))
+                for j, h in enumerate(_SEVERITY):
+                    out[f"{h}_{kind}"] = np.clip(sev[:, j], 0.0, 1.0) * _SCALE[h]
+        out["novel"], out["why"] = self.novelty_.check(X[:, self._stored()])
         return out
 
     def to_state(self) -> dict:

@@ -26,15 +26,29 @@ import pandas as pd
 
 from ..errors import InputError
 from ..features.table import FEATURE_VERSION, feature_names
-from .heads import SetModel, TreeSettings, expand_classes
-from .schema import KINDS, LOCATIONS, SET_FEATURES, SET_SIGNALS, SIGNAL_SETS
+from .heads import SEVERITY_KINDS, SetModel, TreeSettings, expand_classes
+from .schema import DERIVED, KINDS, LOCATIONS, SET_FEATURES, SET_SIGNALS, SIGNAL_SETS
 
-__all__ = ["MotorSeverity", "Verdict", "DiagnosisModel", "run_groups", "HEALTHY_QUANTILE", "MAX_THRESHOLD"]
+__all__ = [
+    "MotorSeverity",
+    "Verdict",
+    "DiagnosisModel",
+    "run_groups",
+    "HEALTHY_QUANTILE",
+    "MAX_THRESHOLD",
+    "MIN_ACTIVITY",
+]
 
 #: Quantile of the healthy training logs' out-of-fold fault probability the automatic threshold sits at.
 HEALTHY_QUANTILE = 0.98
 #: Largest automatic fault threshold.
 MAX_THRESHOLD = 0.8
+#: Largest automatic naming threshold (:meth:`DiagnosisModel._name_threshold`).
+MAX_NAME_THRESHOLD = 0.95
+#: Training rows whose fault acts in less than this share of their stretch (``label_active``: an incipient
+#: fault that has barely started by the window's end, an intermittent one off most of it) are left out:
+#: labelled faulty, they look healthy, and would teach the model to call healthy-looking rows faulty.
+MIN_ACTIVITY = 0.25
 
 
 @dataclass
@@ -107,7 +121,7 @@ def _check_table(table: pd.DataFrame, need_labels: bool) -> None:
             f"the feature table was made by feature version {version}; this aero2 computes version "
             f"{FEATURE_VERSION}: rebuild it (aero2 features ... or aero2 train --scenario ...)"
         )
-    missing = [c for c in SET_FEATURES["state"] if c not in table.columns]
+    missing = [c for c in SET_FEATURES["state"] if c not in table.columns and c not in DERIVED]
     if missing:
         raise InputError(f"the table lacks feature column(s) {', '.join(missing[:4])}: not a feature table of aero2")
     if need_labels:
@@ -140,6 +154,9 @@ class DiagnosisModel:
     def fit(self, table: pd.DataFrame) -> DiagnosisModel:
         """Train every set's models on a labelled feature table (whole-log and window rows)."""
         _check_table(table, need_labels=True)
+        if "label_active" in table.columns:
+            faint = (table["label_kind"].astype(str) != "none") & (table["label_active"].astype(float) < MIN_ACTIVITY)
+            table = table[~faint.to_numpy()]
         bad = [s for s in self.sets if s not in SIGNAL_SETS]
         if bad:
             raise InputError(f"signal sets must be among {', '.join(SIGNAL_SETS)}; got {bad}")
@@ -162,6 +179,7 @@ class DiagnosisModel:
             "kinds": {k: int(v) for k, v in whole["label_kind"].value_counts().items()},
             "sets": list(self.sets),
             "fault_threshold": self.threshold_,
+            "name_threshold": self._name_threshold(table) if auto else self.threshold_,
             "cv": self._cv_scores(table),
         }
         return self
@@ -185,6 +203,26 @@ class DiagnosisModel:
                 "folds": int(self.settings.folds if self.settings else TreeSettings().folds),
             }
         return out
+
+    def _healthy_oof(self, table) -> list[np.ndarray]:
+        """Per set, the healthy whole-log training rows' out-of-fold fault probabilities ``1 - P(none)``."""
+        whole = np.asarray(_is_whole(table))
+        healthy = whole & (table["label_location"].astype(str).to_numpy() == "none")
+        out = []
+        for m in self.models_.values():
+            head = m.heads_["location"]
+            if head.oof_ is None or not healthy.any() or "none" not in head.classes_:
+                continue
+            out.append(1.0 - head.oof_[healthy, list(head.classes_).index("none")])
+        return out
+
+    def _name_threshold(self, table) -> float:
+        """The fault probability from which a motor is *named*: above every healthy whole-log training row's
+        out-of-fold fault probability (no healthy training log, judged by a model that never saw it, would be
+        called faulty), within [fault threshold, :data:`MAX_NAME_THRESHOLD`]. Between the fault threshold and
+        this one the answer is ``unknown`` (a fault is likely, but healthy logs reached such odds too)."""
+        worst = max((float(p.max()) for p in self._healthy_oof(table) if p.size), default=0.0)
+        return float(min(MAX_NAME_THRESHOLD, max(self.threshold_, worst + 1e-3)))
 
     def _auto_threshold(self, table) -> float:
         """The fault threshold from the healthy whole-log rows' out-of-fold fault probabilities.
@@ -226,10 +264,19 @@ class DiagnosisModel:
                 "location": {c: float(loc.iat[r, j]) for j, c in enumerate(LOCATIONS)},
                 "kind": {c: float(kind.iat[r, j]) for j, c in enumerate(KINDS)},
             }
-            gam = (float(raw["gamma0"][r]), float(raw["gamma1"][r]))
-            blades = (float(raw["blades0"][r]), float(raw["blades1"][r]))
+            sev = {
+                k: [[float(raw[f"{h}{m}_{k}"][r]) for m in range(2)] for h in ("blades", "gamma")]
+                for k in SEVERITY_KINDS
+            }
             idx = [table[f"rotor{k}_imbalance_blade"].iat[r] if signal_set == "full" else np.nan for k in range(2)]
-            v = self._decide(probs, blades, gam, idx, signal_set)
+            v = self._decide(probs, sev, idx, signal_set)
+            p_fault = 1.0 - probs["location"]["none"]
+            name_at = float(self.info.get("name_threshold", self.threshold_))
+            if v.location != "none" and p_fault < name_at and not raw["novel"][r]:
+                why = f"uncertain: P(fault) {p_fault:.2f} is below {name_at:.2f}, which healthy training logs reached"
+                v = Verdict(
+                    "unknown", "unknown", None, probs, signal_set, why, {"location": v.location, "kind": v.kind}
+                )
             if raw["novel"][r]:
                 v = Verdict(
                     "unknown",
@@ -243,8 +290,9 @@ class DiagnosisModel:
             out.append(v)
         return out
 
-    def _decide(self, probs: dict, blade_count, gamma, blade_idx, signal_set: str) -> Verdict:
-        """The consistency rules of the module docstring."""
+    def _decide(self, probs: dict, severity: dict, blade_idx, signal_set: str) -> Verdict:
+        """The consistency rules of the module docstring (``severity``: kind -> (blade counts, gammas) per motor,
+        from that kind's severity head)."""
         p_loc = probs["location"]
         if 1.0 - p_loc["none"] < self.threshold_:
             location = "none"
@@ -256,6 +304,7 @@ class DiagnosisModel:
             kind = max(("propeller", "actuator"), key=pk.get)
         else:
             kind = max(("none", "sensor"), key=pk.get)
+        blade_count, gamma = severity[kind] if kind in severity else severity["actuator"]
         sev = {}
         for m in range(2):
             if not faulty[m]:

@@ -96,6 +96,13 @@ class LogPrediction:
             "state": "state and command only (no motor or IMU signals)",
         }
         seen = f"Judged from {sig.get(v.signal_set, v.signal_set)}."
+        if v.location == "unknown" and v.novelty.startswith("uncertain"):
+            where = v.guess["location"] if v.guess else "a motor"
+            return (
+                f"{self.name}: possible fault ({where}), not named -- the model finds a fault likely, but healthy "
+                f"training logs reached such odds too ({v.novelty.split(': ', 1)[-1]}). Check the rig, or log it "
+                f"longer with steps of both axes. {seen}"
+            )
         if v.location == "unknown":
             guess = f" (the closest answer would be: {v.guess['location']})" if v.guess else ""
             return (

@@ -15,13 +15,18 @@ mean voltages, which move with the reference and the controller, are left to the
 
 from __future__ import annotations
 
+import numpy as np
+import pandas as pd
+
 from ..signals import COMMAND_SIGNALS, STATE_SIGNALS
 
 __all__ = [
     "SIGNAL_SETS",
     "SET_SIGNALS",
     "SET_FEATURES",
+    "DERIVED",
     "COLUMNS",
+    "feature_matrix",
     "LOCATIONS",
     "KINDS",
     "signal_set_of",
@@ -49,20 +54,97 @@ _STATE_FEATURES = [
     "detected1",
     "voltage0_saturated",
     "voltage1_saturated",
-] + [f"balance_v_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw")]
+] + [f"balance_v_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw", "cross0", "cross1")]
 _MOTOR_FEATURES = (
     _STATE_FEATURES
-    + [f"balance_w_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw")]
+    + [f"balance_w_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw", "cross0", "cross1")]
     + [f"motor{m}_{k}" for m in range(2) for k in ("drag", "km", "inertia")]
 )
-#: The feature columns each set's model reads.
-SET_FEATURES = {
-    "state": tuple(_STATE_FEATURES),
-    "motor": tuple(_MOTOR_FEATURES),
-    "full": tuple(_MOTOR_FEATURES + ["rotor0_imbalance", "rotor1_imbalance"]),
+
+
+def _log_ratio(a: str, b: str):
+    """``log(a / b)`` of two positive feature columns (NaN where either is not positive)."""
+
+    def f(t: pd.DataFrame) -> np.ndarray:
+        x, y = t[a].to_numpy(dtype=float), t[b].to_numpy(dtype=float)
+        ok = (x > 0) & (y > 0)
+        return np.log(np.where(ok, x, 1.0) / np.where(ok, y, 1.0)) + np.where(ok, 0.0, np.nan)
+
+    return f
+
+
+def _rotor_gain(src: str, m: int):
+    """``(log thrust_m + log cross_m) / 2`` of balance source ``src``: rotor ``m``'s two fitted gains (on pitch and
+    on yaw) over nominal, averaged in log -- a loss of effectiveness moves both alike, the rig's variation
+    each on its own (NaN where either is not positive)."""
+
+    def f(t: pd.DataFrame) -> np.ndarray:
+        a = t[f"balance_{src}_thrust{m}"].to_numpy(dtype=float)
+        b = t[f"balance_{src}_cross{m}"].to_numpy(dtype=float)
+        ok = (a > 0) & (b > 0)
+        return 0.5 * np.log(np.where(ok, a * b, 1.0)) + np.where(ok, 0.0, np.nan)
+
+    return f
+
+
+def _difference(f, g):
+    return lambda t: f(t) - g(t)
+
+
+#: Features computed from the table's columns when a model reads them (not stored in a feature table):
+#: the two motors compared, which cancels what the rig's variation does to both alike -- ``km``, ``Rm``,
+#: ``Jr`` and the propeller drag are one constant per rig (``aero2sim.scenarios.VARIED_FIELDS``), so a
+#: healthy rig's drag, inertia and km ratios are 1 whatever its variation (``docs/classifier.md``,
+#: *Identifiability*) -- and the mean drag of both rotors, the one sign of a break shared alike by both
+#: (the paper's 2+2 blades: symmetric, no imbalance, ratios 1).
+DERIVED = {
+    "gamma_median_diff": lambda t: (t["gamma0_median"] - t["gamma1_median"]).to_numpy(dtype=float),
+    "thrust_v_ratio": _log_ratio("balance_v_thrust0", "balance_v_thrust1"),
+    "thrust_w_ratio": _log_ratio("balance_w_thrust0", "balance_w_thrust1"),
+    "drag_ratio": _log_ratio("motor0_drag", "motor1_drag"),
+    "drag_mean": lambda t: (0.5 * (t["motor0_drag"] + t["motor1_drag"])).to_numpy(dtype=float),
+    "inertia_ratio": _log_ratio("motor0_inertia", "motor1_inertia"),
+    "km_ratio": _log_ratio("motor0_km", "motor1_km"),
+    "imbalance_ratio": _log_ratio("rotor0_imbalance", "rotor1_imbalance"),
+    **{f"gain_{src}{m}": _rotor_gain(src, m) for src in ("v", "w") for m in range(2)},
+    **{f"gain_{src}_ratio": _difference(_rotor_gain(src, 0), _rotor_gain(src, 1)) for src in ("v", "w")},
 }
-#: Every feature the classifier computes: each set's, and the imbalance's blade (the blade index).
-COLUMNS = tuple(dict.fromkeys(SET_FEATURES["full"] + ("rotor0_imbalance_blade", "rotor1_imbalance_blade")))
+_STATE_DERIVED = ["gamma_median_diff", "thrust_v_ratio", "gain_v0", "gain_v1", "gain_v_ratio"]
+_MOTOR_DERIVED = _STATE_DERIVED + ["thrust_w_ratio", "gain_w0", "gain_w1", "gain_w_ratio"]
+_MOTOR_DERIVED += ["drag_ratio", "drag_mean", "inertia_ratio", "km_ratio"]
+#: The feature columns each set's model reads (stored columns, then :data:`DERIVED` ones).
+SET_FEATURES = {
+    "state": tuple(_STATE_FEATURES + _STATE_DERIVED),
+    "motor": tuple(_MOTOR_FEATURES + _MOTOR_DERIVED),
+    "full": tuple(_MOTOR_FEATURES + ["rotor0_imbalance", "rotor1_imbalance"] + _MOTOR_DERIVED + ["imbalance_ratio"]),
+}
+#: Every feature column the classifier needs computed: each set's stored ones, and the imbalance's blade
+#: (the blade index).
+COLUMNS = tuple(
+    dict.fromkeys(
+        [c for c in SET_FEATURES["full"] if c not in DERIVED] + ["rotor0_imbalance_blade", "rotor1_imbalance_blade"]
+    )
+)
+
+
+#: Largest magnitude a model input keeps (:func:`feature_matrix`).
+LARGEST = 1e12
+
+
+def feature_matrix(table: pd.DataFrame, features) -> np.ndarray:
+    """The model input of ``table``'s rows, shape (rows, len(features)): stored columns as they are,
+    :data:`DERIVED` ones computed from them; NaN where a value is not finite or beyond :data:`LARGEST`
+    (a fit of a rotor that barely turned: no evidence, and the trees compute in float32)."""
+
+    def column(f: str) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            x = np.asarray(DERIVED[f](table) if f in DERIVED else table[f].to_numpy(dtype=float), dtype=float)
+            return np.where(np.isfinite(x) & (np.abs(x) < LARGEST), x, np.nan)
+
+    cols = [column(f) for f in features]
+    return np.stack(cols, 1) if cols else np.zeros((len(table), 0))
+
+
 #: Location classes.
 LOCATIONS = ("none", "motor0", "motor1", "both")
 #: Fault kinds.

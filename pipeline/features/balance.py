@@ -24,6 +24,7 @@ from aero2sim.params import G, HardwareParams
 from ._filters import zero_phase
 
 __all__ = [
+    "BALANCE_KEYS",
     "LOWPASS",
     "tach_aligned",
     "rotor_speed_model",
@@ -33,6 +34,8 @@ __all__ = [
     "motor_drive",
 ]
 
+#: What :func:`torque_balance` returns, in table order.
+BALANCE_KEYS = ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw", "cross0", "cross1")
 #: Zero-phase low-pass corner of the fits [Hz]: keeps the body's motion (< 1 Hz), drops the 1P
 #: vibration (> 8 Hz), tachometer and current noise.
 LOWPASS = 2.0
@@ -95,7 +98,8 @@ def thrust_from_speed(speed: np.ndarray, p: HardwareParams) -> np.ndarray:
 
 def _fit_pitch_yaw(q, w, g, dom, acc, keep0, fs: float, p: HardwareParams) -> dict:
     """The two torque-balance fits on the (filtered, sliced) arrays; see :func:`torque_balance`."""
-    out = dict.fromkeys(("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw"), float("nan"))
+    out = dict.fromkeys(BALANCE_KEYS, float("nan"))
+    cross = (p.Kpy, p.Kyp)  # the other rotor's gain on this axis: motor1 on pitch, motor0 on yaw
     for j, direct in enumerate((p.Kpp, p.Kyy)):
         keep = keep0 & (np.abs(w[:, j]) > _MIN_RATE)
         cols = [g[:, j], g[:, 1 - j], dom[:, 1 - j], w[:, j], np.tanh(w[:, j] / _MIN_RATE)]
@@ -104,6 +108,7 @@ def _fit_pitch_yaw(q, w, g, dom, acc, keep0, fs: float, p: HardwareParams) -> di
         beta, r2 = _lstsq(np.stack(cols, 1)[keep], acc[keep, j], int(2 * fs))
         J = p.Jp if j == 0 else p.Jy
         out[f"thrust{j}"] = float(beta[0] / (p.Dt * direct / J))
+        out[f"cross{1 - j}"] = float(beta[1] / (p.Dt * cross[j] / J))
         out[("fit_pitch", "fit_yaw")[j]] = r2
         if j == 0:
             out["mass_offset"] = float(beta[-1] * p.Jp / (G * p.Dt) * 1e3)
@@ -198,7 +203,10 @@ def torque_balance(q: np.ndarray, w: np.ndarray, speed: np.ndarray, fs: float, p
         ``thrust0``, ``thrust1``: fitted direct gain (rotor 0 on pitch, rotor 1 on yaw) over the nominal
         ``Dt Kpp / Jp``, ``Dt Kyy / Jy`` (1 healthy, ``1 - gamma`` with a loss); ``mass_offset`` [g]: the
         constant nose-up pitch torque over ``g Dt`` (the mass missing at the front rotor minus that at
-        the back); ``fit_pitch``, ``fit_yaw``: R^2 of the two fits. NaN where the stretch does not
+        the back); ``fit_pitch``, ``fit_yaw``: R^2 of the two fits; ``cross0``, ``cross1``: the same rotor's
+        fitted gain on the *other* axis (rotor 0 on yaw ``Dt Kyp / Jy``, rotor 1 on pitch ``Dt Kpy / Jp``)
+        over nominal -- a loss of effectiveness lowers both of a rotor's gains alike, a rig's variation
+        each on its own (``docs/classifier.md``, *Identifiability*). NaN where the stretch does not
         excite the fit.
 
     Notes

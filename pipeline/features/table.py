@@ -38,6 +38,7 @@ from ..errors import InputError
 from ..logs import read_run
 from ..run import Run
 from ..signals import IMU_SIGNALS, REFERENCE_SIGNALS, WRAPPED_SIGNALS
+from .balance import BALANCE_KEYS
 from .segments import AXES, BALANCE_SOURCES, segment_features, window_bounds
 from .targets import LABEL_COLUMNS, label_columns
 from .time_response import STEP_METRICS as _STEP_KEYS
@@ -58,7 +59,7 @@ __all__ = [
 log = logging.getLogger("pipeline")
 
 #: Bumped whenever a feature's definition changes (stored in the table's metadata).
-FEATURE_VERSION = 3
+FEATURE_VERSION = 4
 #: Columns of a windowed table that say which stretch a row is [s from the log's start].
 SEGMENT_COLUMNS = ("t_start", "t_stop")
 #: Signal groups whose absence a table lists per run (``attrs["missing"]``): name -> the signals they need.
@@ -82,7 +83,7 @@ def feature_names() -> list[str]:
     for m in range(2):
         names += [f"rotor{m}_imbalance", f"rotor{m}_imbalance_blade"]
     for src in BALANCE_SOURCES:
-        names += [f"balance_{src}_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw")]
+        names += [f"balance_{src}_{k}" for k in BALANCE_KEYS]
     for m in range(2):
         names += [f"motor{m}_{k}" for k in ("drag", "km", "inertia")]
     return names
