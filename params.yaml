@@ -15,7 +15,7 @@ detection:         # the detection table of aero2 diagnose (aero2 detection-tabl
   seed: 7           # seed of the healthy runs; the faulty ones use seed + 1
   duration: 60      # seconds per run (faults start at 25-40 s)
 train:             # the classifier (aero2 train / predict; docs/classifier.md)
-  runs: 200         # designed training runs (aero2sim.design train set); dvc exp run -S train.runs=600
+  runs: 400         # designed training runs (aero2sim.design train set); dvc exp run -S train.runs=800
   heldout: 100      # shifted held-out runs (plus the paper's five conditions)
   duration: 30      # seconds per run
   seed: 0           # seed of both designs (the held-out one draws from its own stream)
