@@ -13,7 +13,7 @@ import numpy as np
 from .result import SimulationResult
 from .scenarios import Scenario
 
-__all__ = ["simulate_parallel"]
+__all__ = ["simulate_parallel", "process_map"]
 
 
 def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
@@ -83,12 +83,32 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
 
 def _map(context, fn, jobs: list) -> list:
     """``fn(*job)`` for every job, one process each; a worker that dies raises instead of hanging."""
-    from concurrent.futures import ProcessPoolExecutor
+    return process_map(fn, jobs, len(jobs), context=context)
+
+
+def process_map(fn, jobs: list, workers: int, *, context=None, progress: str | None = None) -> list:
+    """``[fn(*job) for job in jobs]`` over ``workers`` processes, the results in the order of ``jobs``.
+
+    ``context`` is a :mod:`multiprocessing` context (default: ``fork`` where the platform has it, so
+    the workers start with the parent's imports and loaded kernels, else ``spawn``); ``fn`` and the jobs
+    must be picklable under ``spawn``. ``progress`` names a tqdm bar counting finished jobs. An error
+    raised in a job is raised here; a worker that dies raises :class:`RuntimeError` instead of hanging.
+    """
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
+    if context is None:
+        context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     try:
-        with ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
-            return [f.result() for f in [pool.submit(fn, *job) for job in jobs]]
+        with ProcessPoolExecutor(max(1, min(int(workers), len(jobs))), mp_context=context) as pool:
+            futures = [pool.submit(fn, *job) for job in jobs]
+            if progress:
+                from tqdm.auto import tqdm
+
+                for _ in tqdm(as_completed(futures), total=len(futures), desc=progress, unit="task", leave=False):
+                    pass
+            return [f.result() for f in futures]
     except BrokenProcessPool as e:
         raise RuntimeError(f"a simulation worker process died ({e})") from None
 

@@ -43,6 +43,7 @@ __all__ = [
     "simulate_logs",
     "run_estimates",
     "run_item",
+    "task_size",
     "fig7_figure",
 ]
 
@@ -51,6 +52,8 @@ __all__ = [
 FIG7_GAMMA, FIG7_ONSET = (0.7, 0.7), 10.0
 #: The designed sets (:mod:`aero2sim.design`): name -> builder ``(runs, seed, duration) -> list[DesignedRun]``.
 DESIGN_SETS = {"train": train_design, "heldout": heldout_design}
+#: Runs per local task when the compiled loop runs them (:func:`task_size`).
+COMPILED_TASK = 4
 #: Suffixes of the one log of a single simulated run.
 LOG_SUFFIXES = (".mcap", ".csv", ".parquet")
 
@@ -66,8 +69,9 @@ class SimulatedLogs:
     items : list of dict
         Per log written, its summary (:func:`run_item`), in the order of the logs.
     runs : list of Run
-        The simulated runs, in the order of their logs (empty when they ran on a Dask cluster:
-        there each worker writes its logs and sends back only their summaries).
+        The simulated runs, in the order of their logs, when they were simulated in this process
+        (``workers=1``, or one task); empty when worker processes or a Dask cluster's workers simulated
+        them: each of those writes its runs' logs and sends back only their summaries.
     model, controller : str
         Plant model and controller simulated.
     duration : float
@@ -335,16 +339,19 @@ def simulate_logs(
     baseline : (float, float), optional
         See :func:`online_diagnosis`.
     workers : int
-        Processes for a batch; 0: up to the CPU count, at most 4.
+        Processes for a batch; 0: up to the CPU count, at most 4. The batch is cut into tasks of a few
+        runs (:func:`task_size`); each worker process simulates a task and writes its logs, so only the
+        summaries come back to this process.
     progress : bool, optional
-        Progress bar; default: for a batch in one process when stderr is a terminal.
+        Progress bar (tasks done); default: for a batch when stderr is a terminal.
     dask : str, optional
         ``local`` or a Dask scheduler address (:func:`pipeline.cluster.check_address`): the runs are
         simulated in tasks of ``chunk`` runs on the cluster's workers, each writing its runs' logs
         (``out`` must be on a file system the workers share); None (default): local processes. The
         logs are the same bytes either way (a run's arithmetic does not depend on its batch).
     chunk : int
-        Runs per Dask task (each steps its runs together as arrays; 32 runs of 60 s hold ~0.3 GB).
+        Runs per Dask task (each steps its runs together as arrays; 32 runs of 60 s hold ~0.3 GB), and
+        the most runs of a local task (:func:`task_size`).
 
     Returns
     -------
@@ -364,7 +371,7 @@ def simulate_logs(
     sticky = any(p.replace(**sc.rig).sticks for sc in scs)
     workers = workers if workers else min(len(scs), os.cpu_count() or 1, 4)
     if progress is None:
-        progress = workers == 1 and len(scs) > 1 and sys.stderr.isatty()
+        progress = len(scs) > 1 and sys.stderr.isatty()
     common = dict(model=model, controller=controller, params=params, saturate=saturate)
     # the same estimator for every chunk: whether the set's rigs can stick decides its gate (online_diagnosis)
     online = dict(baseline=baseline, estimate=estimate or accommodate or fig7, sticky=sticky)
@@ -395,13 +402,18 @@ def simulate_logs(
         runs, rate = [], float(items[0]["sample_rate"]) if items else 0.0
         for it in items:
             it.pop("sample_rate")
-    else:
-        runs, rate = [], 0.0
+    else:  # tasks of a few runs; each simulates its runs and writes their logs (in worker processes if > 1)
+        tasks, start = [], 0
         for job_scs, acc in jobs:
-            res = _simulate_batch(job_scs, dict(common, accommodate=acc, **online), workers=workers, progress=progress)
-            runs += runs_from_simulation(res)
-            rate = res.sample_rate
-        items = [run_item(write_run(r, p), r) for r, p in zip(runs, paths)]
+            size = task_size(len(job_scs), workers, chunk, compiled=not online["estimate"])
+            for k in range(0, len(job_scs), size):
+                part = job_scs[k : k + size]
+                tasks.append((part, paths[start + k : start + k + len(part)], dict(common, accommodate=acc, **online)))
+            start += len(job_scs)
+        items, runs = _run_tasks(tasks, workers, progress, fmt)
+        rate = float(items[0].pop("sample_rate")) if items else 0.0
+        for it in items[1:]:
+            it.pop("sample_rate")
     written = [Path(it["file"]) for it in items]
     figure = None
     if fig7:
@@ -421,15 +433,52 @@ def _simulate_batch(scs: list, kw: dict, *, workers: int = 1, progress: bool = F
     return simulate(scs, **diag, **kw, workers=workers, progress=progress)
 
 
-def _simulate_and_write(task) -> list[dict]:
-    """One Dask task: simulate a chunk of runs in one process and write each run's log (:func:`run_item` each)."""
+def _simulate_and_write(task, keep: bool = False):
+    """One task: simulate a chunk of runs in one process and write each run's log.
+
+    Returns the :func:`run_item` of each log (with its ``sample_rate``); with ``keep``, ``(items, runs)``.
+    """
     scs, paths, kw = task
     res = _simulate_batch(scs, kw)
-    items = []
-    for r, p in zip(runs_from_simulation(res), paths):
+    items, runs = [], runs_from_simulation(res)
+    for r, p in zip(runs, paths):
         Path(p).parent.mkdir(parents=True, exist_ok=True)
         items.append({**run_item(write_run(r, p), r), "sample_rate": res.sample_rate})
-    return items
+    return (items, runs) if keep else items
+
+
+def task_size(n_runs: int, workers: int, chunk: int, *, compiled: bool) -> int:
+    """Runs per task of a batch of ``n_runs`` simulated locally.
+
+    The compiled loop steps each run alone, so a task of :data:`COMPILED_TASK` runs costs no speed and keeps
+    the memory of a task small (~6 MB a 60 s run) and the workers evenly loaded. The numpy loop (an online
+    estimator) is faster on larger batches: one contiguous share per worker, at most ``chunk`` runs.
+    """
+    if compiled:
+        return max(1, min(COMPILED_TASK, chunk))
+    return max(1, min(chunk, -(-n_runs // max(1, workers))))
+
+
+def _run_tasks(tasks: list, workers: int, progress: bool, fmt: str) -> tuple[list[dict], list[Run]]:
+    """Items of every task's logs, in order, and the runs when simulated in this process (else ``[]``)."""
+    if workers > 1 and len(tasks) > 1:
+        from aero2sim.workers import process_map
+
+        if fmt == "parquet":  # imported once here rather than in every forked worker
+            import pyarrow.parquet  # noqa: F401
+        bar = "simulating" if progress else None
+        parts = process_map(_simulate_and_write, [(t,) for t in tasks], workers, progress=bar)
+        return [it for part in parts for it in part], []
+    if progress:
+        from tqdm.auto import tqdm
+
+        tasks = tqdm(tasks, desc="simulating", unit="task", leave=False)
+    items, runs = [], []
+    for t in tasks:
+        its, rs = _simulate_and_write(t, keep=True)
+        items += its
+        runs += rs
+    return items, runs
 
 
 def _simulate_designed_logs(out, scenario_set, duration, fmt, model, controller, params, workers, progress, kw):

@@ -49,14 +49,14 @@ def _clip(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def motor_rate(P, m, om, v):
     """``Omega'`` [rad/s^2] of motor ``m`` (:meth:`aero2sim.motor.DCMotor.rate`)."""
     i = _clip((v - P[C_KM + m] * om) * P[C_INV_RM + m], -P[C_IMAX + m], P[C_IMAX + m])
     return P[C_KTJ + m] * i - P[C_KD + m] * (om * np.abs(om))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accel(P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use_td, z0, z1, use_z):
     """Accelerations ``(dw0, dw1, dom0, dom1, stuck0, stuck1, Fr0, Fi0, Fr1, Fi1)`` of one run
     (:meth:`HardwarePlant._accel`): the last four are the rotating 1P forces of the rotors [N].
@@ -134,7 +134,7 @@ def dahl_advance(z, w, dt, a, zss):
     return zs + (z - zs) * np.exp(-a * np.abs(w) * dt)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def hardware_step(P, x, V0, V1, gam0, gam1, td0, td1, use_td, h, n_sub, rec):
     """Advance one run's state ``x`` = [q0, q1, w0, w1, om0, om1, phi0, phi1, z0, z1] in place by one
     control period with the voltages held (:meth:`HardwarePlant.step`: explicit midpoint, ``n_sub``
@@ -180,7 +180,7 @@ def hardware_step(P, x, V0, V1, gam0, gam1, td0, td1, use_td, h, n_sub, rec):
     x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9] = q0, q1, w0, w1, om0, om1, ph0, ph1, z0, z1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def linear_step(x, AdT, BdT, u0, u1, gam0, gam1):
     """One run's ``x <- x Ad^T + ((1 - gamma) u) Bd^T`` in place (:meth:`PaperPlant.step`), summed in
     einsum's order."""
@@ -348,23 +348,44 @@ def closed_loop(
     states (n, T, 4), speed (n, T, 2 or 0)
         True states and rotor speeds.
     """
+    _batch(
+        hardware, P, AdT, BdT, h, n_sub,
+        x0, rotor0, ref, gam, gust, use_gust, open_loop,
+        exact, res, enc_off, tach_a, dt, t,
+        ctrl, G, pd, c_dt, sat, vmax,
+        f_start, f_sig, f_kind, f_val, f_onset, f_k0, f_spike, f_hit,
+        imu, noise, scale, mres, moff, mb0, ma1,
+        sig, states, speed,
+        np.zeros(10), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2),
+        np.zeros(6), np.zeros((2, 2)), np.zeros(10),
+    )  # fmt: skip
+
+
+# Without numba's reference counting (``_nrt=False``): the work arrays come from closed_loop, and the views
+# the loop takes need no counts. With it, every array a compiled helper is handed costs two atomic
+# operations per call, ~15% of the loop's time.
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _batch(
+    hardware, P, AdT, BdT, h, n_sub,
+    x0, rotor0, ref, gam, gust, use_gust, open_loop,
+    exact, res, enc_off, tach_a, dt, t,
+    ctrl, G, pd, c_dt, sat, vmax,
+    f_start, f_sig, f_kind, f_val, f_onset, f_k0, f_spike, f_hit,
+    imu, noise, scale, mres, moff, mb0, ma1,
+    sig, states, speed,
+    x, y, u, xi, pds, prev, rate, rec, mstate, xs,
+):  # fmt: skip
+    """The loop of :func:`closed_loop`, given its work arrays (state (10,), measurement (4,), command (2,),
+    LQI integrator (2,), PD state (2, 2), encoder angles and rates (2,) each, recorded accelerations and forces (6,),
+    motor-tachometer state (2, 2), state before the step (10,))."""
     n = x0.shape[0]
     T = t.shape[0]
-    x = np.zeros(10)
-    y = np.zeros(4)
-    u = np.zeros(2)
-    xi = np.zeros(2)
-    pds = np.zeros((2, 2))
-    prev = np.zeros(2)
-    rate = np.zeros(2)
-    rec = np.zeros(6)
-    mstate = np.zeros((2, 2))
-    xs = np.zeros(10)
     for r in range(n):
         x[:] = 0.0
-        x[0:4] = x0[r]
+        for i in range(4):
+            x[i] = x0[r, i]
         if hardware:
-            x[6:8] = rotor0[r]
+            x[6], x[7] = rotor0[r, 0], rotor0[r, 1]
         xi[:] = 0.0
         pds[:, :] = 0.0
         rate[:] = 0.0
