@@ -45,7 +45,7 @@ from .scenarios import Scenario, reference_signal, vary_params
 from .sensors import EncoderTach, MotorTach, imu_channels
 from .workers import simulate_parallel
 
-__all__ = ["MODELS", "ENGINES", "simulate", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
+__all__ = ["MODELS", "ENGINES", "simulate", "signal_buffer", "STATE", "LOGGED_HARDWARE", "LOGGED_PAPER"]
 
 log = logging.getLogger("aero2sim")
 
@@ -175,7 +175,8 @@ def simulate(
     Returns
     -------
     SimulationResult
-        Signals (runs, T, S) with ``T = round(duration * rate)``.
+        Signals (runs, T, S) with ``T = round(duration * rate)``, a view of a (runs, S, T) array
+        (:func:`signal_buffer`: each signal of a run contiguous in time).
     """
     if isinstance(scenarios, Scenario):
         scenarios = [scenarios]
@@ -297,7 +298,7 @@ def simulate(
     shape = (n, T, len(names))
     if _signals_out is not None and _signals_out.shape != shape:
         raise ParameterError(f"_signals_out must have shape {shape}; got {_signals_out.shape}")
-    signals = np.empty(shape) if _signals_out is None else _signals_out
+    signals = signal_buffer(shape) if _signals_out is None else _signals_out
     if _use_kernel(engine, ctrl, estimator):
         from .kernel.pack import run_compiled
 
@@ -344,6 +345,15 @@ def simulate(
     return SimulationResult(
         t=t, signals=signals, names=tuple(names), sample_rate=float(rate), meta=meta, labels=labels, truth=truth
     )
+
+
+def signal_buffer(shape, buffer=None) -> np.ndarray:
+    """An empty signals array of ``shape`` (runs, T, S) laid out as (runs, S, T): each signal of a run is
+    contiguous in time, so a run's table (one column per signal) is a copy of one block, and its
+    columns are views (``buffer``: memory to lay it in, e.g. a shared mapping; default: new)."""
+    n, T, S = shape
+    flat = np.empty(n * S * T) if buffer is None else np.frombuffer(buffer, dtype=float, count=n * S * T)
+    return flat.reshape(n, S, T).transpose(0, 2, 1)
 
 
 def _numpy_loop(

@@ -25,7 +25,7 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
     import multiprocessing as mp
     from multiprocessing import shared_memory
 
-    from .simulation import LOGGED_HARDWARE, LOGGED_PAPER
+    from .simulation import LOGGED_HARDWARE, LOGGED_PAPER, signal_buffer
 
     n = len(scenarios)
     T = int(round(scenarios[0].duration * kw["rate"]))
@@ -49,7 +49,9 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
         out = {
             k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float, count=int(np.prod(v))).reshape(v)
             for k, v in shapes.items()
+            if k != "signals"
         }
+        out["signals"] = signal_buffer(shapes["signals"], mmap.mmap(-1, max(1, int(np.prod(shapes["signals"])) * 8)))
         _SHARED = out
         try:
             parts = _map(mp.get_context("fork"), _worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
@@ -62,7 +64,11 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
         try:
             jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()}) for a, b in spans]
             parts = _map(mp.get_context("spawn"), _worker, jobs)
-            out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
+            out = {}
+            for k, m in blocks.items():
+                shared = signal_buffer(shapes[k], m.buf) if k == "signals" else np.ndarray(shapes[k], buffer=m.buf)
+                out[k] = shared.copy(order="K")  # keeps the signals' (runs, S, T) layout
+                del shared  # no view may outlive the block (close() refuses exported buffers)
         finally:
             for m in blocks.values():
                 m.close()
@@ -129,14 +135,16 @@ def _worker_fork(scenarios, a, b, kw):
 def _worker(scenarios, a, b, kw, blocks):
     from multiprocessing import shared_memory
 
-    from .simulation import simulate
+    from .simulation import signal_buffer, simulate
 
     res = simulate(scenarios, workers=1, **kw)
     sources = {"signals": res.signals, **res.truth}
     for k, (name, shape) in blocks.items():
         m = shared_memory.SharedMemory(name=name)
         try:
-            np.ndarray(shape, dtype=float, buffer=m.buf)[a:b] = sources[k]
+            view = signal_buffer(shape, m.buf) if k == "signals" else np.ndarray(shape, dtype=float, buffer=m.buf)
+            view[a:b] = sources[k]
+            del view  # no view may outlive the block (close() refuses exported buffers)
         finally:
             m.close()
     return res.meta, res.labels

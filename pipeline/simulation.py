@@ -52,6 +52,7 @@ __all__ = [
 FIG7_GAMMA, FIG7_ONSET = (0.7, 0.7), 10.0
 #: The designed sets (:mod:`aero2sim.design`): name -> builder ``(runs, seed, duration) -> list[DesignedRun]``.
 DESIGN_SETS = {"train": train_design, "heldout": heldout_design}
+_VOLTAGES = ("voltage0", "voltage1")
 #: Runs per local task when the compiled loop runs them (:func:`task_size`).
 COMPILED_TASK = 4
 #: Suffixes of the one log of a single simulated run.
@@ -115,7 +116,7 @@ def run_item(path, run: Run) -> dict:
         "location": run.labels.location,
         "gamma": list(run.labels.gamma),
         "blades": list(run.labels.blades),
-        "max_abs_voltage": float(np.abs(run.array(["voltage0", "voltage1"])).max()),
+        "max_abs_voltage": float(np.maximum(*(np.abs(run.data[c].to_numpy(dtype=float)).max() for c in _VOLTAGES))),
         **run_estimates(run),
     }
 
@@ -464,8 +465,13 @@ def _run_tasks(tasks: list, workers: int, progress: bool, fmt: str) -> tuple[lis
     if workers > 1 and len(tasks) > 1:
         from aero2sim.workers import process_map
 
-        if fmt == "parquet":  # imported once here rather than in every forked worker
+        # loaded once here rather than in every forked worker: the writer's library, the compiled loop
+        if fmt == "parquet":
             import pyarrow.parquet  # noqa: F401
+        if not tasks[0][2]["estimate"]:
+            from aero2sim.kernel import load
+
+            load()
         bar = "simulating" if progress else None
         parts = process_map(_simulate_and_write, [(t,) for t in tasks], workers, progress=bar)
         return [it for part in parts for it in part], []

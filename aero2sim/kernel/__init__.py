@@ -9,7 +9,7 @@ stays the oracle: ``tests/test_kernel.py`` compares the two on every scenario ki
 
 from __future__ import annotations
 
-__all__ = ["available", "unsupported"]
+__all__ = ["available", "unsupported", "load"]
 
 
 def available() -> bool:
@@ -26,3 +26,17 @@ def unsupported(controller, estimator) -> str | None:
     from .pack import supported
 
     return supported(controller, estimator)
+
+
+def load() -> None:
+    """Load the compiled loop into this process now (from numba's cache, or compiling it the first time).
+
+    A parent that forks worker processes calls this first, so the workers start with the machine code
+    loaded instead of each loading it (~0.3 s of CPU each). Simulates one 10 ms run; no-op without numba.
+    """
+    if not available():
+        return
+    from ..scenarios import Scenario
+    from ..simulation import simulate
+
+    simulate([Scenario(duration=0.01)], engine="compiled")

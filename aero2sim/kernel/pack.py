@@ -151,7 +151,9 @@ def run_compiled(
         h, n_sub = plant.h, plant.n_sub
         speed = truth["speed"] = np.empty((n, T, 2))
         moff = np.stack([rng.uniform(0, 2 * np.pi / base.motor_counts, 2) for rng in rngs])
-        noise = np.stack([rng.standard_normal((T, 8), dtype=np.float32) for rng in rngs])
+        noise = np.empty((n, T, 8), dtype=np.float32)
+        for r, rng in enumerate(rngs):
+            rng.standard_normal(dtype=np.float32, out=noise[r])  # drawn in place: the same numbers, no stack
         level = np.array([sc.noise for sc in scenarios])
         scale = np.stack([base.current_noise * level, base.accel_noise * level, base.gyro_noise * level], 1)
         imu[0:3] = [float(v) for v in base.imu_offset]

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import io
 import json
 import logging
@@ -210,15 +211,35 @@ def write_parquet(run: Run, path_or_stream) -> None:
     import pyarrow.parquet as pq
 
     _check_run(run, "writing a Parquet log")
-    frame = run.data.reset_index()
-    frame.columns = [TIME] + [str(c) for c in run.data.columns]
-    table = pa.Table.from_pandas(frame, preserve_index=False)
+    names = [TIME] + [str(c) for c in run.data.columns]
+    if all(dt == np.float64 for dt in run.data.dtypes):
+        # the usual run: its columns go to Arrow without a copy, under the schema pandas' conversion gives
+        # (same file bytes, without converting the whole frame through pandas' compatibility layer)
+        columns = [pa.array(run.t)] + [pa.array(run.data[c].to_numpy()) for c in run.data.columns]
+        table = pa.Table.from_arrays(columns, schema=_float_schema(tuple(names)))
+    else:
+        frame = run.data.reset_index()
+        frame.columns = names
+        table = pa.Table.from_pandas(frame, preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta[METADATA_KEY.encode()] = json.dumps(run.metadata_record(), sort_keys=True).encode()
     table = table.replace_schema_metadata(meta)
-    with _output(path_or_stream, "wb") as f:
-        # float signals rarely repeat: dictionary pages only cost time (3x) and bytes
-        pq.write_table(table, f, use_dictionary=False)
+    # float signals rarely repeat: dictionary pages only cost time (3x) and bytes
+    if isinstance(path_or_stream, (str, os.PathLike)):  # built in memory, written in one call
+        sink = pa.BufferOutputStream()
+        pq.write_table(table, sink, use_dictionary=False)
+        with atomic_write(path_or_stream, "wb") as f:
+            f.write(sink.getvalue())
+    else:
+        pq.write_table(table, path_or_stream, use_dictionary=False)
+
+
+@functools.lru_cache(maxsize=32)
+def _float_schema(names: tuple[str, ...]):
+    """The Arrow schema (with pandas' metadata) of a table of float64 columns ``names``."""
+    import pyarrow as pa
+
+    return pa.Schema.from_pandas(pd.DataFrame({n: np.empty(0) for n in names}), preserve_index=False)
 
 
 def read_parquet_table(path_or_stream) -> tuple[pd.DataFrame, dict[str, str] | None]:
