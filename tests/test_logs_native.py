@@ -19,7 +19,8 @@ from pipeline.errors import InputError, LogFormatError, MissingSignalError, Pipe
 from pipeline.logs import (
     NotNativeMcapError,
     detect_format,
-    dispatch,
+    foreign_mcap,
+    mat,
     mcap_reader,
     read_csv,
     read_mcap,
@@ -263,7 +264,7 @@ def test_foreign_mcap_is_recognised(tmp_path):
 def test_read_run_sends_foreign_or_mapped_mcap_to_the_foreign_reader(tmp_path, monkeypatch):
     seen = []
     fake = lambda path, mapping=None: seen.append((path.name, mapping)) or make_run(5)  # noqa: E731
-    monkeypatch.setattr(dispatch, "read_foreign_mcap", fake)
+    monkeypatch.setattr(foreign_mcap, "read_foreign_mcap", fake)  # dispatch imports it when it needs it
     write_raw(tmp_path / "foreign.mcap", {"/camera/info": [(0, {"a": 1})]})
     write_mcap(make_run(5), tmp_path / "native.mcap")
     read_run(tmp_path / "foreign.mcap")
@@ -510,7 +511,7 @@ def test_read_run_path_errors(tmp_path):
 def test_mat_and_hdf5_content_go_to_the_mat_reader(tmp_path, monkeypatch):
     seen = []
     fake = lambda path, mapping=None: seen.append((path.name, mapping)) or make_run(5)  # noqa: E731
-    monkeypatch.setattr(dispatch, "read_mat", fake)
+    monkeypatch.setattr(mat, "read_mat", fake)
     (tmp_path / "a.dat").write_bytes(b"MATLAB 5.0 MAT-file, Platform: GLNXA64" + bytes(200))
     (tmp_path / "b.dat").write_bytes(b"MATLAB 7.3 MAT-file".ljust(512, b" ") + b"\x89HDF\r\n\x1a\n" + bytes(64))
     for name in ("a.dat", "b.dat"):

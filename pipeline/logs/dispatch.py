@@ -21,22 +21,25 @@ exactly what was written; the foreign ones end in
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
 from ..errors import InputError, LogFormatError, MissingSignalError
 from ..run import Run
 from ._sniff import check_path, detect_format
-from .foreign_mcap import read_foreign_mcap
-from .mat import read_mat
-from .mcap_reader import NotNativeMcapError, read_mcap
-from .mcap_writer import write_mcap
-from .table_mapping import read_mapped_table
-from .tabular import read_csv, read_parquet, write_csv, write_parquet
+
+# Each reader and writer is imported when a log needs it: reading a native MCAP log loads neither the
+# foreign-format readers nor the mapping machinery nor the writers.
 
 __all__ = ["SUFFIXES", "LOG_SUFFIXES", "read_run", "write_run", "collect_logs"]
 
-#: Output suffix -> writer used by :func:`write_run`.
-SUFFIXES = {".mcap": write_mcap, ".csv": write_csv, ".parquet": write_parquet, ".pq": write_parquet}
+#: Output suffix -> ``(module of pipeline.logs, function)`` of the writer :func:`write_run` uses.
+SUFFIXES = {
+    ".mcap": ("mcap_writer", "write_mcap"),
+    ".csv": ("tabular", "write_csv"),
+    ".parquet": ("tabular", "write_parquet"),
+    ".pq": ("tabular", "write_parquet"),
+}
 #: Log suffixes :func:`collect_logs` picks up from a directory.
 LOG_SUFFIXES = (".mcap", ".parquet", ".pq", ".csv", ".mat")
 
@@ -76,16 +79,26 @@ def read_run(path, mapping=None) -> Run:
     p = check_path(path)
     fmt = detect_format(p)
     if fmt == "mcap":
-        if mapping is not None:
-            return read_foreign_mcap(p, mapping=mapping)
-        try:
-            return read_mcap(p)
-        except NotNativeMcapError:
-            return read_foreign_mcap(p, mapping=None)
+        if mapping is None:
+            from .mcap_reader import NotNativeMcapError, read_mcap
+
+            try:
+                return read_mcap(p)
+            except NotNativeMcapError:
+                pass
+        from .foreign_mcap import read_foreign_mcap
+
+        return read_foreign_mcap(p, mapping=mapping)
     if fmt == "mat":
+        from .mat import read_mat
+
         return read_mat(p, mapping=mapping)
     if mapping is not None:
+        from .table_mapping import read_mapped_table
+
         return read_mapped_table(p, fmt, mapping)
+    from .tabular import read_csv, read_parquet
+
     if fmt == "parquet":
         return read_parquet(p)
     try:
@@ -118,12 +131,13 @@ def write_run(run: Run, path) -> Path:
         Unknown suffix (or the writer's own checks).
     """
     p = Path(path)
-    writer = SUFFIXES.get(p.suffix.lower())
-    if writer is None:
+    where = SUFFIXES.get(p.suffix.lower())
+    if where is None:
         raise InputError(f"cannot tell the output format from {p.name!r}; use a suffix among {', '.join(SUFFIXES)}")
     if p.is_dir():
         raise InputError(f"{p} is a directory")
-    writer(run, p)
+    module, name = where
+    getattr(importlib.import_module(f"{__package__}.{module}"), name)(run, p)
     return p
 
 
