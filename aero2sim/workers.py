@@ -100,12 +100,16 @@ def process_map(fn, jobs: list, workers: int, *, context=None, progress: str | N
     must be picklable under ``spawn``. ``progress`` names a tqdm bar counting finished jobs. An error
     raised in a job is raised here; a worker that dies raises :class:`RuntimeError` instead of hanging.
     """
+    import gc
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
     if context is None:
         context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    # the objects a forked worker inherits are left out of its garbage collections: scanning them costs
+    # time and copies the pages they sit on
+    gc.freeze()
     try:
         with ProcessPoolExecutor(max(1, min(int(workers), len(jobs))), mp_context=context) as pool:
             futures = [pool.submit(fn, *job) for job in jobs]
@@ -117,6 +121,8 @@ def process_map(fn, jobs: list, workers: int, *, context=None, progress: str | N
             return [f.result() for f in futures]
     except BrokenProcessPool as e:
         raise RuntimeError(f"a simulation worker process died ({e})") from None
+    finally:
+        gc.unfreeze()
 
 
 _SHARED: dict | None = None  # output arrays a forked worker writes into

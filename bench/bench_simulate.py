@@ -9,9 +9,14 @@ Figures (issue 13 targets in brackets):
   [kernel >= 1,000x faster per simulated second];
 * the one-time compile (a fresh numba cache directory, in a subprocess) and the load of that cache
   by a later process;
+* where a run's time goes in the CLI's worker tasks (CPU per run: simulating, splitting into a Run,
+  writing its Parquet log);
 * from the CLI: ``aero2 simulate --scenario random --runs 200 --duration 60 --format parquet`` as a
-  whole process [>= 5,000x real time, <= 2.4 s], and the same work with each worker writing its own
-  logs (what ``pipeline/simulation.py`` would need; emulated here with the library).
+  whole process [>= 5,000x real time, <= 2.4 s], wall and CPU time (the process and its workers).
+
+On a machine shared with other work the wall times swing with the load; the one-run and peer figures
+are therefore also taken as CPU time (``time.process_time``, best of several), which the load moves much
+less, and the ratio is given both ways.
 
 The peer is the same continuous closed loop (plant ODE incl. motor dynamics, thrust ~
 Omega|Omega|, friction, 1P imbalance; continuous LQI on the true state) as a
@@ -44,11 +49,11 @@ from aero2sim.simulation import simulate
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def ours(n_runs: int, duration: float, workers: int = 1, engine: str = "auto") -> float:
+def ours(n_runs: int, duration: float, workers: int = 1, engine: str = "auto", clock=time.perf_counter) -> float:
     scs = random_scenarios(n_runs, seed=0, duration=duration)
-    t0 = time.perf_counter()
+    t0 = clock()
     simulate(scs, model="hardware", workers=workers, engine=engine)
-    return time.perf_counter() - t0
+    return clock() - t0
 
 
 def _python(code: str, env: dict | None = None) -> float:
@@ -94,27 +99,29 @@ def cli(n_runs: int, duration: float) -> tuple[float, float]:
         return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def _write_share(args) -> int:
-    scs, out, offset = args
+def stages(n_runs: int, duration: float) -> dict[str, float]:
+    """CPU time [s] per run of each step of the CLI's worker tasks (:data:`pipeline.simulation.COMPILED_TASK`
+    runs a task): simulating, splitting the result into Runs, writing each run's Parquet log."""
     from pipeline.logs import write_run
     from pipeline.run import runs_from_simulation
-
-    for i, r in enumerate(runs_from_simulation(simulate(scs))):
-        write_run(r, Path(out) / f"run{offset + i:03d}.parquet")
-    return len(scs)
-
-
-def workers_write(n_runs: int, duration: float, workers: int) -> float:
-    """Simulate and write the parquet logs with each worker writing its own share (library calls)."""
-    import multiprocessing as mp
+    from pipeline.simulation import COMPILED_TASK
 
     scs = random_scenarios(n_runs, seed=0, duration=duration)
-    bounds = np.linspace(0, n_runs, workers + 1).astype(int)
+    clock, cost = time.process_time, dict.fromkeys(("simulate", "split", "write"), 0.0)
     with tempfile.TemporaryDirectory() as out:
-        t0 = time.perf_counter()
-        with mp.get_context("fork").Pool(workers) as pool:
-            pool.map(_write_share, [(scs[a:b], out, a) for a, b in zip(bounds[:-1], bounds[1:])])
-        return time.perf_counter() - t0
+        for k in range(0, n_runs, COMPILED_TASK):
+            t0 = clock()
+            res = simulate(scs[k : k + COMPILED_TASK], model="hardware")
+            t1 = clock()
+            runs = runs_from_simulation(res)
+            t2 = clock()
+            for i, r in enumerate(runs):
+                write_run(r, Path(out) / f"run{k + i:04d}.parquet")
+            t3 = clock()
+            cost["simulate"] += t1 - t0
+            cost["split"] += t2 - t1
+            cost["write"] += t3 - t2
+    return {k: v / n_runs for k, v in cost.items()}
 
 
 def peer_system(p: HardwareParams) -> ct.NonlinearIOSystem:
@@ -169,7 +176,7 @@ def peer_system(p: HardwareParams) -> ct.NonlinearIOSystem:
     return ct.nlsys(rhs, None, inputs=0, states=10, outputs=10, name="aero2_closed_loop")
 
 
-def peer(duration: float) -> float:
+def peer(duration: float, clock=time.perf_counter) -> float:
     """python-control's input_output_response; steps capped at our 2 ms integration step.
 
     Without the cap RK45 (rtol 1e-3) steps over the rotor's 1P forcing and the 500 Hz
@@ -177,9 +184,9 @@ def peer(duration: float) -> float:
     """
     sys = peer_system(HardwareParams())
     T = np.arange(0.0, duration, 1.0 / 500.0)
-    t0 = time.perf_counter()
+    t0 = clock()
     ct.input_output_response(sys, T, 0, X0=np.zeros(10), solve_ivp_kwargs={"max_step": 2e-3})
-    return time.perf_counter() - t0
+    return clock() - t0
 
 
 def main() -> None:
@@ -195,11 +202,13 @@ def main() -> None:
     print(f"compile: first call with an empty numba cache {first:.1f} s; a later process loads it: {later:.2f} s")
     ours(2, 1.0)  # warm-up in this process (imports, cache load)
     t_one = min(ours(1, a.duration) for _ in range(5))
+    cpu_one = min(ours(1, a.duration, clock=time.process_time) for _ in range(5))
     t_proc = ours(a.runs, a.duration, 1)
     t_par = ours(a.runs, a.duration, a.workers)
     t_ref = ours(a.reference_runs, a.duration, 1, engine="numpy")
     t_ker = ours(a.reference_runs, a.duration, 1, engine="compiled")
     t_peer = min(peer(a.peer_duration) for _ in range(2))
+    cpu_peer = min(peer(a.peer_duration, clock=time.process_time) for _ in range(2))
     sim = a.runs * a.duration
     rate = sim / t_par
     peer_rate = a.peer_duration / t_peer
@@ -217,21 +226,26 @@ def main() -> None:
         f"-> {peer_rate:,.1f}x real time"
     )
     ratio = (a.duration / t_one) / peer_rate
+    cpu_ratio = (a.duration / cpu_one) / (a.peer_duration / cpu_peer)
     print(
-        f"ratio: one run, kernel / peer per simulated second (best of 5 and of 2) = {ratio:,.0f}x "
-        f"(target >= 1,000x): {ok(ratio >= 1000)}; the batch in one process: {(sim / t_proc) / peer_rate:,.0f}x"
+        f"ratio: one run, kernel / peer per simulated second (best of 5 and of 2) = {ratio:,.0f}x wall time, "
+        f"{cpu_ratio:,.0f}x CPU time (one run {cpu_one * 1e3:.1f} ms CPU, the peer {cpu_peer:.2f} s CPU) "
+        f"(target >= 1,000x): {ok(ratio >= 1000)} wall, {ok(cpu_ratio >= 1000)} CPU; "
+        f"the batch in one process: {(sim / t_proc) / peer_rate:,.0f}x"
+    )
+    st = stages(20, a.duration)
+    print(
+        "task : CPU per run in the CLI's worker tasks: "
+        + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in st.items())
+        + f"; {sum(st.values()) * 1e3:.1f} ms in all ({a.runs} runs on {a.workers} cores: "
+        f"{sum(st.values()) * a.runs / a.workers:.2f} s, start-up aside)"
     )
     if not a.no_cli:
         t_cli, cpu_cli = cli(a.runs, a.duration)
-        t_ww = workers_write(a.runs, a.duration, a.workers)
         print(
             f"CLI  : aero2 simulate --runs {a.runs} --duration {a.duration:g} --format parquet, whole process: "
             f"{t_cli:.2f} s -> {sim / t_cli:,.0f}x real time (target <= 2.4 s, >= 5,000x): {ok(t_cli <= 2.4)}; "
             f"CPU {cpu_cli:.2f} s (on {a.workers} idle cores no less than {cpu_cli / a.workers:.2f} s)"
-        )
-        print(
-            f"     : the same with each of {a.workers} workers writing its own logs (library, in this process): "
-            f"{t_ww:.2f} s -> {sim / t_ww:,.0f}x real time"
         )
 
 
