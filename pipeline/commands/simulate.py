@@ -181,7 +181,12 @@ def register(sub) -> None:
         help="processes for a batch (default: up to the CPU count, at most 4)",
     )
     add_dask_argument(p)
-    p.add_argument("--chunk", type=int, default=32, help="runs per Dask task (with --dask; default 32)")
+    p.add_argument(
+        "--chunk",
+        type=int,
+        default=32,
+        help="runs per Dask task (with --dask), and the most per local task (default 32)",
+    )
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.set_defaults(func=run)
 
