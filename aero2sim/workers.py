@@ -13,7 +13,7 @@ import numpy as np
 from .result import SimulationResult
 from .scenarios import Scenario
 
-__all__ = ["simulate_parallel"]
+__all__ = ["simulate_parallel", "process_map"]
 
 
 def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
@@ -25,7 +25,7 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
     import multiprocessing as mp
     from multiprocessing import shared_memory
 
-    from .simulation import LOGGED_HARDWARE, LOGGED_PAPER
+    from .simulation import LOGGED_HARDWARE, LOGGED_PAPER, signal_buffer
 
     n = len(scenarios)
     T = int(round(scenarios[0].duration * kw["rate"]))
@@ -49,7 +49,9 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
         out = {
             k: np.frombuffer(mmap.mmap(-1, max(1, int(np.prod(v)) * 8)), dtype=float, count=int(np.prod(v))).reshape(v)
             for k, v in shapes.items()
+            if k != "signals"
         }
+        out["signals"] = signal_buffer(shapes["signals"], mmap.mmap(-1, max(1, int(np.prod(shapes["signals"])) * 8)))
         _SHARED = out
         try:
             parts = _map(mp.get_context("fork"), _worker_fork, [(scenarios[a:b], a, b, kw) for a, b in spans])
@@ -62,7 +64,11 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
         try:
             jobs = [(scenarios[a:b], a, b, kw, {k: (m.name, shapes[k]) for k, m in blocks.items()}) for a, b in spans]
             parts = _map(mp.get_context("spawn"), _worker, jobs)
-            out = {k: np.ndarray(shapes[k], dtype=float, buffer=m.buf).copy() for k, m in blocks.items()}
+            out = {}
+            for k, m in blocks.items():
+                shared = signal_buffer(shapes[k], m.buf) if k == "signals" else np.ndarray(shapes[k], buffer=m.buf)
+                out[k] = shared.copy(order="K")  # keeps the signals' (runs, S, T) layout
+                del shared  # no view may outlive the block (close() refuses exported buffers)
         finally:
             for m in blocks.values():
                 m.close()
@@ -83,14 +89,40 @@ def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> Simu
 
 def _map(context, fn, jobs: list) -> list:
     """``fn(*job)`` for every job, one process each; a worker that dies raises instead of hanging."""
-    from concurrent.futures import ProcessPoolExecutor
+    return process_map(fn, jobs, len(jobs), context=context)
+
+
+def process_map(fn, jobs: list, workers: int, *, context=None, progress: str | None = None) -> list:
+    """``[fn(*job) for job in jobs]`` over ``workers`` processes, the results in the order of ``jobs``.
+
+    ``context`` is a :mod:`multiprocessing` context (default: ``fork`` where the platform has it, so
+    the workers start with the parent's imports and loaded kernels, else ``spawn``); ``fn`` and the jobs
+    must be picklable under ``spawn``. ``progress`` names a tqdm bar counting finished jobs. An error
+    raised in a job is raised here; a worker that dies raises :class:`RuntimeError` instead of hanging.
+    """
+    import gc
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
+    if context is None:
+        context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    # the objects a forked worker inherits are left out of its garbage collections: scanning them costs
+    # time and copies the pages they sit on
+    gc.freeze()
     try:
-        with ProcessPoolExecutor(len(jobs), mp_context=context) as pool:
-            return [f.result() for f in [pool.submit(fn, *job) for job in jobs]]
+        with ProcessPoolExecutor(max(1, min(int(workers), len(jobs))), mp_context=context) as pool:
+            futures = [pool.submit(fn, *job) for job in jobs]
+            if progress:
+                from tqdm.auto import tqdm
+
+                for _ in tqdm(as_completed(futures), total=len(futures), desc=progress, unit="task", leave=False):
+                    pass
+            return [f.result() for f in futures]
     except BrokenProcessPool as e:
         raise RuntimeError(f"a simulation worker process died ({e})") from None
+    finally:
+        gc.unfreeze()
 
 
 _SHARED: dict | None = None  # output arrays a forked worker writes into
@@ -109,14 +141,16 @@ def _worker_fork(scenarios, a, b, kw):
 def _worker(scenarios, a, b, kw, blocks):
     from multiprocessing import shared_memory
 
-    from .simulation import simulate
+    from .simulation import signal_buffer, simulate
 
     res = simulate(scenarios, workers=1, **kw)
     sources = {"signals": res.signals, **res.truth}
     for k, (name, shape) in blocks.items():
         m = shared_memory.SharedMemory(name=name)
         try:
-            np.ndarray(shape, dtype=float, buffer=m.buf)[a:b] = sources[k]
+            view = signal_buffer(shape, m.buf) if k == "signals" else np.ndarray(shape, dtype=float, buffer=m.buf)
+            view[a:b] = sources[k]
+            del view  # no view may outlive the block (close() refuses exported buffers)
         finally:
             m.close()
     return res.meta, res.labels
