@@ -265,14 +265,17 @@ def _have(module: str, what: str) -> bool:
 
 
 def _table(results: list[Result], ours_cpu: float) -> str:
+    def num(v: float) -> str:
+        return "–" if np.isnan(v) else f"{v:.3f}"
+
     lines = [
-        "| method | location macro-F1 | accuracy | feature CPU s/run | wall s/run | CPU time / ours |",
-        "|---|---|---|---|---|---|",
+        "| method | location macro-F1 | accuracy | feature CPU s/run | wall s/run | CPU time / ours | note |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in results:
         lines.append(
-            f"| {r.method} | {r.macro_f1:.3f} | {r.accuracy:.3f} | {r.cpu_per_run:.4f} | {r.wall_per_run:.4f} | "
-            f"{r.cpu_per_run / ours_cpu:.2f} |" + (f" {r.note}" if r.note else "")
+            f"| {r.method} | {num(r.macro_f1)} | {num(r.accuracy)} | {r.cpu_per_run:.4f} | {r.wall_per_run:.4f} | "
+            f"{r.cpu_per_run / ours_cpu:.2f} | {r.note} |"
         )
     return "\n".join(lines)
 
