@@ -255,6 +255,34 @@ def run_minirocket(split: Split, signals, rate, seed=0) -> tuple[float, float, f
     return f1, acc, (c1 + c2) / n, (w1 + w2) / n, za.shape[1]
 
 
+def paired_timing(split: Split, signals, *, k: int, rounds: int, crop: float, crop_rate: float, rocket_rate: float):
+    """Feature CPU s/run of every method on the first ``k`` held-out runs, timed back to back ``rounds`` times
+    (the fastest round of each): on a shared machine a method timed minutes after another meets other load.
+
+    Returns ``{method: seconds per run}`` for the methods whose peer is installed.
+    """
+    import importlib.util
+
+    runs, names = split.held[:k], split.held_names[:k]
+    jobs = {"ours": lambda: our_table(runs, names)}
+    if importlib.util.find_spec("tsfresh") is not None:
+        from tsfresh.feature_extraction import EfficientFCParameters, MinimalFCParameters
+
+        xm, xe = panel(runs, signals, split.duration), panel(runs, signals, split.duration, crop_rate, crop)
+        jobs["tsfresh minimal"] = lambda: tsfresh_features(xm, signals, MinimalFCParameters())
+        jobs["tsfresh efficient (crop)"] = lambda: tsfresh_features(xe, signals, EfficientFCParameters())
+    if importlib.util.find_spec("sktime") is not None:
+        x = panel(runs, signals, split.duration, rocket_rate)
+        x = (x - x.mean(axis=(0, 2), keepdims=True)) / (x.std(axis=(0, 2), keepdims=True) + 1e-12)
+        rocket = minirocket(0).fit(x)
+        jobs["MiniRocket"] = lambda: rocket.transform(x)
+    best = {m: np.inf for m in jobs}
+    for _ in range(rounds):
+        for m, fn in jobs.items():
+            best[m] = min(best[m], _timed(fn)[1] / len(runs))
+    return best
+
+
 def _have(module: str, what: str) -> bool:
     import importlib.util
 
@@ -280,6 +308,15 @@ def _table(results: list[Result], ours_cpu: float) -> str:
     return "\n".join(lines)
 
 
+def _print_paired(split: Split, a) -> None:
+    sig = SET_SIGNALS["full"]
+    k = min(a.paired or 10, len(split.held))
+    best = paired_timing(split, sig, k=k, rounds=3, crop=a.crop, crop_rate=a.crop_rate, rocket_rate=a.rocket_rate)
+    print(f"\nback-to-back feature CPU s/run (full set, {k} held-out runs, fastest of 3 rounds):")
+    for m, t in best.items():
+        print(f"  {m:26s} {t:8.4f} s/run  {t / best['ours']:7.2f} x ours")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=200, help="designed training runs (default 200, as dvc)")
@@ -292,6 +329,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rocket-rate", type=float, default=500.0, help="MiniRocket: sample rate [Hz] (default 500)")
     ap.add_argument("--timing-runs", type=int, default=1, help="runs tsfresh efficient is timed on at 500 Hz")
     ap.add_argument("--state", action="store_true", help="also every method on the state set")
+    ap.add_argument("--paired", type=int, default=10, help="held-out runs of the back-to-back timing (0: none)")
+    ap.add_argument("--paired-only", action="store_true", help="only the back-to-back timing (no scores)")
     a = ap.parse_args(argv)
     from threadpoolctl import threadpool_limits
 
@@ -305,6 +344,9 @@ def main(argv=None) -> int:
     for name, y in (("training", split.y_train), ("held-out", split.y_held)):
         print(f"{name} classes:", ", ".join(f"{c} {int(np.sum(y == c))}" for c in LOCATIONS))
     sets = ["full"] + (["state"] if a.state else [])
+    if a.paired_only:
+        _print_paired(split, a)
+        return 0
     ours, ours_cpu, ours_wall = run_ours(split, sets)
     print("labels: the feature table's whole-log labels equal the runs' (checked run by run)")
     for s in sets:
@@ -339,6 +381,8 @@ def main(argv=None) -> int:
             results.append(Result(f"MiniRocket + ridge ({s}, {a.rocket_rate:g} Hz)", f1, acc, c, w, f"{k} features"))
         print()
         print(_table(results, ours_cpu))
+    if a.paired > 0:
+        _print_paired(split, a)
     print(f"\ntotal {time.perf_counter() - t0:.0f} s wall")
     return 0
 
