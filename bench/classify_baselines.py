@@ -1,6 +1,6 @@
 """The classifier beside two generic baselines on one split, in one run (issue 12, item 7; not a test).
 
-Run: ``python bench/classify_baselines.py [--runs 200] [--heldout 100] [--duration 30] [--seed 0]``
+Run: ``python bench/classify_baselines.py [--runs 400] [--heldout 100] [--duration 30] [--seed 0]``
 (``pip install -e ".[bench]"`` for the peers). The split is the DVC ``train_set`` / ``heldout_set``
 one: ``aero2sim.design.train_design(runs, seed, duration)`` for training and
 ``heldout_design(heldout, seed, duration)`` (shifted: unseen seeds, +-15 % parameter mismatch,
@@ -46,7 +46,7 @@ import pandas as pd
 
 from aero2sim.design import heldout_design, train_design
 from pipeline.classify import DEFAULT_WINDOW, evaluate, train_model
-from pipeline.classify.dataset import run_names
+from pipeline.classify.dataset import run_names, with_activity
 from pipeline.classify.schema import COLUMNS, LOCATIONS, SET_SIGNALS
 from pipeline.features import feature_table
 from pipeline.features.targets import label_columns
@@ -75,6 +75,8 @@ class Split:
     train, held : list of pipeline.run.Run
     train_names, held_names : list of str
         Row names (:func:`pipeline.classify.dataset.run_names`), as in the DVC tables.
+    train_design, held_design : list of aero2sim.design.DesignedRun
+        The designs the runs were simulated from (the rows' activity labels come from them).
     y_train, y_held : numpy.ndarray of str, shape (n_runs,)
         Whole-log location (``label_columns(run)["label_location"]``).
     duration : float
@@ -88,6 +90,8 @@ class Split:
     y_train: np.ndarray
     y_held: np.ndarray
     duration: float
+    train_design: list
+    held_design: list
 
 
 @dataclass
@@ -112,14 +116,17 @@ def prepare(runs: int, heldout: int, duration: float, seed: int = 0, workers: in
     d_held = heldout_design(heldout, seed=seed, duration=duration, paper=paper)
     train = simulate_design(d_train, workers=workers)
     held = simulate_design(d_held, workers=workers)
-    return Split(train, held, run_names(d_train), run_names(d_held), _location(train), _location(held), duration)
+    names = run_names(d_train), run_names(d_held)
+    return Split(train, held, *names, _location(train), _location(held), duration, d_train, d_held)
 
 
-def our_table(runs, names) -> pd.DataFrame:
-    """The classifier's windowed feature table of ``runs``, as :func:`pipeline.classify.dataset.simulate_table`
-    builds it from the same runs (one process)."""
+def our_table(runs, names, design) -> pd.DataFrame:
+    """The classifier's windowed feature table of ``runs`` (simulated from ``design``), as
+    :func:`pipeline.classify.dataset.simulate_table` builds it from the same runs (one process)."""
     table = feature_table(runs, names, window=DEFAULT_WINDOW, columns=COLUMNS, model="hardware", estimator=True)
-    table.attrs["window"] = float(DEFAULT_WINDOW)
+    attrs = dict(table.attrs, window=float(DEFAULT_WINDOW))
+    table = with_activity(table, dict(zip(names, design)))
+    table.attrs = attrs
     return table
 
 
@@ -177,8 +184,8 @@ def _timed(fn):
 def run_ours(split: Split, sets) -> tuple[dict, float, float]:
     """Our table and model: per set (macro-F1, accuracy, unknown count), and feature CPU and wall s per run."""
     n = len(split.train) + len(split.held)
-    tr, c1, w1 = _timed(lambda: our_table(split.train, split.train_names))
-    he, c2, w2 = _timed(lambda: our_table(split.held, split.held_names))
+    tr, c1, w1 = _timed(lambda: our_table(split.train, split.train_names, split.train_design))
+    he, c2, w2 = _timed(lambda: our_table(split.held, split.held_names, split.held_design))
     check_labels(tr, split.train_names, split.y_train)
     check_labels(he, split.held_names, split.y_held)
     # every signal set, as `aero2 train` and dvc do: the fault threshold is taken over all of them
@@ -264,7 +271,7 @@ def paired_timing(split: Split, signals, *, k: int, rounds: int, crop: float, cr
     import importlib.util
 
     runs, names = split.held[:k], split.held_names[:k]
-    jobs = {"ours": lambda: our_table(runs, names)}
+    jobs = {"ours": lambda: our_table(runs, names, split.held_design[:k])}
     if importlib.util.find_spec("tsfresh") is not None:
         from tsfresh.feature_extraction import EfficientFCParameters, MinimalFCParameters
 
@@ -319,7 +326,7 @@ def _print_paired(split: Split, a) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=200, help="designed training runs (default 200, as dvc)")
+    ap.add_argument("--runs", type=int, default=400, help="designed training runs (default 400, as dvc)")
     ap.add_argument("--heldout", type=int, default=100, help="shifted held-out runs (default 100; + the paper's 5)")
     ap.add_argument("--duration", type=float, default=30.0, help="seconds per run (default 30)")
     ap.add_argument("--seed", type=int, default=0)

@@ -49,7 +49,7 @@ def test_split_is_the_designs_runs_with_their_labels(bench, split):
 
 
 def test_our_table_is_the_dvc_table(bench, split):
-    ours = bench.our_table(split.train, split.train_names)
+    ours = bench.our_table(split.train, split.train_names, split.train_design)
     dvc = simulate_table(train_design(2, 3, 4.0), workers=1)
     pd.testing.assert_frame_equal(ours, dvc, check_like=False)
     bench.check_labels(ours, split.train_names, split.y_train)
