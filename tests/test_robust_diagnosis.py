@@ -39,6 +39,30 @@ def _pd_runs(gamma=(0.0, 0.0), onset=0.0, seed=3, **fault):
     return Run(r.data[LOGGED].copy(), RunMeta(sample_rate=r.meta.sample_rate, source="lab"))
 
 
+@pytest.mark.slow
+def test_a_known_breakaway_holds_a_stuck_axis_in_the_estimator():
+    """A rig file's static friction (Karnopp's stick phase in the first stage): on a sticky rig under PD,
+    with the rig's own constants, the held yaw's innovations stay near the encoder's resolution and the
+    healthy estimate stays small; without the breakaway the model drifts through every hold."""
+    import dataclasses
+
+    from aero2sim.params import HardwareParams
+
+    sc = Scenario(duration=30.0, pitch_amp=-np.deg2rad(20), yaw_amp=-np.deg2rad(45), rig=STICKY, seed=3)
+    (r,) = runs_from_simulation(simulate([sc], model="hardware", controller="pd"))
+    a = r.array(STATE_SIGNALS + COMMAND_SIGNALS)
+    y, u = a[:, :4], a[:, 4:]
+    p = dataclasses.replace(HardwareParams(), **STICKY)
+    t = r.t - r.t[0]
+    out = {}
+    for name, kw in (("known", {}), ("none", {"breakaway": (0.0, 0.0)})):
+        res = AugmentedKalmanFilter.for_model("hardware", p, dt=1.0 / r.meta.sample_rate, **kw).run(u, y)
+        held = (res.axis_weight[:, 1] == 0) & (t > 1.0)
+        out[name] = (np.sqrt(np.mean(res.innovation[held, 1] ** 2)), np.abs(res.gamma_raw[t > 1.0]).max())
+    assert out["known"][0] < 0.5 * out["none"][0], out
+    assert out["known"][1] < 0.1, out
+
+
 @pytest.fixture(scope="module")
 def healthy_pd():
     return _pd_runs()

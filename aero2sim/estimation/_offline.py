@@ -70,16 +70,21 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
     else:
         g, a = f.actuator.apply(u, dt, om0)
     ak = d.known_accel(a, y)
+    # held axes (the stick gate; data only: the measured angles' span and the model's acceleration at the
+    # measured state under what acted up to the sample) and the static friction that holds them
+    shift = lambda x: np.concatenate([np.zeros_like(x[:, :1]), x[:, :-1]], 1)  # noqa: E731
+    held = d.stuck(y[..., :2], d.model_acceleration(y, shift(g), shift(ak)))  # (n, T, 2)
+    akh, holding = d.hold(held, y, g, ak)
     # stage 1: xp_{k+1} = F xp_k + Ad Kx y_k + Bd g_k + Dd a_k,  xp_0 = y_0
     h = np.empty((n, T, 4, 1))
     h[:, 0, :, 0] = y[:, 0]
-    h[:, 1:, :, 0] = (y @ (Ad @ Kx).T + g @ Bd.T + ak @ Dd.T)[:, :-1]
+    h[:, 1:, :, 0] = (y @ (Ad @ Kx).T + g @ Bd.T + akh @ Dd.T)[:, :-1]
     xp = d.modal.solve(h)[..., 0]
     r = y - xp  # first-stage innovations (r_0 = 0)
     xf = xp + r @ Kx.T
     # sensitivities: U_{k+1} = F U_k + D diag(s_k),  U_0 = 0
     h = np.zeros((n, T, 4, tm.n_cols))
-    h[:, 1:] = tm.regressors(g, xf, a, sens)[:, :-1]
+    h[:, 1:] = d.held_regressors(tm.regressors(g, xf, a, sens), holding)[:, :-1]
     U = d.modal.solve(h)
     V = lmul(d.IK, U)
     h_model = np.ascontiguousarray(h[..., :2]) if against_model and d.slow else None  # gamma's columns
@@ -87,9 +92,7 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
     raw = d.gated(np.concatenate([np.zeros((n, 1, 2)), u[:, :-1]], 1), y)
     w = holdoff(raw, d.hold_n)
     w[:, 0] = 0.0
-    # the nominal model's accelerations at sample k under what acted up to it (g, a of sample k - 1)
-    shift = lambda x: np.concatenate([np.zeros_like(x[:, :1]), x[:, :-1]], 1)  # noqa: E731
-    aw = d.axis_weights(y, d.model_acceleration(xf, shift(g), shift(ak)))  # (n, T, 2): 0 where stuck
+    aw = d.axis_weights(held)  # (n, T, 2): 0 where stuck and for the hold-off after
     rows = aw[..., ROW_AXIS]  # (n, T, 4)
     Ur, rr = U[..., :p] * rows[..., None], r * rows  # the parameters' columns (no shadows), the innovations
     wv = w[..., None]

@@ -130,14 +130,16 @@ def step_two_stage(f, st: OnlineState, u_prev: np.ndarray, y: np.ndarray) -> Sam
             sens = (dg, da)
         st.om, g, a = f.actuator.step(st.om, u_prev, d.dt)
         ak = d.known_accel(a, st.y_prev)
-        xp = st.x @ Ad.T + g @ Bd.T + ak @ Dd.T
-        U = np.matmul(Ad, st.V) + tm.regressors(g, st.x, a, sens)
+        held = np.zeros((n, 2), bool) if st.since_held is None else st.since_held == 0  # at the last sample
+        akh, holding = d.hold(held, st.y_prev, g, ak)
+        xp = st.x @ Ad.T + g @ Bd.T + akh @ Dd.T
+        U = np.matmul(Ad, st.V) + d.held_regressors(tm.regressors(g, st.x, a, sens), holding)
         r = y - xp
         innov = r - np.matmul(U, st.theta[:, :, None])[:, :, 0]
         st.x = xp + r @ d.Kx.T
         st.V = np.matmul(d.IK, U)
         w = gate_weight(d, st, u_prev, y)
-        aw = axis_weight(d, st, y, d.model_acceleration(st.x, g, ak))
+        aw = axis_weight(d, st, y, d.model_acceleration(y, g, ak))
         rows = aw[:, ROW_AXIS]  # (runs, 4): 0 on the rows of a held axis
         Up = U[:, :, :p] * rows[:, :, None]  # the parameters' columns (no shadows)
         rm = r * rows

@@ -168,6 +168,7 @@ class FilterDesign:
     gamma_memory: float
     spring_gain: float | None
     coulomb: np.ndarray
+    breakaway: np.ndarray
     coulomb_speed: float
     pitch_stop: float | None
     saturation_gate: float | None
@@ -230,6 +231,7 @@ class FilterDesign:
             gamma_memory=f.gamma_memory,
             spring_gain=float(f.A[2, 0]) if f.spring == "sin" else None,
             coulomb=f.coulomb,
+            breakaway=f.breakaway,
             coulomb_speed=f.coulomb_speed,
             pitch_stop=f.pitch_stop,
             saturation_gate=0.98 * f.actuator.v_max if f.gate_saturation else None,
@@ -282,11 +284,31 @@ class FilterDesign:
         load = np.abs(causal_mean(accel, self.stick_n)) >= self.stick_load
         return (causal_span(q, self.stick_n) <= self.stick_tol) & load
 
-    def axis_weights(self, y: np.ndarray, accel: np.ndarray) -> np.ndarray:
+    def axis_weights(self, stuck: np.ndarray) -> np.ndarray:
         """Per-axis weights (runs, T, 2) of the pitch and yaw measurement rows in the fault update:
-        0 while an axis is stuck (:meth:`stuck`) and for the hold-off after, else 1."""
-        stuck = self.stuck(y[..., :2], accel)
+        0 while an axis is stuck (``stuck``, :meth:`stuck`) and for the hold-off after, else 1."""
         return np.stack([holdoff(stuck[..., j], self.hold_n) for j in range(2)], -1)
+
+    def hold(self, held: np.ndarray, y: np.ndarray, g: np.ndarray, ak: np.ndarray):
+        """Karnopp's stick phase on held axes: ``(ak_held, holding)``.
+
+        Where ``held`` (..., 2), the static friction (up to :attr:`breakaway`) opposes what the model
+        says acts on the axis (:meth:`model_acceleration` at the measured state ``y`` under ``g``,
+        ``ak``): ``ak_held = ak - clip(accel, -breakaway, breakaway)``; ``holding`` (..., 2) is True
+        where it cancels it entirely (no parameter then moves the axis). ``(ak, None)`` where nothing is
+        held or no breakaway is known."""
+        if not held.any() or not self.breakaway.any():
+            return ak, None
+        acc = self.model_acceleration(y, g, ak)
+        fric = np.where(held, np.clip(acc, -self.breakaway, self.breakaway), 0.0)
+        return ak - fric, held & (np.abs(acc) < self.breakaway)
+
+    @staticmethod
+    def held_regressors(reg: np.ndarray, holding: np.ndarray | None) -> np.ndarray:
+        """Sensitivity inputs ``reg`` (..., 4, cols) with the rows of a wholly held axis zeroed."""
+        if holding is None:
+            return reg
+        return reg * (~holding[..., [0, 1, 0, 1]])[..., None]
 
     def forgetting(self, Mf: np.ndarray) -> np.ndarray:
         """Per-motor forgetting factors (..., 2) from the fast-stage information (..., 2, 2)."""

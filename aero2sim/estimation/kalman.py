@@ -126,6 +126,13 @@ class AugmentedKalmanFilter:
         Coulomb friction as accelerations [rad/s^2] (``C/J`` per axis), fed as
         the known ``-coulomb sat(rate/coulomb_speed)`` at the measured rates.
         Default 0 (none).
+    breakaway : float or (float, float)
+        Static friction of a held axis as accelerations [rad/s^2] (``max(C_s, C)/J`` per axis).
+        While the stick gate finds an axis held, friction up to this level cancels the model's
+        acceleration on it (Karnopp's stick phase) in the first stage, and the parameters'
+        sensitivities do not grow on it: a rig known to stick (a calibrated rig file) explains its
+        holds instead of drifting through them. Default 0 (none); ``for_model("hardware")`` takes
+        it from ``params``.
     coulomb_speed : float
         Rate over which the friction reaches its full value [rad/s] (default
         0.02, :func:`aero2sim.friction.coulomb`). Wider than the plant's
@@ -263,6 +270,7 @@ class AugmentedKalmanFilter:
         use_rates: bool = True,
         spring: str = "linear",
         coulomb=(0.0, 0.0),
+        breakaway=(0.0, 0.0),
         coulomb_speed: float = 0.02,  # > friction.COULOMB_SPEED: at a measured, quantised rate
         gamma_memory: float = 1.5,
         gamma_noise: float = 0.02,
@@ -343,6 +351,7 @@ class AugmentedKalmanFilter:
         self.use_rates = bool(use_rates)
         self.spring = check_option("spring", spring, SPRINGS)
         self.coulomb = check_pair("coulomb", coulomb, positive=False)
+        self.breakaway = check_pair("breakaway", breakaway, positive=False)
         self.coulomb_speed = float(check_range("coulomb_speed", coulomb_speed, 0.0, np.inf, inclusive=False))
         a_sd, r_sd = measurement_noise(counts, self.tach_cutoff, self.dt)
         self.angle_noise = check_pair("angle_noise", a_sd if angle_noise is None else angle_noise)  # None: white value
@@ -397,6 +406,7 @@ class AugmentedKalmanFilter:
                 use_rates=False,
                 spring="sin",
                 coulomb=(p.coulomb_pitch / p.Jp, p.coulomb_yaw / p.Jy),
+                breakaway=(max(p.static_pitch, p.coulomb_pitch) / p.Jp, max(p.static_yaw, p.coulomb_yaw) / p.Jy),
                 counts=(p.pitch_counts, p.yaw_counts),
                 tach_cutoff=p.tach_cutoff,
                 stick_gate=True,
