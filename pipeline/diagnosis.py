@@ -184,6 +184,7 @@ def diagnose_run(
     kw = {} if window is None else {"baseline": window}
     if hardware:
         kw["rotor_inertia"] = reference.rotor_inertia
+        params = reference.rig(params)
     est = AugmentedKalmanFilter.for_model(model, params, dt=dt, **kw)
     if detector is None:
         detector = FaultDetector(dt=dt, **({} if reference is None else {"nu": reference.allowance}))

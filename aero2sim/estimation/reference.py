@@ -10,6 +10,11 @@ calibration log) what the decision needs (``docs/estimator.md`` §7):
 * **the rotors' lag** (:func:`fit_rotor_inertia`): each motor's ``Jr`` scale on a grid,
   by the innovation cost of the plain filter over the window (the one nonlinear
   parameter the linear calibration of the slow stage cannot absorb);
+* **each propeller's reverse thrust** (:func:`select_reverse_thrust`): where a motor's
+  healthy estimate wanders more than :data:`REVERSE_TRIGGER` under a symmetric propeller,
+  the reverse/forward thrust ratio on :data:`REVERSE_GRID` that makes it wander least
+  (model selection by the same cross-validation; a fault scales both directions, so it
+  cannot hide in this ratio);
 * **the healthy window** (:func:`auto_window`): from a third of the log, extended (up to
   half of it) until both rotors have worked on a moving axis for long enough;
 * **the rig's healthy variability** (:func:`cross_validated_spread`): the model calibrated
@@ -23,6 +28,7 @@ Array convention: (T, 2) voltages [V], (T, 4) measured states [rad, rad/s], one 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,6 +42,7 @@ __all__ = [
     "UNRELIABLE_SPREAD",
     "HealthyReference",
     "fit_rotor_inertia",
+    "select_reverse_thrust",
     "auto_window",
     "cross_validated_spread",
     "allowance_from_spread",
@@ -44,6 +51,11 @@ __all__ = [
 
 #: Scales of each motor's ``Jr`` tried (1 = the plant default; real rigs measured 3-4).
 ROTOR_GRID = (1.0, 2.0, 3.0, 4.0, 6.0)
+#: Reverse/forward thrust ratios tried per propeller (1 = symmetric; the real PD rig's motor 1
+#: calibrates to 0.52, ``docs/model.md`` section 2.1).
+REVERSE_GRID = (1.0, 0.75, 0.5)
+#: Healthy spread under a symmetric propeller above which the reverse thrust is selected [-].
+REVERSE_TRIGGER = 0.25
 #: Detection allowance without knowledge of the rig [-]: healthy simulated rigs within +-10 % stay below
 #: 0.1; the allowance leaves room for the mismatch of a real rig (FaultDetector's CUSUM level).
 ALLOWANCE = 0.25
@@ -87,6 +99,8 @@ class HealthyReference:
         Each motor worked on a moving axis inside the window long enough to be judged.
     source : str
         ``"log"`` (this log's own window), ``"rig file"`` or ``"default"``.
+    reverse_thrust : (float, float)
+        Scale of each propeller's reverse/forward thrust ratio in the estimator's model.
     signs : (int, int)
         Signs that turn a log's pitch and yaw into the plant's (a rig file's logs).
     pitch_offset : float
@@ -104,6 +118,14 @@ class HealthyReference:
     notes: list = field(default_factory=list)
     signs: tuple = (1, 1)
     pitch_offset: float = 0.0
+    reverse_thrust: tuple = (1.0, 1.0)
+
+    def rig(self, params: HardwareParams | None) -> HardwareParams | None:
+        """``params`` (None: the defaults) with the reference's reverse-thrust scales applied; unchanged
+        (None stays None) where they are 1."""
+        if tuple(self.reverse_thrust) == (1.0, 1.0):
+            return params
+        return scaled_reverse(params, self.reverse_thrust)
 
     def to_dict(self) -> dict:
         """JSON-ready form (the ``reference`` of ``aero2 diagnose --json`` and of a rig file)."""
@@ -116,6 +138,7 @@ class HealthyReference:
             "source": self.source,
             "signs": [int(s) for s in self.signs],
             "pitch_offset": float(self.pitch_offset),
+            "reverse_thrust": [float(r) for r in self.reverse_thrust],
         }
 
     @classmethod
@@ -130,7 +153,16 @@ class HealthyReference:
             source=str(d.get("source", "rig file")),
             signs=tuple(int(s) for s in d.get("signs", (1, 1))),
             pitch_offset=float(d.get("pitch_offset", 0.0)),
+            reverse_thrust=tuple(float(r) for r in d.get("reverse_thrust", (1.0, 1.0))),
         )
+
+
+def scaled_reverse(params: HardwareParams | None, scale) -> HardwareParams:
+    """``params`` (None: the defaults) with each propeller's reverse/forward thrust ratio times ``scale``."""
+    p = params or HardwareParams()
+    return dataclasses.replace(
+        p, reverse_thrust0=p.reverse_thrust0 * float(scale[0]), reverse_thrust1=p.reverse_thrust1 * float(scale[1])
+    )
 
 
 def _plain(params, dt, rotor_inertia, **kw) -> AugmentedKalmanFilter:
@@ -225,6 +257,25 @@ def cross_validated_spread(u, y, params, dt: float, window, rotor_inertia) -> tu
     return tuple(None if np.all(np.isnan(folds[:, m])) else float(np.nanmin(folds[:, m])) for m in range(2))
 
 
+def select_reverse_thrust(u, y, params, dt: float, window, rotor_inertia, spread, grid=REVERSE_GRID):
+    """``(scales, spread)``: per motor whose ``spread`` (under ``params``' propellers) exceeds
+    :data:`REVERSE_TRIGGER`, the reverse-thrust scale on ``grid`` with the smallest cross-validated
+    spread (:func:`cross_validated_spread`), motor 0 then motor 1; the others keep 1."""
+    scales, best = [1.0, 1.0], list(spread)
+    for m in range(2):
+        if best[m] is None or best[m] <= REVERSE_TRIGGER:
+            continue
+        for r in grid:
+            if r == 1.0:
+                continue
+            trial = list(scales)
+            trial[m] = r
+            sp = cross_validated_spread(u, y, scaled_reverse(params, trial), dt, window, rotor_inertia)
+            if sp[m] is not None and sp[m] < best[m]:
+                scales, best = trial, list(sp)
+    return tuple(scales), tuple(best)
+
+
 def allowance_from_spread(spread) -> tuple[float, float]:
     """Per motor the detection allowance [-] for a measured healthy spread (None: not measured):
     ``min(1, max(ALLOWANCE, SPREAD_FACTOR * spread + SPREAD_MARGIN))``, :data:`ALLOWANCE` unmeasured."""
@@ -234,7 +285,7 @@ def allowance_from_spread(spread) -> tuple[float, float]:
 
 
 def fit_reference(
-    u, y, dt: float, params: HardwareParams | None = None, window=None, grid=ROTOR_GRID
+    u, y, dt: float, params: HardwareParams | None = None, window=None, grid=ROTOR_GRID, reverse_grid=REVERSE_GRID
 ) -> HealthyReference:
     """The healthy reference of one log (u (T, 2) [V], y (T, 4)) on the hardware model.
 
@@ -243,7 +294,8 @@ def fit_reference(
     window the user gives (vouched healthy and representative), else :data:`SPREAD_FACTOR` times
     the spread plus :data:`SPREAD_MARGIN` (at least :data:`ALLOWANCE`) -- a window taken on trust
     gets the threshold its own healthy variability asks for; a motor not informed in the window
-    at least :data:`UNINFORMED_ALLOWANCE`.
+    at least :data:`UNINFORMED_ALLOWANCE`. ``reverse_grid``: the reverse-thrust scales
+    :func:`select_reverse_thrust` tries (``(1.0,)``: symmetric propellers only).
     """
     u, y = np.asarray(u, float), np.asarray(y, float)
     notes = []
@@ -256,6 +308,13 @@ def fit_reference(
     else:
         informed = (True, True)
     spread = cross_validated_spread(u, y, params, dt, window, rotor)
+    reverse, spread = select_reverse_thrust(u, y, params, dt, window, rotor, spread, reverse_grid)
+    for m in range(2):
+        if reverse[m] != 1.0:
+            notes.append(
+                f"motor{m}'s propeller is modelled with {reverse[m]:g}x the reverse thrust: the healthy window "
+                f"says so (calibrate the rig to fit it: aero2 calibrate)"
+            )
     if given:  # the user vouches for the window: the allowance of a healthy rig, the spread for the verdict
         allowance = (ALLOWANCE, ALLOWANCE)
     else:  # a window taken on trust: the allowance follows the healthy variability it shows
@@ -267,4 +326,4 @@ def fit_reference(
                 f"motor{m} hardly worked on a moving axis in the healthy window: its estimate is weak and only "
                 f"a loss above {allowance[m]:.2f} is declared"
             )
-    return HealthyReference(rotor, window, spread, allowance, informed, "log", notes)
+    return HealthyReference(rotor, window, spread, allowance, informed, "log", notes, reverse_thrust=reverse)
