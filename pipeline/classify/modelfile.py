@@ -10,6 +10,7 @@ ships inside the package (:data:`DEFAULT_MODEL`).
 
 from __future__ import annotations
 
+import functools
 import zipfile
 from importlib import resources
 from pathlib import Path
@@ -71,17 +72,28 @@ def save_model(model: DiagnosisModel, path) -> Path:
 def load_model(path=None) -> DiagnosisModel:
     """Read a model file (default: the shipped model).
 
+    A file read before in this process, unchanged since (same size and modification time), is not
+    read again: loading and checking a model costs ~1.5 s of CPU, and a caller that predicts log
+    after log (a notebook, a test) would pay it each time.
+
     Raises
     ------
     InputError
         No such file; not a skops archive (e.g. a pickle: never unpickled); a type outside
         scikit-learn, numpy and scipy; another format; a model built for another feature schema.
     """
-    import skops.io as sio
-
     path = default_model_path() if path is None else Path(path)
     if not path.is_file():
         raise InputError(f"no such model file: {path}")
+    st = path.stat()
+    return _load_checked(path, st.st_size, st.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=4)
+def _load_checked(path: Path, size: int, mtime_ns: int) -> DiagnosisModel:
+    """:func:`load_model` of an existing file, remembered by path, size and modification time."""
+    import skops.io as sio
+
     if not zipfile.is_zipfile(path):
         raise InputError(
             f"{path}: not a skops model file (aero2 reads models with skops only and never unpickles a file)"
