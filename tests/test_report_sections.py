@@ -88,3 +88,13 @@ def test_a_damaged_calibration_section_is_one_line(tmp_path, capsys):
         err = capsys.readouterr().err
         assert "its calibration section is not readable" in err and err.count("\n") == 1
         assert not out.exists()
+
+
+def test_a_calibration_log_too_short_to_draw_is_said_and_the_page_still_written(tmp_path):
+    from test_calibrate_cli import _write_pd_log
+
+    log = _write_pd_log(tmp_path / "rig-a.csv", seed=1, duration=1.0)  # the 1 s-ahead prediction needs 1.2 s
+    rig = write_rig_file(HardwareParams().replace(Kpp=0.004), tmp_path / "rig.yaml")
+    html = build_report(feature_table(), rig=rig, calibration_log=log).html
+    assert 'id="rig-params"' in html and "not drawn" in html and "at least 1.2 s needed" in html
+    assert 'alt="rig file fit' not in html  # no measured-vs-model figure from a log too short for it

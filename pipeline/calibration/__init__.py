@@ -7,8 +7,8 @@ The data side of ``aero2 calibrate`` (the model side is :mod:`aero2sim.identific
 * :mod:`.rig` -- :class:`RigCalibrator`: fit on the training part of every log,
   score every model (:mod:`.scoring`) on the held-out parts; its result is a
   :class:`Calibration` (:mod:`.result`);
-* :mod:`.validate` -- :func:`validate_params` (score a parameter file on another
-  log) and :func:`open_loop_check`;
+* :mod:`.validate` -- :func:`scoring_segment` (what a parameter file is scored on),
+  :func:`validate_params` (score a parameter file on another log) and :func:`open_loop_check`;
 * :mod:`.document` -- the YAML parameter file (``params:`` every
   :class:`~aero2sim.params.HardwareParams` field, flat, so ``aero2 simulate --params``
   loads it; ``calibration:`` the metadata).
@@ -25,12 +25,15 @@ _PUBLIC = {
     "CalibrationError": "errors",
     "PreparedLog": "prepare",
     "prepare_run": "prepare",
+    "log_name": "prepare",
     "detect_signs": "prepare",
     "stop_plateau": "prepare",
     "Calibration": "result",
     "RigCalibrator": "rig",
     "MODELS": "scoring",
     "open_loop_check": "validate",
+    "scoring_segment": "validate",
+    "ScoringSegment": "validate",
     "validate_params": "validate",
     "FORMAT": "document",
     "calibration_document": "document",

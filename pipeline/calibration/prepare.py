@@ -23,7 +23,7 @@ from ..errors import InputError
 from ..run import Run
 from .errors import CalibrationError
 
-__all__ = ["PreparedLog", "prepare_run", "detect_signs", "stop_plateau"]
+__all__ = ["PreparedLog", "log_name", "prepare_run", "detect_signs", "stop_plateau"]
 
 
 @dataclass
@@ -65,6 +65,12 @@ def _finite_col(run: Run, name: str) -> np.ndarray | None:
     return a if np.isfinite(a).all() else None
 
 
+def log_name(run: Run, name: str | None = None) -> str:
+    """The key of ``run`` in a calibration: ``name`` if given, else its file's stem, else ``"log"``."""
+    file = (run.meta.extra or {}).get("file")
+    return name or (Path(file).stem if file else "log")
+
+
 def prepare_run(run: Run, name: str | None = None, *, signs="auto", rate_window="auto") -> PreparedLog:
     """Turn a Run into a :class:`PreparedLog` (plant conventions).
 
@@ -99,7 +105,7 @@ def prepare_run(run: Run, name: str | None = None, *, signs="auto", rate_window=
             "resample it first (aero2 ingest does)"
         )
     file = (run.meta.extra or {}).get("file")
-    name = name or (Path(file).stem if file else "log")
+    name = log_name(run, name)
     notes: list[str] = []
     q = np.array(run.array(["pitch", "yaw"]), dtype=float)
     V = np.array(run.array(["voltage0", "voltage1"]), dtype=float)

@@ -1,9 +1,10 @@
-"""Checks of a parameter set on a log: :func:`validate_params` (held-out fit figures next to the paper's
+"""Checks of a parameter set on a log: :func:`scoring_segment` (what is scored), :func:`validate_params` (held-out fit figures next to the paper's
 and Table 1's models) and :func:`open_loop_check` (steady pitch and natural frequency, measured vs model)."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -15,10 +16,10 @@ from .._io import json_safe
 from ..progress import progress
 from ..run import Run
 from .errors import CalibrationError
-from .prepare import prepare_run
+from .prepare import PreparedLog, log_name, prepare_run
 from .scoring import fit_keys, models_for
 
-__all__ = ["open_loop_check", "validate_params"]
+__all__ = ["ScoringSegment", "open_loop_check", "scoring_segment", "validate_params"]
 
 
 def open_loop_check(
@@ -102,6 +103,124 @@ def open_loop_check(
     return out
 
 
+@dataclass
+class ScoringSegment:
+    """The part of a log that a parameter set is scored on, and the log's settings from the calibration.
+
+    Attributes
+    ----------
+    log : PreparedLog
+        The whole log in the plant's conventions (:func:`~pipeline.calibration.prepare.prepare_run`).
+    segment : aero2sim.identification.Segment
+        What is scored: the held-out part if the calibration was fitted on this log, else the whole log.
+    held_out : bool
+        ``segment`` is the held-out part of a calibration log (the fit did not see it).
+    trained_on : bool
+        The calibration was fitted on this log (``meta["source_logs"]`` names it).
+    pitch_offset : float
+        Pitch offset [rad] of the calibrated model on this log.
+    onset : float or None
+        Switch-on time [s, log time] of a constant-voltage log, else None.
+    part : str
+        What ``segment`` is, in words (for notes and reports).
+    notes : list of str
+        What was changed while preparing the log, and what was scored.
+    """
+
+    log: PreparedLog
+    segment: ident.Segment
+    held_out: bool
+    trained_on: bool
+    pitch_offset: float
+    onset: float | None
+    part: str
+    notes: list = field(default_factory=list)
+
+
+def scoring_segment(
+    run: Run,
+    meta: dict | None = None,
+    *,
+    name: str | None = None,
+    signs=None,
+    pitch_offset: float | None = None,
+    whole_if_no_holdout: bool = False,
+) -> ScoringSegment:
+    """Prepare ``run`` and pick what a parameter set is scored on, with the settings ``meta`` recorded.
+
+    One selection for ``aero2 calibrate --validate`` (:func:`validate_params`) and the report's rig
+    section (:func:`pipeline.report.rig.response_figures`); the rules are in ``docs/calibration.md``
+    ("Validating a parameter file").
+
+    Parameters
+    ----------
+    run : Run
+    meta : dict, optional
+        The ``calibration:`` section of the parameter file (``source_logs``, ``settings``).
+    name : str, optional
+        Key of this log (default: its file stem); a calibration log is recognised by it.
+    signs : "auto" or (int, int), optional
+        Default: this log's recorded signs if the calibration was fitted on it, else the
+        calibration's if its logs agree, else ``"auto"``.
+    pitch_offset : float, optional
+        Default [rad]: this log's recorded offset, else the median of the calibration logs', else 0.
+    whole_if_no_holdout : bool
+        A calibration log whose held-out part is shorter than 1.5 s: score the whole log (and say it
+        was trained on) instead of raising.
+
+    Raises
+    ------
+    CalibrationError
+        A calibration log with no held-out part (unless ``whole_if_no_holdout``); less than 1.2 s
+        to score (the 1 s-ahead prediction needs it).
+    """
+    meta = meta or {}
+    srcs = meta.get("source_logs") or []
+    rw = meta.get("settings", {}).get("rate_window_s", "auto")
+    name = log_name(run, name)
+    same = next((s for s in srcs if s.get("name") == name), None)
+    if signs is None:
+        if same is not None and same.get("signs") is not None:
+            signs = list(same["signs"])
+        else:
+            ss = {tuple(s.get("signs", (1, 1))) for s in srcs}
+            signs = list(ss.pop()) if len(ss) == 1 else "auto"
+    lg = prepare_run(run, name, signs=signs, rate_window=rw)
+    seg = lg.segment
+    notes = list(lg.notes)
+    held_out = False
+    if same is not None:
+        k = int(same.get("train_samples", 0))
+        if k < seg.n - int(round(1.5 / seg.dt)):
+            seg, held_out = seg.slice(k, seg.n), True
+            part = f"held-out part only (t >= {seg.t0:.3f} s): this log was used for calibration"
+        elif whole_if_no_holdout:
+            part = "the whole log: it was used for calibration and has no held-out part, so the fit saw it"
+        else:
+            raise CalibrationError(
+                f"{lg.name} was used for calibration and has no held-out part to score; validate on another log"
+            )
+        notes.append(part)
+    else:
+        part = "whole log"
+    if pitch_offset is None:
+        offs = [s.get("pitch_offset", 0.0) or 0.0 for s in srcs]
+        if same is not None:
+            pitch_offset = float(same.get("pitch_offset") or 0.0)
+        else:
+            pitch_offset = float(np.median(offs)) if offs else 0.0
+    onset = None
+    if lg.constant_voltage:
+        recorded = same.get("onset") if same is not None else None
+        onset = float(recorded) if recorded is not None else ident.guess_onset([lg.segment], lg.name)
+        notes.append(f"constant-voltage log: switch-on taken at {onset:.3f} s")
+    if seg.n < int(round(1.2 / seg.dt)):
+        raise CalibrationError(
+            f"{lg.name}: {seg.n * seg.dt:.2f} s of data to score; at least 1.2 s needed (the 1 s-ahead prediction)"
+        )
+    return ScoringSegment(lg, seg, held_out, same is not None, float(pitch_offset), onset, part, notes)
+
+
 def validate_params(
     run: Run,
     params: HardwareParams,
@@ -123,10 +242,8 @@ def validate_params(
         The ``calibration:`` section of the parameter file: supplies the sign
         convention, the pitch offset and, if ``run`` was one of the calibration
         logs, restricts scoring to its held-out part (never the training part).
-    signs : "auto" or (int, int), optional
-        Default: the calibration's (if its logs agree), else ``"auto"``.
-    pitch_offset : float, optional
-        Default: the offset of the same log in ``meta``, else the median of its logs'.
+    signs, pitch_offset, name :
+        As :func:`scoring_segment`, which picks what is scored.
 
     Returns
     -------
@@ -135,42 +252,9 @@ def validate_params(
         (each ``{"pitch": %, "yaw": %}``, None where the signal never moved), the
         same for the other models under ``models``, plus what was scored.
     """
-    meta = meta or {}
-    srcs = meta.get("source_logs") or []
-    rw = meta.get("settings", {}).get("rate_window_s", "auto")
-    if signs is None:
-        ss = {tuple(s.get("signs", (1, 1))) for s in srcs}
-        signs = list(ss.pop()) if len(ss) == 1 else "auto"
-    lg = prepare_run(run, name, signs=signs, rate_window=rw)
-    seg = lg.segment
-    notes = list(lg.notes)
-    same = [s for s in srcs if s.get("name") == lg.name]
-    part = "whole log"
-    if same:
-        k = int(same[0].get("train_samples", 0))
-        if k >= seg.n - int(round(1.5 / seg.dt)):
-            raise CalibrationError(
-                f"{lg.name} was used for calibration and has no held-out part to score; validate on another log"
-            )
-        seg = seg.slice(k, seg.n)
-        part = f"held-out part only (t >= {seg.t0:.3f} s): this log was used for calibration"
-        notes.append(part)
-    if pitch_offset is None:
-        offs = [s.get("pitch_offset", 0.0) or 0.0 for s in srcs]
-        pitch_offset = float(same[0].get("pitch_offset") or 0.0) if same else (float(np.median(offs)) if offs else 0.0)
-    onset = None
-    if lg.constant_voltage:
-        onset = (
-            float(same[0]["onset"])
-            if same and same[0].get("onset") is not None
-            else ident.guess_onset([lg.segment], lg.name)
-        )
-        notes.append(f"constant-voltage log: switch-on taken at {onset:.3f} s")
-    if seg.n < int(round(1.2 / seg.dt)):
-        raise CalibrationError(
-            f"{lg.name}: {seg.n * seg.dt:.2f} s of data to score; at least 1.2 s needed (the 1 s-ahead prediction)"
-        )
-    models = models_for(params, HardwareParams(), pitch_offset, onset, n_sub)
+    sc = scoring_segment(run, meta, name=name, signs=signs, pitch_offset=pitch_offset)
+    lg, seg = sc.log, sc.segment
+    models = models_for(params, HardwareParams(), sc.pitch_offset, sc.onset, n_sub)
     progress.info(
         "scoring the parameters, the paper's and Table 1's models on %.1f s of %s ...", seg.n * seg.dt, lg.name
     )
@@ -179,15 +263,15 @@ def validate_params(
     out = {
         "log": lg.name,
         "file": lg.source.get("file"),
-        "scored": part,
+        "scored": sc.part,
         "samples": int(seg.n),
         "signs": list(lg.signs),
-        "pitch_offset": pitch_offset,
+        "pitch_offset": sc.pitch_offset,
     }
     out.update(fit_keys(cal))
     out["models"] = {k: fit_keys(s) for k, s in scores.items() if k != "calibrated"}
-    ol = None if lg.stop is not None else open_loop_check(params, pitch_offset, seg, cal, scores["paper"])
+    ol = None if lg.stop is not None else open_loop_check(params, sc.pitch_offset, seg, cal, scores["paper"])
     if ol:
         out["open_loop"] = json_safe(ol)
-    out["notes"] = notes
+    out["notes"] = sc.notes
     return out

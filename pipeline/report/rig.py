@@ -146,38 +146,37 @@ def fit_figure(fits: dict):
 def response_figures(params, meta: dict, log_path) -> tuple[list[str], str]:
     """Measured vs model (calibrated parameters, defaults) on the calibration log's held-out part.
 
-    The log is read and prepared as ``aero2 calibrate --validate`` does (the file's sign convention,
-    pitch offset and rate window; only the part after its training samples if the file was
-    calibrated on it). Two data URIs (:func:`pipeline.report.calibration.trace_figures`) and which part
-    of the log they show.
+    The log is read, prepared and cut as ``aero2 calibrate --validate`` does
+    (:func:`pipeline.calibration.validate.scoring_segment`: the file's sign convention, pitch offset,
+    switch-on time and rate window; only the part after its training samples if the file was
+    calibrated on it), except that a calibration log with no held-out part is drawn whole, and said
+    so. Two data URIs (:func:`pipeline.report.calibration.trace_figures`) and which part of the log
+    they show.
+
+    Raises
+    ------
+    CalibrationError
+        Less than 1.2 s of the log to draw (:func:`rig_section` then says so instead of drawing).
     """
     from aero2sim import identification as ident
     from aero2sim.params import HardwareParams
 
-    from ..calibration import prepare_run
     from ..calibration.scoring import models_for
+    from ..calibration.validate import scoring_segment
     from ..logs import read_run
     from .calibration import trace_figures
 
-    srcs = meta.get("source_logs") or []
-    run = read_run(log_path)
     name = Path(log_path).stem
-    same = [s for s in srcs if s.get("name") == name]
-    signs = list(same[0].get("signs", (1, 1))) if same else "auto"
-    rw = meta.get("settings", {}).get("rate_window_s", "auto")
-    lg = prepare_run(run, name, signs=signs, rate_window=rw)
-    seg = lg.segment
-    if same and int(same[0].get("train_samples", 0)) < seg.n - int(round(1.5 / seg.dt)):
-        seg = seg.slice(int(same[0]["train_samples"]), seg.n)
-    offset = float(same[0].get("pitch_offset") or 0.0) if same else 0.0
-    onset = same[0].get("onset") if same else None
-    models = models_for(params, HardwareParams(), offset, onset, 2)
+    sc = scoring_segment(read_run(log_path), meta, name=name, whole_if_no_holdout=True)
+    seg = sc.segment
+    models = models_for(params, HardwareParams(), sc.pitch_offset, sc.onset, 2)
     scores = {k: ident.score(models[k], [seg], start_step=0.05) for k in ("prior", "calibrated")}
-    part = (
-        f"its held-out part, {seg.t0:.1f} s on (the fit did not see it)"
-        if seg is not lg.segment
-        else "the whole log (it was not one the file was calibrated on, or has no held-out part)"
-    )
+    if sc.held_out:
+        part = f"its held-out part, {seg.t0:.1f} s on (the fit did not see it)"
+    elif sc.trained_on:
+        part = "the whole log (the file was calibrated on it and it has no held-out part: the fit saw it)"
+    else:
+        part = "the whole log (it was not one the file was calibrated on)"
     return trace_figures(name, seg, scores), part
 
 
@@ -189,6 +188,7 @@ def rig_section(path, log=None, *, dpi: int = 80) -> RigSection:
     InputError
         The file is not a rig file (:func:`pipeline.rigfile.read_rig_file`); ``log`` cannot be read.
     """
+    from ..calibration.errors import CalibrationError
     from ..rigfile import read_reference, read_rig_file
     from .toolkit import figure_data_uri
 
@@ -222,7 +222,11 @@ def rig_section(path, log=None, *, dpi: int = 80) -> RigSection:
                 f"; the file names {named[0]}, which is not there" if named else ""
             )
     if log is not None:
-        figs, part = response_figures(params, meta, log)
+        try:
+            figs, part = response_figures(params, meta, log)
+        except CalibrationError as e:  # too short to draw: the rest of the section still stands
+            sec.log = f"{log}: not drawn ({e})"
+            return sec
         sec.figures += figs
         sec.log = (
             f"{log}, {part}: free run from its first sample and 1 s-ahead predictions, calibrated and default constants"
