@@ -7,6 +7,7 @@ simulate and read logs (``tests/test_classify_cli.py``).
 
 from __future__ import annotations
 
+import os
 import pickle
 
 import numpy as np
@@ -14,6 +15,7 @@ import pytest
 from _classify_data import FAST, TINY, synthetic_table
 
 from pipeline.classify import DiagnosisModel, evaluate, load_model, save_model, train_model
+from pipeline.classify.heads import CalibratedTrees
 from pipeline.classify.modelfile import model_document
 from pipeline.classify.novelty import NoveltyCheck
 from pipeline.classify.schema import DERIVED, SET_FEATURES, missing_signals, signal_set_of
@@ -127,3 +129,32 @@ def test_training_refuses_bad_tables(table):
         train_model(old, settings=FAST, fingerprint=False)
     with pytest.raises(InputError, match="signal sets"):
         DiagnosisModel(sets=("imu",)).fit(table)
+
+
+def test_load_model_remembers_the_file_but_gives_every_caller_its_own_model(table, tmp_path, monkeypatch):
+    import skops.io as sio
+
+    model = train_model(table, sets=("motor",), settings=TINY, fingerprint=False)
+    path = save_model(model, tmp_path / "m.skops")
+    reads = []
+    real_load = sio.load
+    monkeypatch.setattr(sio, "load", lambda *a, **k: reads.append(1) or real_load(*a, **k))
+    first = load_model(path)
+    expected = [v.to_dict() for v in first.predict_frame(table.iloc[:6], "motor")]
+    # a caller changes everything it can reach: info, threshold, a head's fitted estimator, the novelty bounds
+    first.info["file"] = "elsewhere"
+    first.threshold_ = 0.0
+    setm = first.models_["motor"]
+    setm.novelty_.lo_[:] = np.inf  # in place: every row would now be novel
+    trees = [h for h in setm.heads_.values() if isinstance(h, CalibratedTrees)]
+    assert trees
+    trees[0].trees_.estimators_.clear()  # the fitted forest, emptied in place
+    del first.models_["motor"]
+    second = load_model(path)
+    assert second is not first and len(reads) == 1  # read once, remembered
+    assert "motor" in second.models_ and second.threshold_ == model.threshold_
+    assert second.info["file"] == str(path)
+    assert [v.to_dict() for v in second.predict_frame(table.iloc[:6], "motor")] == expected
+    os.utime(path, ns=(1, 1))  # the file changed (another modification time): read again
+    load_model(path)
+    assert len(reads) == 2

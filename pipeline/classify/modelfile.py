@@ -10,6 +10,7 @@ ships inside the package (:data:`DEFAULT_MODEL`).
 
 from __future__ import annotations
 
+import copy
 import functools
 import zipfile
 from importlib import resources
@@ -74,7 +75,9 @@ def load_model(path=None) -> DiagnosisModel:
 
     A file read before in this process, unchanged since (same size and modification time), is not
     read again: loading and checking a model costs ~1.5 s of CPU, and a caller that predicts log
-    after log (a notebook, a test) would pay it each time.
+    after log (a notebook, a test) would pay it each time. Every call returns a model of its own
+    (a deep copy of the remembered one, ~0.1 s for the shipped 5 MB model): changing it (its
+    ``info``, threshold, a head's estimators, refitting it) changes nothing another caller gets.
 
     Raises
     ------
@@ -86,12 +89,15 @@ def load_model(path=None) -> DiagnosisModel:
     if not path.is_file():
         raise InputError(f"no such model file: {path}")
     st = path.stat()
-    return _load_checked(path, st.st_size, st.st_mtime_ns)
+    return copy.deepcopy(_load_checked(path, st.st_size, st.st_mtime_ns))
 
 
 @functools.lru_cache(maxsize=4)
 def _load_checked(path: Path, size: int, mtime_ns: int) -> DiagnosisModel:
-    """:func:`load_model` of an existing file, remembered by path, size and modification time."""
+    """:func:`load_model` of an existing file, remembered by path, size and modification time.
+
+    The object remembered is shared by every later call with the same key: never hand it out, copy it.
+    """
     import skops.io as sio
 
     if not zipfile.is_zipfile(path):
