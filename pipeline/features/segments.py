@@ -165,7 +165,25 @@ def _estimator(run: Run, model: str, params, warnings: list | None):
     det = diag.detection
     # when each motor was first detected [s from the log's start] (inf: never)
     first = np.where(det.detected[0], np.nan_to_num(det.detection_time[0] - diag.t[0], nan=0.0), np.inf)
-    return diag.gamma_hat[0], first, diag.t - diag.t[0] >= diag.warmup, rd.undriven
+    return diag.gamma_hat[0], first, diag.t - diag.t[0] >= diag.warmup, diag.warmup, rd.undriven
+
+
+def _settled(t: np.ndarray, after: np.ndarray, warmup: float, what: str, notes: list | None) -> np.ndarray:
+    """The samples of a stretch past the warm-up: ``after``, or, where the stretch ends inside the warm-up,
+    its second half (a shorter warm-up: half the stretch, so its statistics still leave the start out).
+
+    ``t`` [s from the log's start] and ``after`` (bool) are the stretch's; ``warmup`` [s] and ``what``
+    (e.g. ``"the start-up"``) name the warm-up in the note that ``notes`` receives when it is shortened.
+    """
+    if after.any() or t.size == 0:
+        return after
+    half = t[0] + 0.5 * (t[-1] - t[0])
+    if notes is not None:
+        notes.append(
+            f"the stretch {t[0]:.2f}-{t[-1]:.2f} s ends inside {what} ({warmup:g} s) its statistics leave out: "
+            f"taken over its second half instead (from {half:.2f} s), part of the start-up included"
+        )
+    return t >= half
 
 
 def _groups_wanted(names) -> set[str]:
@@ -209,8 +227,10 @@ def segment_features(
         The features to compute (of :func:`~pipeline.features.table.feature_names`): the keys of every
         dict. Groups none of whose names are asked for are not computed.
     estimator, model, params, steady_window, skip, warnings
-        As :func:`~pipeline.features.table.run_features`. ``skip`` leaves the log's first seconds out
-        of every stretch's statistics (a stretch that starts later has nothing to skip).
+        As :func:`~pipeline.features.table.run_features`. ``skip`` [s] leaves the log's first seconds out
+        of every stretch's statistics (a stretch that starts later has nothing to skip), and the
+        estimator's warm-up is left out of its ``gamma`` statistics; a stretch that ends inside either
+        (a log shorter than it) is summarised over its second half instead, and ``warnings`` says so.
 
     Returns
     -------
@@ -246,7 +266,7 @@ def segment_features(
     for t0, t1 in bounds:
         i0, i1 = np.searchsorted(t, [t0, t1 - 1e-9])
         sl = slice(int(i0), int(max(i1, i0 + 1)))
-        after = after_all[sl]
+        after = _settled(t[sl], after_all[sl], skip, "the start-up", warnings)
         out = dict.fromkeys(names, float("nan"))
         out.update(_command_features(volts, sl, p.v_max))
         if "axis" in want:
@@ -259,12 +279,12 @@ def segment_features(
         if "balance" in want:
             out.update(_balance_features(sig, sl))
         if est is not None:
-            gamma_hat, det_time, warm, undriven = est
-            keep = warm[sl]
+            gamma_hat, det_time, warm, warmup, undriven = est
+            keep = _settled(t[sl], warm[sl], warmup, "the estimator's warm-up", warnings)
             for m in range(2):
                 if m in undriven:
                     continue
-                g = gamma_hat[sl, m][keep] if keep.any() else gamma_hat[sl, m]
+                g = gamma_hat[sl, m][keep]
                 out[f"gamma{m}_median"] = float(np.median(g))
                 out[f"gamma{m}_p90"] = float(np.percentile(g, 90))
                 # the detector's decision by the end of the stretch
