@@ -165,6 +165,8 @@ def test_findings_are_computed_from_the_numbers(table):
     assert sse["paper"] is False and "1-blade" in sse["paper_detail"]  # the paper's own 0.00 % at 1 blade
     fig7 = [f for f in by_claim.values() if f["source"] == "Fig. 7"]
     assert fig7 and all(f["verdict"] == "not checked" and "--fig7" in f["why"] for f in fig7)
+    short = [f for f in check_findings(compare(tab), tab, fig7={"onset": 10.0}) if f["source"] == "Fig. 7"]
+    assert len(short) == len(fig7) and all(f["verdict"] == "not checked" and "end before" in f["why"] for f in short)
     assert by_claim[FINDINGS[11].claim]["verdict"] == "not checked"  # Table 6 without a free-decay table
 
 

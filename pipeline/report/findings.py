@@ -104,21 +104,26 @@ def _one_p_finds_asymmetric(v):
     return ok, "rotor0 1P / healthy: " + ", ".join(f"{c} {r:.1f}×" for c, r in ratio.items())
 
 
-def _motor1_worse(e):
+def _fig7_missing(e) -> str | None:
+    """Why the Fig. 7 numbers ``e`` (:func:`fig7_errors`) cannot be judged, or None if they can."""
     if e is None:
-        return None, "no Fig. 7 logs (--fig7)"
+        return "no Fig. 7 logs (--fig7)"
     if "gamma_error0" not in e:
-        return None, f"the Fig. 7 runs end before {FIG7_SETTLE:g} s after the onset"
+        return f"the Fig. 7 runs end before {FIG7_SETTLE:g} s after the onset"
+    return None
+
+
+def _motor1_worse(e):
+    if (why := _fig7_missing(e)) is not None:
+        return None, why
     return e["gamma_error1"] > e["gamma_error0"], (
         f"mean |γ̂ − γ| after {FIG7_SETTLE:g} s: motor0 {e['gamma_error0']:.2g}, motor1 {e['gamma_error1']:.2g}"
     )
 
 
 def _accommodation_helps(e):
-    if e is None:
-        return None, "no Fig. 7 logs (--fig7)"
-    if "gamma_error0" not in e:
-        return None, f"the Fig. 7 runs end before {FIG7_SETTLE:g} s after the onset"
+    if (why := _fig7_missing(e)) is not None:
+        return None, why
     ok = all(e[f"rms_on_{ax}"] <= (1.0 - MIN_GAIN) * e[f"rms_off_{ax}"] for ax in ("pitch", "yaw"))
     rms = ", ".join(
         f"{ax} {np.rad2deg(e[f'rms_off_{ax}']):.2f}° → {np.rad2deg(e[f'rms_on_{ax}']):.2f}°" for ax in ("pitch", "yaw")
