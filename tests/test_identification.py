@@ -8,6 +8,8 @@ predicted on the second.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 from _calibration_data import TRUE, pd_log, segment
@@ -145,20 +147,7 @@ def test_decimated_segment_keeps_the_voltage_impulse_and_applies_onset_and_offse
 def test_long_windows_identify_presliding_on_the_aero2_encoder():
     """The rig of the test below, but with the Aero 2's own 2880-count encoder: the short windows alone
     bias sigma to about half the truth; the long windows (one period, 100 Hz) bring it within 10 %."""
-    true = HardwareParams(residual_imbalance=0.0).replace(
-        Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4, presliding_pitch=0.01
-    )
-    X, V = _dahl_log(true)
-    r = 2 * np.pi / true.pitch_counts
-    X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
-    seg = segment(X, V)
-    res = (
-        ident.Calibrator(
-            HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"], fit_offsets=False
-        )
-        .fit([seg])
-        .result_
-    )
+    true, res = _fit_dahl_rig(1)
     assert len(res.stages) == 2, res.notes
     s = res.fitted["presliding_pitch"]
     assert "s windows at 100 Hz" in s["method"]
@@ -195,6 +184,29 @@ def _dahl_log(true: HardwareParams, duration: float = 24.0, dt: float = 0.002):
     return X, V
 
 
+#: The rig with Dahl friction of the two pre-sliding tests (sigma = 0.01 N m/rad, zone 0.02 rad).
+DAHL_RIG = HardwareParams(residual_imbalance=0.0).replace(
+    Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4, presliding_pitch=0.01
+)
+
+
+@functools.cache
+def _dahl_rig_log() -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_dahl_log` of :data:`DAHL_RIG`, simulated once for the tests that quantise it differently."""
+    return _dahl_log(DAHL_RIG)
+
+
+def _fit_dahl_rig(finer: int):
+    """Fit Kpp, Ksp, Dp, C and sigma from the prior to :data:`DAHL_RIG`'s log, pitch quantised by an
+    encoder ``finer`` times finer than the Aero 2's; ``(true params, CalibrationResult)``."""
+    X, V = _dahl_rig_log()
+    X = X.copy()
+    r = 2 * np.pi / (finer * DAHL_RIG.pitch_counts)
+    X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
+    free = ["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"]
+    return DAHL_RIG, ident.Calibrator(HardwareParams(), free=free, fit_offsets=False).fit([segment(X, V)]).result_
+
+
 def test_dahl_states_follow_the_plant():
     """The friction state run along a path equals the plant's own z (Dahl is rate-independent)."""
     p = HardwareParams(residual_imbalance=0.0, presliding_pitch=0.01, coulomb_pitch=2e-4, Ksp=0.012)
@@ -221,20 +233,7 @@ def test_presliding_stiffness_recovered_within_its_standard_error():
     causal estimates with per-window corrections). With the Aero 2's own 2880 counts (the zone is
     9 counts) the same log gives sigma at about half the truth (docs/calibration.md, limitations).
     """
-    true = HardwareParams(residual_imbalance=0.0).replace(
-        Ksp=0.012, Dp=0.0008, coulomb_pitch=2e-4, presliding_pitch=0.01
-    )
-    X, V = _dahl_log(true)
-    r = 2 * np.pi / (16 * true.pitch_counts)
-    X[:, 0] = np.round((X[:, 0] + 0.37 * r) / r) * r
-    seg = segment(X, V)
-    res = (
-        ident.Calibrator(
-            HardwareParams(), free=["Kpp", "Ksp", "Dp", "coulomb_pitch", "presliding_pitch"], fit_offsets=False
-        )
-        .fit([seg])
-        .result_
-    )
+    true, res = _fit_dahl_rig(16)
     f = res.fitted
     assert "presliding_pitch" in f, res.kept_prior
     s = f["presliding_pitch"]

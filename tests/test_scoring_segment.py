@@ -17,9 +17,7 @@ DT = 0.002
 
 def _run(pitch, yaw, v0, v1, name="rig-a"):
     t = np.arange(pitch.size) * DT
-    df = pd.DataFrame(
-        {"pitch": pitch, "yaw": yaw, "voltage0": v0, "voltage1": v1}, index=pd.Index(t, name="time")
-    )
+    df = pd.DataFrame({"pitch": pitch, "yaw": yaw, "voltage0": v0, "voltage1": v1}, index=pd.Index(t, name="time"))
     return Run(df, RunMeta(sample_rate=1 / DT, source="simulation", extra={"file": f"/logs/{name}.csv"}))
 
 

@@ -1,5 +1,6 @@
-"""Checks of a parameter set on a log: :func:`scoring_segment` (what is scored), :func:`validate_params` (held-out fit figures next to the paper's
-and Table 1's models) and :func:`open_loop_check` (steady pitch and natural frequency, measured vs model)."""
+"""Checks of a parameter set on a log: :func:`scoring_segment` (what is scored), :func:`validate_params`
+(held-out fit figures next to the paper's and Table 1's models) and :func:`open_loop_check` (steady pitch
+and natural frequency, measured vs model)."""
 
 from __future__ import annotations
 
