@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -32,6 +33,13 @@ def table():
 @pytest.fixture(scope="module")
 def model(table):
     return train_model(table, settings=FAST, fingerprint=False)
+
+
+@pytest.fixture(scope="module")
+def saved_motor_model(table, tmp_path_factory):
+    """A tiny one-set model and its file: trained and written once for the model-file tests."""
+    model = train_model(table, sets=("motor",), settings=TINY, fingerprint=False)
+    return model, save_model(model, tmp_path_factory.mktemp("model") / "m.skops")
 
 
 def test_signal_sets_follow_the_signals_a_log_has():
@@ -90,9 +98,8 @@ def test_novelty_flags_what_training_never_saw(model, table):
     assert novel.mean() < 0.05  # training rows are (almost all) not novel
 
 
-def test_model_file_round_trip_and_refusals(table, tmp_path):
-    model = train_model(table, sets=("motor",), settings=TINY, fingerprint=False)
-    path = save_model(model, tmp_path / "m.skops")
+def test_model_file_round_trip_and_refusals(table, saved_motor_model, tmp_path):
+    model, path = saved_motor_model
     back = load_model(path)
     a = model.predict_frame(table.iloc[:6], "motor")
     b = back.predict_frame(table.iloc[:6], "motor")
@@ -131,11 +138,15 @@ def test_training_refuses_bad_tables(table):
         DiagnosisModel(sets=("imu",)).fit(table)
 
 
-def test_load_model_remembers_the_file_but_gives_every_caller_its_own_model(table, tmp_path, monkeypatch):
+def test_load_model_remembers_the_file_but_gives_every_caller_its_own_model(
+    table, saved_motor_model, tmp_path, monkeypatch
+):
+    import shutil
+
     import skops.io as sio
 
-    model = train_model(table, sets=("motor",), settings=TINY, fingerprint=False)
-    path = save_model(model, tmp_path / "m.skops")
+    model, shared = saved_motor_model
+    path = Path(shutil.copy(shared, tmp_path / "mine.skops"))  # a path no other test has loaded (remembered)
     reads = []
     real_load = sio.load
     monkeypatch.setattr(sio, "load", lambda *a, **k: reads.append(1) or real_load(*a, **k))

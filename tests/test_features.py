@@ -33,6 +33,14 @@ def paper_runs():
 
 
 @pytest.fixture(scope="module")
+def short_runs():
+    """The paper's five conditions, 20 s each: enough for the extractor's contract (same numbers as the
+    table, labels apart, scikit-learn pipeline), a third of the 60 s runs' extraction time."""
+    sc = paper_scenarios(duration=20.0, seed=3)
+    return runs_from_simulation(simulate(sc)), [s.name for s in sc]
+
+
+@pytest.fixture(scope="module")
 def table(paper_runs):
     runs, names = paper_runs
     return feature_table(runs, names)
@@ -54,8 +62,8 @@ def test_table_layout_and_labels(table, paper_runs):
     assert table[["pitch_free_omega_n", "pitch_free_zeta"]].isna().all().all()
 
 
-def test_extractor_gives_the_table_s_features_and_labels_apart(paper_runs):
-    runs, names = paper_runs
+def test_extractor_gives_the_table_s_features_and_labels_apart(short_runs):
+    runs, names = short_runs
     full = feature_table(runs, names, estimator=False)
     ext = FeatureExtractor(estimator=False)
     X = ext.fit(runs).transform(runs, names)
@@ -64,16 +72,16 @@ def test_extractor_gives_the_table_s_features_and_labels_apart(paper_runs):
     assert list(ext.get_feature_names_out()) == feature_names() and ext.n_features_out_ == X.shape[1]
     pd.testing.assert_frame_equal(ext.labels(runs, names), full[list(LABEL_COLUMNS)])
     pd.testing.assert_frame_equal(label_table(runs, names), full[list(LABEL_COLUMNS)])
-    assert list(ext.fit_transform(runs).index) == [f"run{i}" for i in range(len(runs))]
+    assert list(ext.fit_transform(runs[:2]).index) == ["run0", "run1"]
 
 
-def test_extractor_follows_the_scikit_learn_contract(paper_runs):
+def test_extractor_follows_the_scikit_learn_contract(short_runs):
     from sklearn.base import clone
     from sklearn.impute import SimpleImputer
     from sklearn.pipeline import make_pipeline
     from sklearn.tree import DecisionTreeClassifier
 
-    runs, _ = paper_runs
+    runs, _ = short_runs
     ext = FeatureExtractor(estimator=False, skip=2.0)
     assert clone(ext).get_params() == ext.get_params()
     assert ext.set_params(skip=1.0).skip == 1.0
@@ -206,9 +214,10 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(paper_runs, tmp_path
     bad.mkdir()
     (bad / "bad.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
     mixed = tmp_path / "mixed"  # an unreadable log among good ones, read in a worker process
-    mixed.mkdir()
-    (mixed / "bad.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
-    write_run(paper_runs[0][0], mixed / "good.mcap")
+    if "MIXED" in argv:  # writing the 60 s log is most of the cost of a case: only where it is read
+        mixed.mkdir()
+        (mixed / "bad.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 40)
+        write_run(paper_runs[0][0], mixed / "good.mcap")
     sub = {
         "EMPTY": str(tmp_path / "empty"),
         "BAD": str(bad),

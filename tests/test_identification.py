@@ -168,8 +168,11 @@ def test_pd_case_without_presliding_keeps_the_prior(pd_case):
         assert getattr(res.params, n) == 0.0
 
 
-def _dahl_log(true: HardwareParams, duration: float = 24.0, dt: float = 0.002):
-    """Open-loop pitch log (voltage0 stepping between levels every 2 s, yaw locked): exact angles and voltages."""
+def _dahl_log(true: HardwareParams, duration: float = 24.0, dt: float = 0.002, z_out: list | None = None):
+    """Open-loop pitch log (voltage0 stepping between levels every 2 s, yaw locked): exact angles and voltages.
+
+    ``z_out`` receives the plant's own pitch friction state at every sample.
+    """
     T = int(round(duration / dt))
     levels = (6.0, 7.5, 6.5, 8.0, 7.0, 6.2, 7.8)
     V = np.zeros((T, 2))
@@ -179,6 +182,8 @@ def _dahl_log(true: HardwareParams, duration: float = 24.0, dt: float = 0.002):
     X = np.empty((T, 4))
     for k in range(T):
         X[k] = plant.states[0]
+        if z_out is not None:
+            z_out.append(plant.z[0, 0])
         plant.step(V[k][None], np.zeros((1, 2)))
     X[:, 1] = X[:, 3] = 0.0
     return X, V
@@ -210,13 +215,8 @@ def _fit_dahl_rig(finer: int):
 def test_dahl_states_follow_the_plant():
     """The friction state run along a path equals the plant's own z (Dahl is rate-independent)."""
     p = HardwareParams(residual_imbalance=0.0, presliding_pitch=0.01, coulomb_pitch=2e-4, Ksp=0.012)
-    X, V = _dahl_log(p, duration=6.0)
-    plant = HardwarePlant([p], dt=0.002, n_sub=2)
-    plant.om = p.steady_speed(V[0])[None].copy()
-    Z = []
-    for k in range(V.shape[0]):
-        Z.append(plant.z[0, 0])
-        plant.step(V[k][None], np.zeros((1, 2)))
+    Z: list = []
+    X, V = _dahl_log(p, duration=6.0, z_out=Z)  # the plant's own z, recorded along the same run
     at = np.arange(0, V.shape[0], 250)
     z = dahl_states(X[:, 0], [p.presliding_pitch], [p.coulomb_pitch], at)[0]
     zss = p.coulomb_pitch / p.presliding_pitch

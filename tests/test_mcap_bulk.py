@@ -50,9 +50,10 @@ def _oracle_bytes(run: Run, chunk_size=1 << 20, compression="zstd") -> bytes:
         if fields:
             sid = w.register_schema(spec.schema_name, "jsonschema", topic_schema(spec, fields))
             ids.append((w.register_channel(spec.topic, "json", sid), fields))
+    col = {c: run.data[c].to_numpy() for c in run.data.columns}  # the same float64 values as .iat, without pandas
     for i, lt in enumerate(ns.tolist()):
         for cid, fields in ids:
-            parts = [(T_FIELD, _json_number(run.t[i]))] + [(k, _json_number(run.data[c].iat[i])) for k, c in fields]
+            parts = [(T_FIELD, _json_number(run.t[i]))] + [(k, _json_number(col[c][i])) for k, c in fields]
             text = "{" + ",".join(f'"{k}":{v}' for k, v in parts if v is not None) + "}"
             w.add_message(cid, lt, text.encode(), lt, i & 0xFFFFFFFF)
     w.finish()
