@@ -65,6 +65,7 @@ def test_features_of_a_1_s_log_are_numbers_with_the_reason(logs, tmp_path, capsy
     assert table.loc["short1", "gamma0_median"] > table.loc["short1", "gamma1_median"]
 
 
+@pytest.mark.slow  # the shipped 5 MB model's first read and check is most of it (~4 s CPU)
 def test_predict_on_a_1_s_log_answers_and_says_why_the_statistics_are_short(logs, capsys):
     _, path = logs[1.0]
     assert main(["predict", str(path), "--json"]) == 0
