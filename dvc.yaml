@@ -120,6 +120,20 @@ stages:
       - train
     outs:
       - data/classify/heldout.parquet
+  healthy_set:
+    desc: The false-alarm check -- healthy runs of the held-out conditions (own seeds), as a feature table
+    cmd: aero2 train --scenario healthy --runs ${train.healthy} --seed ${train.seed} --duration ${train.duration} --table data/classify/healthy.parquet --json
+    deps:
+      - aero2sim
+      - pipeline/simulation.py
+      - pipeline/features
+      - pipeline/diagnosis.py
+      - pipeline/classify/dataset.py
+      - pipeline/classify/schema.py
+    params:
+      - train
+    outs:
+      - data/classify/healthy.parquet
   train:
     desc: The diagnosis model (per signal set - location, kind, blades and gamma per motor, novelty) trained on the training table; pipeline/classify/models/default.skops is a copy of it (not a dependency, so copying it does not re-run the stage)
     cmd: aero2 train data/classify/train.parquet --out models/diagnosis.skops --json
@@ -137,9 +151,10 @@ stages:
       - models/diagnosis.skops
   evaluate:
     desc: Held-out scores of the model (confusion matrices, blade counts, gamma, the paper's conditions, permutation ranking) -> reports/metrics.json
-    cmd: aero2 predict data/classify/heldout.parquet --model models/diagnosis.skops --metrics reports/metrics.json --figures reports/classifier
+    cmd: aero2 predict data/classify/heldout.parquet --healthy data/classify/healthy.parquet --model models/diagnosis.skops --metrics reports/metrics.json --figures reports/classifier
     deps:
       - data/classify/heldout.parquet
+      - data/classify/healthy.parquet
       - models/diagnosis.skops
       - pipeline/classify/model.py
       - pipeline/classify/evaluate.py

@@ -17,5 +17,6 @@ detection:         # the detection table of aero2 diagnose (aero2 detection-tabl
 train:             # the classifier (aero2 train / predict; docs/classifier.md)
   runs: 400         # designed training runs (aero2sim.design train set); dvc exp run -S train.runs=800
   heldout: 100      # shifted held-out runs (plus the paper's five conditions)
+  healthy: 200      # extra healthy runs of the held-out conditions: the false-alarm check (reports/metrics.json healthy)
   duration: 30      # seconds per run
   seed: 0           # seed of both designs (the held-out one draws from its own stream)

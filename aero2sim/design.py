@@ -21,7 +21,7 @@ Every draw comes from ``numpy.random.default_rng(seed)``: the same call gives th
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -40,6 +40,7 @@ __all__ = [
     "design",
     "train_design",
     "heldout_design",
+    "healthy_design",
     "paper_design",
     "separable_gamma",
     "BASELINE_SECONDS",
@@ -377,3 +378,19 @@ def heldout_design(
     """
     runs = design(n, spec, seed + 7919, duration)
     return runs + (paper_design(60.0, seed) if paper else [])
+
+
+#: Seed offset of :func:`healthy_design`'s runs (a prime apart from the held-out set's, so the two never share a run).
+_HEALTHY_SEED = 104_729
+
+
+def healthy_design(n: int, seed: int = 0, duration: float = 30.0, spec: DesignSpec = HELDOUT_SPEC) -> list[DesignedRun]:
+    """``n`` healthy runs of the held-out conditions (``spec`` with every share on ``healthy``): the false-alarm check.
+
+    The held-out set holds about a third healthy runs, too few to state a false-alarm rate of 1 in 200; this set
+    gives the rate its own sample (``reports/metrics.json`` ``healthy``). Rigs, references, controllers, noise,
+    gusts and stiction are drawn as in ``spec``; seeds from ``seed + 104729``, so it shares no run with
+    :func:`train_design` or :func:`heldout_design` of the same ``seed``.
+    """
+    only = replace(spec, shares=tuple(1.0 if c == "healthy" else 0.0 for c in FAULT_CLASSES))
+    return design(n, only, seed + _HEALTHY_SEED, duration)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aero2sim.design import DesignedRun, heldout_design, train_design
+from aero2sim.design import DesignedRun, healthy_design, heldout_design, train_design
 from aero2sim.params import HardwareParams
 from aero2sim.scenarios import SCENARIO_SETS, Scenario, paper_scenarios, random_scenarios
 from aero2sim.simulation import simulate
@@ -51,7 +51,7 @@ __all__ = [
 #: the paper's Fig. 7: Gamma = [0.7, 0.7] abrupt at 10 s, square-wave reference, paper model
 FIG7_GAMMA, FIG7_ONSET = (0.7, 0.7), 10.0
 #: The designed sets (:mod:`aero2sim.design`): name -> builder ``(runs, seed, duration) -> list[DesignedRun]``.
-DESIGN_SETS = {"train": train_design, "heldout": heldout_design}
+DESIGN_SETS = {"train": train_design, "heldout": heldout_design, "healthy": healthy_design}
 _VOLTAGES = ("voltage0", "voltage1")
 #: Runs per local task when the compiled loop runs them (:func:`task_size`).
 COMPILED_TASK = 4

@@ -30,6 +30,12 @@ def metrics(k: int = 3) -> dict:
         "ranking": [{"feature": f"f{i}", "importance": 1.0 / (i + 1), "std": 0.01} for i in range(20)],
         "n_train": 40,
         "n_test": 10,
+        "healthy": {
+            "runs": 213,
+            "called_faulty": 1,
+            "held_out": {"runs": 13, "called_faulty": 1},
+            "check": {"runs": 200, "called_faulty": 0, "called_unknown": 4},
+        },
     }
 
 

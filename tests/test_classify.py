@@ -77,6 +77,24 @@ def test_metrics_document_has_the_report_shape(model):
     assert doc["n_train"] == 80 and doc["n_test"] == 20
 
 
+def test_false_alarm_check_adds_its_healthy_runs(model):
+    held = synthetic_table(20, seed=2)
+    extra = synthetic_table(40, seed=3)
+    extra = extra[extra["label_location"] == "none"]
+    ev = evaluate(model, held, healthy=extra, ranking=False)
+    doc = ev.metrics()
+    n_extra = extra.index.get_level_values(0).nunique()
+    assert doc["healthy"]["check"]["runs"] == n_extra == 10
+    assert doc["healthy"]["runs"] == doc["healthy"]["held_out"]["runs"] + n_extra
+    assert doc["sets"]["full"]["healthy_runs"] == doc["healthy"]["runs"]
+    called = [v.location for v in model.predict_frame(extra.xs("all", level=1), "full")]
+    assert doc["healthy"]["check"]["called_faulty"] == sum(c in ("motor0", "motor1", "both") for c in called)
+    # accuracies stay those of the held-out set alone
+    assert doc["location"]["accuracy"] == evaluate(model, held, ranking=False).metrics()["location"]["accuracy"]
+    with pytest.raises(InputError, match="faulty runs"):
+        evaluate(model, held, healthy=synthetic_table(8, seed=4), ranking=False)
+
+
 def test_novelty_flags_what_training_never_saw(model, table):
     odd = synthetic_table(4, seed=3)
     odd["balance_w_thrust0"] = 25.0  # a rotor 25x stronger than nominal: another rig

@@ -61,6 +61,37 @@ def test_predict_scores_a_labelled_table(small_model, tmp_path, capsys):
     doc = json.loads(metrics.read_text())
     assert doc["n_test"] == 12 and doc["location"]["labels"][0] == "none"
     assert "location" in capsys.readouterr().out
+    # the false-alarm check: extra healthy runs counted into "healthy", never into the accuracies
+    healthy = tmp_path / "healthy.parquet"
+    extra = synthetic_table(24, seed=6)
+    write_table(extra[extra["label_location"] == "none"], healthy, "--table")
+    both = tmp_path / "both.json"
+    assert (
+        main(["predict", str(table), "--healthy", str(healthy), "--model", str(small_model), "--metrics", str(both)])
+        == 0
+    )
+    doc2 = json.loads(both.read_text())
+    assert doc2["healthy"]["runs"] == doc["healthy"]["runs"] + 6
+    assert doc2["location"] == doc["location"]
+    capsys.readouterr()
+    # --healthy with logs, or a faulty table as --healthy: one line, exit 2, no metrics written
+    assert (
+        main(
+            [
+                "predict",
+                str(table),
+                "--healthy",
+                str(table),
+                "--model",
+                str(small_model),
+                "--metrics",
+                str(tmp_path / "x.json"),
+            ]
+        )
+        == 2
+    )
+    assert "faulty runs" in _one_error_line(capsys)
+    assert not (tmp_path / "x.json").exists()
 
 
 @pytest.mark.slow

@@ -177,6 +177,7 @@ def test_classifier_section_from_a_metrics_file(table, tmp_path, capsys):
     page = out.read_text()
     assert 'id="classifier"' in page and page.count("<img ") == 4  # + confusion matrices and ranking
     assert "0.79" in page and "40 training runs" in page
+    assert "<b>1 of 213</b> (1 of the held-out set's 13, 0 of the false-alarm check's 200" in page
     bad = metrics()
     bad["location"]["confusion"] = [[1, 2], [3, 4]]  # 2 x 2 for 3 labels
     met.write_text(json.dumps(bad))

@@ -21,7 +21,7 @@ from .heads import targets_for_set
 from .model import DiagnosisModel, whole_rows
 from .schema import KINDS, LOCATIONS, SET_SIGNALS, feature_matrix
 
-__all__ = ["Evaluation", "SetScores", "evaluate", "permutation_ranking", "evaluation_figures"]
+__all__ = ["Evaluation", "SetScores", "evaluate", "false_alarm_counts", "permutation_ranking", "evaluation_figures"]
 
 _LOC_UNKNOWN = list(LOCATIONS) + ["unknown"]
 _KIND_UNKNOWN = list(KINDS) + ["unknown"]
@@ -82,12 +82,26 @@ class Evaluation:
         Signal set -> :class:`SetScores` on the *separable* held-out runs only (``label_separable``: faults
         the rig's variation leaves distinguishable, ``docs/classifier.md``, *Identifiability*); empty where
         the table has no such column.
+    false_alarms : dict
+        Signal set -> ``{"runs", "called_faulty", "called_unknown"}`` on the extra healthy runs of the
+        false-alarm check (:func:`aero2sim.design.healthy_design`); empty without them.
     """
 
     sets: dict
     ranking: pd.DataFrame | None
     model_info: dict
     separable: dict = field(default_factory=dict)
+    false_alarms: dict = field(default_factory=dict)
+
+    def healthy(self, name: str) -> dict:
+        """Healthy runs of set ``name`` and how many were called faulty: the held-out set's, plus the check's."""
+        s, extra = self.sets[name], self.false_alarms.get(name, {})
+        return {
+            "runs": s.healthy_runs + extra.get("runs", 0),
+            "called_faulty": s.healthy_called_faulty + extra.get("called_faulty", 0),
+            "held_out": {"runs": s.healthy_runs, "called_faulty": s.healthy_called_faulty},
+            "check": dict(extra),
+        }
 
     def metrics(self) -> dict:
         """The document of ``reports/metrics.json``.
@@ -95,9 +109,14 @@ class Evaluation:
         Top level: the richest set's scores (``signal_set`` says which) --
         ``location`` and ``kind`` (``accuracy``, ``macro_f1``, ``labels``, ``confusion``: rows true,
         columns predicted), ``blades`` and ``gamma`` per motor, ``ranking``, ``n_train`` (runs),
-        ``n_test`` (held-out runs); ``sets``: the headline of every set; ``details``: everything.
+        ``n_test`` (held-out runs), ``healthy`` (every healthy run scored -- the held-out set's and the
+        false-alarm check's -- and how many were called faulty); ``sets``: the headline of every set;
+        ``details``: everything.
         """
         sets = {name: _headline(s) for name, s in self.sets.items()}
+        for name, h in sets.items():  # every healthy run scored, the false-alarm check's included
+            both = self.healthy(name)
+            h["healthy_runs"], h["healthy_called_faulty"] = both["runs"], both["called_faulty"]
         first = next(iter(self.sets.values()))
         ranking = (
             []
@@ -138,7 +157,7 @@ class Evaluation:
                 "within_one": first.blade_index_within_one,
                 "runs": first.blade_index_runs,
             },
-            "healthy": {"runs": first.healthy_runs, "called_faulty": first.healthy_called_faulty},
+            "healthy": self.healthy(first.signal_set),
             "unknown": first.unknown,
             "paper": first.paper,
             "ranking": ranking,
@@ -301,8 +320,32 @@ def permutation_ranking(
     return df.sort_values("importance", ascending=False)
 
 
-def evaluate(model: DiagnosisModel, table: pd.DataFrame, sets=None, ranking: bool = True) -> Evaluation:
-    """Score ``model`` on the whole-log rows of a labelled feature table, per signal set."""
+def false_alarm_counts(model: DiagnosisModel, healthy: pd.DataFrame, name: str) -> dict:
+    """``{"runs", "called_faulty", "called_unknown"}`` of set ``name``'s model on the whole-log rows of
+    ``healthy`` (a table of healthy runs only; InputError if one is labelled faulty)."""
+    from ..errors import InputError
+
+    whole = whole_rows(healthy)
+    y = targets_for_set(whole, SET_SIGNALS[name])
+    if (np.asarray(y["location"]) != "none").any():
+        raise InputError("the false-alarm table holds faulty runs; build it with 'aero2 train --scenario healthy'")
+    loc = np.array([v.location for v in model.predict_frame(whole, name)])
+    return {
+        "runs": int(len(whole)),
+        "called_faulty": int(np.isin(loc, ["motor0", "motor1", "both"]).sum()),
+        "called_unknown": int((loc == "unknown").sum()),
+    }
+
+
+def evaluate(
+    model: DiagnosisModel,
+    table: pd.DataFrame,
+    sets=None,
+    ranking: bool = True,
+    healthy: pd.DataFrame | None = None,
+) -> Evaluation:
+    """Score ``model`` on the whole-log rows of a labelled feature table, per signal set; ``healthy``: a table
+    of extra healthy runs (:func:`aero2sim.design.healthy_design`) scored for false alarms only."""
     whole = whole_rows(table)
     sets = [s for s in (sets or model.models_) if s in model.models_]
     scores = {s: _set_scores(model, whole, s) for s in sets}
@@ -311,7 +354,8 @@ def evaluate(model: DiagnosisModel, table: pd.DataFrame, sets=None, ranking: boo
         sub = whole[whole["label_separable"].astype(bool).to_numpy()]
         separable = {s: _set_scores(model, sub, s) for s in sets} if len(sub) else {}
     rank = permutation_ranking(model, whole, sets[0]) if ranking and sets else None
-    return Evaluation(scores, rank, dict(model.info), separable)
+    alarms = {} if healthy is None else {s: false_alarm_counts(model, healthy, s) for s in sets}
+    return Evaluation(scores, rank, dict(model.info), separable, alarms)
 
 
 def evaluation_figures(ev: Evaluation) -> dict:

@@ -50,6 +50,8 @@ _STATE_FEATURES = [
     "gamma0_p90",
     "gamma1_median",
     "gamma1_p90",
+    "gamma0_rise",
+    "gamma1_rise",
     "detected0",
     "detected1",
     "voltage0_saturated",
@@ -99,6 +101,7 @@ def _difference(f, g):
 #: (the paper's 2+2 blades: symmetric, no imbalance, ratios 1).
 DERIVED = {
     "gamma_median_diff": lambda t: (t["gamma0_median"] - t["gamma1_median"]).to_numpy(dtype=float),
+    "gamma_rise_diff": lambda t: (t["gamma0_rise"] - t["gamma1_rise"]).to_numpy(dtype=float),
     "thrust_v_ratio": _log_ratio("balance_v_thrust0", "balance_v_thrust1"),
     "thrust_w_ratio": _log_ratio("balance_w_thrust0", "balance_w_thrust1"),
     "drag_ratio": _log_ratio("motor0_drag", "motor1_drag"),
@@ -109,7 +112,7 @@ DERIVED = {
     **{f"gain_{src}{m}": _rotor_gain(src, m) for src in ("v", "w") for m in range(2)},
     **{f"gain_{src}_ratio": _difference(_rotor_gain(src, 0), _rotor_gain(src, 1)) for src in ("v", "w")},
 }
-_STATE_DERIVED = ["gamma_median_diff", "thrust_v_ratio", "gain_v0", "gain_v1", "gain_v_ratio"]
+_STATE_DERIVED = ["gamma_median_diff", "gamma_rise_diff", "thrust_v_ratio", "gain_v0", "gain_v1", "gain_v_ratio"]
 _MOTOR_DERIVED = _STATE_DERIVED + ["thrust_w_ratio", "gain_w0", "gain_w1", "gain_w_ratio"]
 _MOTOR_DERIVED += ["drag_ratio", "drag_mean", "inertia_ratio", "km_ratio"]
 #: The feature columns each set's model reads (stored columns, then :data:`DERIVED` ones).

@@ -35,6 +35,13 @@ def register(sub) -> None:
         type=Path,
         help="with a feature table: write the confusion matrices and the feature ranking (PNG) into this directory",
     )
+    p.add_argument(
+        "--healthy",
+        type=Path,
+        metavar="TABLE",
+        help="with a feature table and --metrics: a table of extra healthy runs (aero2 train --scenario healthy "
+        "--table) scored for false alarms",
+    )
     add_map_argument(p)
     p.set_defaults(func=run)
 
@@ -53,8 +60,10 @@ def run(args) -> int:
         table = read_feature_table(args.inputs[0])
     if table is not None:
         return _score(model, table, args)
-    if args.metrics is not None or args.figures is not None:
-        raise InputError("--metrics and --figures score a labelled feature table (aero2 train --table); got logs")
+    if args.metrics is not None or args.figures is not None or args.healthy is not None:
+        raise InputError(
+            "--metrics, --figures and --healthy score a labelled feature table (aero2 train --table); got logs"
+        )
     paths = collect_logs(args.inputs)
     results = predict_logs(paths, model, params=params, mapping=args.mapping)
     for r in results:
@@ -66,7 +75,16 @@ def _score(model, table, args) -> int:
     from .._io import atomic_write, json_safe
     from ..classify import evaluate, evaluation_figures
 
-    ev = evaluate(model, table)
+    healthy = None
+    if args.healthy is not None:
+        from ..classify import read_feature_table
+
+        healthy = read_feature_table(args.healthy)
+        if healthy is None:
+            raise InputError(
+                f"--healthy must be a feature table (aero2 train --scenario healthy --table); got {args.healthy}"
+            )
+    ev = evaluate(model, table, healthy=healthy)
     doc = json_safe(ev.metrics())
     if args.metrics is not None:
         with atomic_write(args.metrics, "w") as f:

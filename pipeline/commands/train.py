@@ -31,7 +31,12 @@ def register(sub) -> None:
         type=Path,
         help="CSV of labels for the logs (columns: log, blades0, blades1, gamma0, gamma1, blade_index0, blade_index1)",
     )
-    p.add_argument("--scenario", choices=("train", "heldout"), help="simulate this designed set instead of inputs")
+    p.add_argument(
+        "--scenario",
+        choices=("train", "heldout", "healthy"),
+        help="simulate this designed set instead of inputs (healthy: healthy runs of the held-out conditions, the "
+        "false-alarm check of predict --healthy)",
+    )
     p.add_argument("--runs", type=int, default=600, help="runs of --scenario (default 600)")
     p.add_argument("--seed", type=int, default=0, help="seed of --scenario (default 0)")
     p.add_argument("--duration", type=float, default=30.0, help="seconds per run of --scenario (default 30)")

@@ -19,6 +19,7 @@ from ..run import Run
 from ..signals import IMU_SIGNALS, REQUIRED_SIGNALS, signal
 from ._filters import zero_phase
 from .balance import BalanceSignals
+from .change import largest_rise
 from .spectral import MIN_MOTION, free_oscillation, peak_frequency
 from .time_response import STEP_METRICS, step_metrics, summarise_steps
 from .vibration import fit_coefficient, imbalance_blade, order_amplitude, rotor_imbalance, synchronous_regressors
@@ -155,10 +156,34 @@ def _balance_features(sig: BalanceSignals, sl: slice) -> dict[str, float]:
     return out
 
 
-def _estimator(run: Run, model: str, params, warnings: list | None):
+#: Range of the rotor-inertia scale the estimator takes from a log's motor fit (:func:`logged_rotor_inertia`).
+ROTOR_INERTIA_RANGE = (0.5, 8.0)
+
+
+def logged_rotor_inertia(sig: BalanceSignals | None) -> tuple[float, float]:
+    """Each motor's ``Jr`` over nominal, fitted to the whole log's speed and current (the motor drive fit,
+    :func:`~pipeline.features.balance.motor_drive`), clipped to :data:`ROTOR_INERTIA_RANGE`; 1 where the log has
+    no speed or current, or the fit is undetermined (a rotor that barely turned).
+
+    Why: against the nominal model the estimator takes a rotor 2-4x slower than the default for lost thrust
+    while it accelerates (docs/features.md, *Estimator*); with the speed logged its lag is known."""
+    if sig is None:
+        return (1.0, 1.0)
+    lo, hi = ROTOR_INERTIA_RANGE
+    out = []
+    for m in range(2):
+        s = sig.drive(slice(None), m)["inertia"]
+        out.append(float(np.clip(s, lo, hi)) if np.isfinite(s) and s > 0 else 1.0)
+    return (out[0], out[1])
+
+
+def _estimator(run: Run, model: str, params, warnings: list | None, rotor_inertia=(1.0, 1.0)):
+    from aero2sim.estimation import HealthyReference
+
     from ..diagnosis import diagnose_run
 
-    rd = diagnose_run(run, model=model, params=params, baseline="none")
+    ref = HealthyReference(rotor_inertia=tuple(rotor_inertia)) if model == "hardware" else None
+    rd = diagnose_run(run, model=model, params=params, baseline="none", reference=ref)
     if warnings is not None:
         warnings.extend(rd.warnings)
     diag = rd.diagnosis
@@ -241,7 +266,19 @@ def segment_features(
     )
     want = _groups_wanted(names)
     vib = _Vibration(run, fs, orders="orders" in want) if want & {"orders", "imbalance"} else None
-    est = _estimator(run, model, params, warnings) if estimator and "estimator" in want else None
+    est = None
+    if estimator and "estimator" in want:
+        if sig is None and run.has("speed0", "speed1", "current0", "current1"):
+            sig = BalanceSignals(
+                run.array(["pitch", "yaw"]),
+                run.array(["pitch_rate", "yaw_rate"]),
+                fs,
+                p,
+                np.stack(volts, 1),
+                speed=logged(["speed0", "speed1"]),
+                current=logged(["current0", "current1"]),
+            )
+        est = _estimator(run, model, params, warnings, logged_rotor_inertia(sig))
     rows = []
     for t0, t1 in bounds:
         i0, i1 = np.searchsorted(t, [t0, t1 - 1e-9])
@@ -267,6 +304,7 @@ def segment_features(
                 g = gamma_hat[sl, m][keep] if keep.any() else gamma_hat[sl, m]
                 out[f"gamma{m}_median"] = float(np.median(g))
                 out[f"gamma{m}_p90"] = float(np.percentile(g, 90))
+                out[f"gamma{m}_rise"] = largest_rise(g, fs)
                 # the detector's decision by the end of the stretch
                 out[f"detected{m}"] = float(bool(det_time[m] <= t[sl][-1]))
         rows.append({k: out[k] for k in names})

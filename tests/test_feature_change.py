@@ -1,0 +1,62 @@
+"""The estimator features of issue 12's before/after comparison: the largest rise of gamma-hat within a
+stretch (``pipeline.features.change``) and the rotor lag taken from the logged speed and current."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aero2sim.design import healthy_design, heldout_design, train_design
+from aero2sim.params import HardwareParams
+from aero2sim.scenarios import Scenario
+from aero2sim.simulation import simulate
+from pipeline.features.change import largest_rise
+from pipeline.features.segments import BalanceSignals, logged_rotor_inertia
+from pipeline.run import runs_from_simulation
+
+FS = 500.0
+_P = HardwareParams()
+
+
+def test_largest_rise_measures_a_step_and_cancels_the_level():
+    rng = np.random.default_rng(0)
+    t = np.arange(0, 20, 1 / FS)
+    base = 0.4 + 0.05 * rng.standard_normal(t.size)  # a rig whose own level is 0.4 against the nominal model
+    assert abs(largest_rise(base, FS)) < 0.02
+    step = base + 0.3 * (t >= 12.0)
+    assert largest_rise(step, FS) == pytest.approx(0.3, abs=0.02)
+    # a short excursion at the very end does not outweigh a long step in the middle
+    spike = step + 0.6 * (t >= 19.8)
+    assert largest_rise(spike, FS) == pytest.approx(0.3, abs=0.05)
+    assert largest_rise(0.5 - 0.2 * (t >= 10.0), FS) == pytest.approx(0.0, abs=0.2)  # falls only: small or negative
+    assert np.isnan(largest_rise(base[: int(3 * FS)], FS))  # shorter than two 2 s sides
+    assert np.isnan(largest_rise(np.zeros(0), FS))
+
+
+def _signals(run):
+    return BalanceSignals(
+        run.array(["pitch", "yaw"]),
+        run.array(["pitch_rate", "yaw_rate"]),
+        FS,
+        _P,
+        run.array(["voltage0", "voltage1"]),
+        speed=run.array(["speed0", "speed1"]),
+        current=run.array(["current0", "current1"]),
+    )
+
+
+def test_rotor_inertia_is_read_from_the_logged_speed_and_current():
+    sc = Scenario(duration=20.0, seed=3, rig={"Jr": 3.0 * _P.Jr})
+    run = runs_from_simulation(simulate([sc], model="hardware"))[0]
+    s = logged_rotor_inertia(_signals(run))
+    assert s[0] == pytest.approx(3.0, rel=0.25) and s[1] == pytest.approx(3.0, rel=0.25)
+    assert logged_rotor_inertia(None) == (1.0, 1.0)
+
+
+def test_the_false_alarm_set_is_healthy_and_shares_no_run():
+    check = healthy_design(30, seed=0)
+    assert {d.fault_class for d in check} == {"healthy"}
+    assert {d.scenario.variation for d in check} == {0.15}  # the held-out conditions
+    seeds = {d.scenario.seed for d in check}
+    others = {d.scenario.seed for d in heldout_design(100, seed=0, paper=False) + train_design(100, seed=0)}
+    assert not seeds & others
