@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from aero2sim.design import healthy_design, heldout_design, train_design
+from aero2sim.faults import SensorFault
 from aero2sim.params import HardwareParams
 from aero2sim.scenarios import Scenario
 from aero2sim.simulation import simulate
@@ -60,3 +61,29 @@ def test_the_false_alarm_set_is_healthy_and_shares_no_run():
     seeds = {d.scenario.seed for d in check}
     others = {d.scenario.seed for d in heldout_design(100, seed=0, paper=False) + train_design(100, seed=0)}
     assert not seeds & others
+
+
+def _consistency(sensor_faults=(), seed=5):
+    from pipeline.classify.schema import COLUMNS
+    from pipeline.features.segments import segment_features
+
+    sc = Scenario(duration=20.0, seed=seed, sensor_faults=list(sensor_faults))
+    run = runs_from_simulation(simulate([sc], model="hardware"))[0]
+    return segment_features(run, None, names=[c for c in COLUMNS if "_kin_" in c or c.endswith("_step")])[0]
+
+
+def test_sensor_consistency_is_quiet_on_a_healthy_rig_and_names_the_faulty_sensor():
+    healthy = _consistency()
+    for k in ("pitch_kin", "yaw_kin", "rotor0_kin", "rotor1_kin", "gyro_z_kin"):
+        assert healthy[f"{k}_step"] < 0.01 and healthy[f"{k}_drift"] < 1e-3, k
+    assert healthy["accel_x_step"] < 0.1 and healthy["motor0_elec_step"] < 0.3
+    bias = _consistency([SensorFault("pitch_rate", "bias", 0.05, 8.0)])
+    assert bias["pitch_kin_drift"] > 0.02 and bias["yaw_kin_drift"] < 1e-3  # the ramp of a rate bias, on its own axis
+    step = _consistency([SensorFault("yaw", "bias", 0.08, 10.0)])
+    assert step["yaw_kin_step"] == pytest.approx(0.08, rel=0.3) and step["pitch_kin_step"] < 0.01
+    stuck = _consistency([SensorFault("speed1", "stuck", 0.0, 9.0)])
+    assert stuck["rotor1_kin_step"] > 10 * max(healthy["rotor1_kin_step"], 0.1) and stuck["rotor0_kin_step"] < 0.1
+    acc = _consistency([SensorFault("accel_x", "bias", 0.5, 10.0)])
+    assert acc["accel_x_step"] == pytest.approx(0.5, rel=0.3) and acc["accel_y_step"] < 0.1
+    cur = _consistency([SensorFault("current0", "bias", 0.1, 10.0)])
+    assert cur["motor0_elec_step"] > 2 * healthy["motor0_elec_step"]

@@ -57,8 +57,13 @@ _STATE_FEATURES = [
     "voltage0_saturated",
     "voltage1_saturated",
 ] + [f"balance_v_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw", "cross0", "cross1")]
+# sensor consistency (pipeline.features.consistency): what each set's signals can check against each other
+_STATE_FEATURES += [f"{ax}_kin_{s}" for ax in ("pitch", "yaw") for s in ("step", "drift", "peak")]
+_FULL_ONLY = [f"{k}_kin_{s}" for k in ("rotor0", "rotor1", "gyro_z") for s in ("step", "drift", "peak")]
+_FULL_ONLY += [f"{a}_step" for a in ("accel_x", "accel_y", "accel_z")]
 _MOTOR_FEATURES = (
     _STATE_FEATURES
+    + [f"motor{m}_elec_step" for m in range(2)]
     + [f"balance_w_{k}" for k in ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw", "cross0", "cross1")]
     + [f"motor{m}_{k}" for m in range(2) for k in ("drag", "km", "inertia")]
 )
@@ -119,7 +124,9 @@ _MOTOR_DERIVED += ["drag_ratio", "drag_mean", "inertia_ratio", "km_ratio"]
 SET_FEATURES = {
     "state": tuple(_STATE_FEATURES + _STATE_DERIVED),
     "motor": tuple(_MOTOR_FEATURES + _MOTOR_DERIVED),
-    "full": tuple(_MOTOR_FEATURES + ["rotor0_imbalance", "rotor1_imbalance"] + _MOTOR_DERIVED + ["imbalance_ratio"]),
+    "full": tuple(
+        _MOTOR_FEATURES + ["rotor0_imbalance", "rotor1_imbalance"] + _FULL_ONLY + _MOTOR_DERIVED + ["imbalance_ratio"]
+    ),
 }
 #: Every feature column the classifier needs computed: each set's stored ones, and the imbalance's blade
 #: (the blade index).

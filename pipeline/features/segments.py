@@ -20,11 +20,12 @@ from ..signals import IMU_SIGNALS, REQUIRED_SIGNALS, signal
 from ._filters import zero_phase
 from .balance import BalanceSignals
 from .change import largest_rise
+from .consistency import KINEMATIC_PAIRS, kinematic_residual, residual_features, step_either_way
 from .spectral import MIN_MOTION, free_oscillation, peak_frequency
 from .time_response import STEP_METRICS, step_metrics, summarise_steps
 from .vibration import fit_coefficient, imbalance_blade, order_amplitude, rotor_imbalance, synchronous_regressors
 
-__all__ = ["AXES", "BALANCE_SOURCES", "window_bounds", "segment_features"]
+__all__ = ["AXES", "BALANCE_SOURCES", "CONSISTENCY_NAMES", "window_bounds", "segment_features"]
 
 #: Axes and the voltage that drives each: pitch with voltage0 (motor 0), yaw with voltage1 (motor 1).
 AXES = (("pitch", "voltage0"), ("yaw", "voltage1"))
@@ -193,11 +194,68 @@ def _estimator(run: Run, model: str, params, warnings: list | None, rotor_inerti
     return diag.gamma_hat[0], first, diag.t - diag.t[0] >= diag.warmup, rd.undriven
 
 
+#: Names of the sensor-consistency features (:mod:`pipeline.features.consistency`), in table order.
+CONSISTENCY_NAMES = (
+    [f"{k}_{s}" for k in KINEMATIC_PAIRS for s in ("step", "drift", "peak")]
+    + [f"motor{m}_elec_step" for m in range(2)]
+    + [f"{a}_step" for a in ("accel_x", "accel_y", "accel_z")]
+)
+_CONSISTENCY = frozenset(CONSISTENCY_NAMES)
+_GRAVITY = 9.81  # [m/s^2], as aero2sim.sensors
+_MIN_SPEED = 5.0  # [rad/s]: below it a rotor's electrical fit is left out (the brushes' dead band)
+
+
+class _Consistency:
+    """The whole log's redundant pairs, prepared once (angles unwrapped, gyro over cos pitch)."""
+
+    def __init__(self, run: Run, fs: float, p: HardwareParams):
+        self.fs, self.p, self.pairs = fs, p, {}
+        cos_pitch = np.cos(_col(run, "pitch"))
+        for k, (rate, ang) in KINEMATIC_PAIRS.items():
+            if not run.has(rate, ang):
+                continue
+            r, a = _col(run, rate), _col(run, ang)
+            if ang.startswith("angle"):
+                a = np.unwrap(a)
+            if rate == "gyro_z":
+                r = r / np.where(np.abs(cos_pitch) > 0.2, cos_pitch, np.nan)
+            if np.isfinite(r).all() and np.isfinite(a).all():
+                self.pairs[k] = (r, a)
+        self.elec = {}
+        for m in range(2):
+            if run.has(f"current{m}", f"speed{m}"):
+                v = np.clip(_col(run, f"voltage{m}"), -p.v_max, p.v_max)
+                self.elec[m] = (v, _col(run, f"current{m}"), _col(run, f"speed{m}"))
+        self.accel = {}
+        if run.has("accel_x", "accel_y", "accel_z"):
+            th = _col(run, "pitch")
+            grav = {"accel_x": _GRAVITY * np.sin(th), "accel_y": 0.0, "accel_z": _GRAVITY * np.cos(th)}
+            self.accel = {a: _col(run, a) - grav[a] for a in grav}
+
+    def features(self, sl: slice) -> dict[str, float]:
+        out = {}
+        for k, (r, a) in self.pairs.items():
+            out.update(residual_features(k, kinematic_residual(r[sl], a[sl], self.fs), self.fs))
+        for m, (v, i, om) in self.elec.items():
+            v, i, om = v[sl], i[sl], om[sl]
+            keep = (np.abs(v) < 0.98 * self.p.v_max) & (np.abs(om) > _MIN_SPEED)
+            if keep.sum() > 4 * self.fs:
+                X = np.stack([i[keep], om[keep], np.ones(int(keep.sum()))], 1)
+                beta = np.linalg.lstsq(X, v[keep], rcond=None)[0]
+                out[f"motor{m}_elec_step"] = step_either_way(v[keep] - X @ beta, self.fs)
+        for a, x in self.accel.items():
+            out[f"{a}_step"] = step_either_way(x[sl], self.fs)
+        return out
+
+
 def _groups_wanted(names) -> set[str]:
-    """Which groups of (costly) features ``names`` ask for: axis, orders, imbalance, balance, estimator."""
+    """Which groups of (costly) features ``names`` ask for: axis, orders, imbalance, balance, estimator,
+    consistency."""
     out = set()
     for n in names:
-        if n.startswith(("pitch_", "yaw_")):
+        if n in _CONSISTENCY:
+            out.add("consistency")
+        elif n.startswith(("pitch_", "yaw_")):
             out.add("axis")
         elif n.startswith("rotor") and ("_1p_" in n or "_2p_" in n):
             out.add("orders")
@@ -266,6 +324,7 @@ def segment_features(
     )
     want = _groups_wanted(names)
     vib = _Vibration(run, fs, orders="orders" in want) if want & {"orders", "imbalance"} else None
+    cons = _Consistency(run, fs, p) if "consistency" in want else None
     est = None
     if estimator and "estimator" in want:
         if sig is None and run.has("speed0", "speed1", "current0", "current1"):
@@ -295,6 +354,8 @@ def segment_features(
                 out.update(vib.features(m, sl, p))
         if "balance" in want:
             out.update(_balance_features(sig, sl))
+        if cons is not None:
+            out.update(cons.features(sl))
         if est is not None:
             gamma_hat, det_time, warm, undriven = est
             keep = warm[sl]

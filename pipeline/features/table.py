@@ -13,6 +13,9 @@ Groups (``docs/features.md`` has every formula and why):
 * **rotor-harmonic vibration** (order tracking, :mod:`pipeline.features.vibration`): amplitude of
   the accelerometer and gyro at orders 1 and 2 of each rotor [m/s^2, rad/s] — a broken
   blade unbalances its rotor at once per revolution (1P);
+* **sensor consistency** (:mod:`pipeline.features.consistency`): each rate against its angle, each
+  motor's electrical equation, the accelerometer against gravity -- steps, drift and jumps of the
+  residuals, the signature of a sensor fault;
 * **estimator**: the augmented-state Kalman estimate of each rotor's loss of
   effectiveness (:func:`pipeline.diagnosis.diagnose_run`, each rotor's lag from the logged speed and
   current where they are logged): median, 90th percentile and largest rise
@@ -40,7 +43,7 @@ from ..logs import read_run
 from ..run import Run
 from ..signals import IMU_SIGNALS, REFERENCE_SIGNALS, WRAPPED_SIGNALS
 from .balance import BALANCE_KEYS
-from .segments import AXES, BALANCE_SOURCES, segment_features, window_bounds
+from .segments import AXES, BALANCE_SOURCES, CONSISTENCY_NAMES, segment_features, window_bounds
 from .targets import LABEL_COLUMNS, label_columns
 from .time_response import STEP_METRICS as _STEP_KEYS
 
@@ -87,7 +90,7 @@ def feature_names() -> list[str]:
         names += [f"balance_{src}_{k}" for k in BALANCE_KEYS]
     for m in range(2):
         names += [f"motor{m}_{k}" for k in ("drag", "km", "inertia")]
-    return names
+    return names + list(CONSISTENCY_NAMES)
 
 
 def run_features(
