@@ -6,7 +6,8 @@ features are checked against the training rows in two ways:
 
 * **range**: each feature must lie within the training range widened by half its interquartile
   range on each side (``[q_0.2% - IQR/2, q_99.8% + IQR/2]``), and be a number where every training
-  row had one; the first violation is the reason given;
+  row had one; the reason given is a feature that could not be computed, else the one furthest outside
+  its range (in IQRs);
 * **joint**: an :class:`~sklearn.ensemble.IsolationForest` on the robust-scaled features scores how
   easily the row is isolated from the training rows; a score below the training rows' 0.2 %
   quantile is novel (features are scaled by median and IQR; a NaN takes the median).
@@ -62,18 +63,19 @@ class NoveltyCheck:
         why = [""] * len(X)
         s = self.scores(X) if len(X) else np.zeros(0)
         for r, x in enumerate(X):
-            for j, v in enumerate(x):
-                name = self.names_[j]
-                if not np.isfinite(v):
-                    if self.always_finite_[j]:
-                        novel[r], why[r] = True, f"{name} could not be computed, which never happened in training"
-                        break
-                    continue
-                if v < self.lo_[j] or v > self.hi_[j]:
-                    side = "below" if v < self.lo_[j] else "above"
-                    novel[r] = True
-                    why[r] = f"{name} = {v:.4g} is {side} anything in training ({self.lo_[j]:.4g} .. {self.hi_[j]:.4g})"
-                    break
+            lost = [j for j, v in enumerate(x) if not np.isfinite(v) and self.always_finite_[j]]
+            if lost:
+                novel[r] = True
+                why[r] = f"{self.names_[lost[0]]} could not be computed, which never happened in training"
+                continue
+            with np.errstate(invalid="ignore"):
+                excess = np.nan_to_num(np.maximum(self.lo_ - x, x - self.hi_) / self.scale_, nan=-np.inf)
+            j = int(np.argmax(excess)) if excess.size else 0
+            if excess.size and excess[j] > 0:  # the feature furthest outside its range, in IQRs, is the reason
+                side = "below" if x[j] < self.lo_[j] else "above"
+                novel[r] = True
+                span = f"({self.lo_[j]:.4g} .. {self.hi_[j]:.4g})"
+                why[r] = f"{self.names_[j]} = {x[j]:.4g} is {side} anything in training {span}"
             if not novel[r] and s[r] < self.threshold_:
                 novel[r] = True
                 why[r] = (
