@@ -103,6 +103,14 @@ class LogPrediction:
                 f"training logs reached such odds too ({v.novelty.split(': ', 1)[-1]}). Check the rig, or log it "
                 f"longer with steps of both axes. {seen}"
             )
+        if v.location == "unknown" and v.novelty == NOMINAL_ONLY:
+            where = v.guess["location"] if v.guess else "a motor"
+            return (
+                f"{self.name}: not named -- against the nominal Aero 2 model the model would say {where}, but the "
+                f"estimator, against this log's own healthy stretch, finds the rotors healthy; with state and command "
+                f"alone a rig that differs from the nominal looks the same. Calibrate the rig (aero2 calibrate) and "
+                f"predict with --params. {seen}"
+            )
         if v.location == "unknown":
             guess = f" (the closest answer would be: {v.guess['location']})" if v.guess else ""
             return (
@@ -166,16 +174,10 @@ def predict_runs(runs, names, model: DiagnosisModel, *, params=None, estimator_m
         verdicts = model.predict_frame(table, usable[0])
         diagnosis = _estimator_verdict(run, estimator_model, params)
         if diagnosis["verdict"] == "unreliable" and verdicts[0].location != "unknown":
-            v = verdicts[0]
-            verdicts[0] = Verdict(
-                "unknown",
-                "unknown",
-                None,
-                v.probabilities,
-                v.signal_set,
-                f"the fault estimator cannot judge this log: {diagnosis['reason']}",
-                {"location": v.location, "kind": v.kind},
-            )
+            verdicts[0] = _unknown(verdicts[0], f"the fault estimator cannot judge this log: {diagnosis['reason']}")
+        elif usable[0] == "state" and params is None and diagnosis["verdict"] == "healthy":
+            why = NOMINAL_ONLY
+            verdicts = [_unknown(v, why) if v.location in ("motor0", "motor1", "both") else v for v in verdicts]
         rows = table.reset_index()
         windows = [(float(rows["t_start"][k]), float(rows["t_stop"][k]), verdicts[k]) for k in range(1, len(rows))]
         keys = ("file", "trained_on", "runs", "feature_version", "created", "fault_threshold")
@@ -185,6 +187,22 @@ def predict_runs(runs, names, model: DiagnosisModel, *, params=None, estimator_m
         pred.diagnosis = diagnosis
         out.append(pred)
     return out
+
+
+#: Why a ``state``-set fault call on an uncalibrated rig that the estimator finds healthy is not named.
+NOMINAL_ONLY = (
+    "the fault is seen only against the nominal Aero 2 model, not against this log's own healthy stretch "
+    "(the estimator finds it healthy); with state and command alone an uncalibrated rig can differ from the "
+    "nominal by as much (docs/classifier.md, Identifiability) -- calibrate the rig (aero2 calibrate) and predict "
+    "with --params"
+)
+
+
+def _unknown(v: Verdict, why: str) -> Verdict:
+    """``v`` answered ``unknown`` for reason ``why``, its own answer kept as the guess."""
+    return Verdict(
+        "unknown", "unknown", None, v.probabilities, v.signal_set, why, {"location": v.location, "kind": v.kind}
+    )
 
 
 def _estimator_verdict(run: Run, model: str, params) -> dict:

@@ -16,9 +16,11 @@ redundancy the rig's physics holds whatever its constants:
 * **gravity**: the accelerometer minus gravity in the body frame, ``a - g (sin pitch, 0, cos pitch)``; a bias
   that starts in the stretch is a step.
 
-Per residual, over a stretch: ``*_step``, the largest step either way (:func:`largest_rise` of ``e`` and of
-``-e``, the larger) [signal unit x s for kinematic, V, m/s^2]; ``*_drift``, the magnitude of the
-least-squares slope of ``e`` [rad/s]; ``*_peak``, the largest one-sample change of ``e`` [rad].
+The kinematic residuals lose a dead zone of :data:`DEAD_STEPS` encoder steps first (a real rig's rate filter
+leaves a step or two where the simulator's leaves none). Per residual, over a stretch: ``*_step``, the largest
+step either way (:func:`largest_rise` of ``e`` and of ``-e``, the larger) [signal unit x s for kinematic, V,
+m/s^2]; ``*_drift``, the magnitude of the least-squares slope of ``e`` [rad/s]; ``*_peak``, the largest one-
+sample change of ``e`` [rad].
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 
 from .change import largest_rise
 
-__all__ = ["KINEMATIC_PAIRS", "kinematic_residual", "residual_features", "step_either_way"]
+__all__ = ["DEAD_STEPS", "KINEMATIC_PAIRS", "kinematic_residual", "residual_features", "step_either_way"]
 
 #: Kinematic pairs: feature prefix -> (rate signal, angle signal). ``gyro_z`` is divided by ``cos(pitch)``.
 KINEMATIC_PAIRS = {
@@ -62,15 +64,27 @@ def step_either_way(e: np.ndarray, fs: float) -> float:
     return float(np.nanmax([up, down])) if np.isfinite([up, down]).any() else float("nan")
 
 
-def residual_features(prefix: str, e: np.ndarray, fs: float, drift: bool = True) -> dict[str, float]:
-    """``{prefix}_step``, and with ``drift`` ``{prefix}_drift`` and ``{prefix}_peak``, of residual ``e`` (T,)."""
-    out = {f"{prefix}_step": step_either_way(e, fs)}
+#: Dead zone of the kinematic residuals, in encoder steps: a real rig's rate filter is not the simulator's, and
+#: where it differs the residual moves by a step or two of the encoder (Quanser's PD log: one); nothing below
+#: it is evidence. The designed angle faults start at 4.6 steps (0.01 rad of pitch).
+DEAD_STEPS = 2.0
+
+
+def residual_features(prefix: str, e: np.ndarray, fs: float, drift: bool = True, quantum: float = 0.0) -> dict:
+    """``{prefix}_step``, and with ``drift`` ``{prefix}_drift`` and ``{prefix}_peak``, of residual ``e`` (T,).
+
+    ``quantum``: the resolution of the residual's unit [e.g. rad per encoder step]; :data:`DEAD_STEPS` of it are
+    taken off ``step`` and ``peak`` (and off ``drift`` as that much per stretch), floored at 0."""
+    dead = DEAD_STEPS * float(quantum)
+    cut = lambda x: float(max(0.0, x - dead)) if np.isfinite(x) else float("nan")  # noqa: E731
+    out = {f"{prefix}_step": cut(step_either_way(e, fs))}
     if drift:
-        t = np.arange(e.size) / fs
         if e.size >= 3:
+            t = np.arange(e.size) / fs
             tc = t - t.mean()
-            out[f"{prefix}_drift"] = float(abs(np.dot(tc, e - e.mean()) / np.dot(tc, tc)))
-            out[f"{prefix}_peak"] = float(np.max(np.abs(np.diff(e))))
+            slope = abs(np.dot(tc, e - e.mean()) / np.dot(tc, tc))
+            out[f"{prefix}_drift"] = float(max(0.0, slope - dead / max(t[-1], 1.0 / fs)))
+            out[f"{prefix}_peak"] = cut(np.max(np.abs(np.diff(e))))
         else:
             out[f"{prefix}_drift"] = out[f"{prefix}_peak"] = float("nan")
     return out

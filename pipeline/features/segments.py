@@ -210,6 +210,16 @@ class _Consistency:
 
     def __init__(self, run: Run, fs: float, p: HardwareParams):
         self.fs, self.p, self.pairs = fs, p, {}
+        res = p.encoder_resolution
+        rotor = 2 * np.pi / p.motor_counts
+        #: each pair's angle resolution [rad]: the yaw encoder also for the gyro's pair
+        self.quantum = {
+            "pitch_kin": res[0],
+            "yaw_kin": res[1],
+            "gyro_z_kin": res[1],
+            "rotor0_kin": rotor,
+            "rotor1_kin": rotor,
+        }
         cos_pitch = np.cos(_col(run, "pitch"))
         for k, (rate, ang) in KINEMATIC_PAIRS.items():
             if not run.has(rate, ang):
@@ -235,7 +245,8 @@ class _Consistency:
     def features(self, sl: slice) -> dict[str, float]:
         out = {}
         for k, (r, a) in self.pairs.items():
-            out.update(residual_features(k, kinematic_residual(r[sl], a[sl], self.fs), self.fs))
+            e = kinematic_residual(r[sl], a[sl], self.fs)
+            out.update(residual_features(k, e, self.fs, quantum=self.quantum[k]))
         for m, (v, i, om) in self.elec.items():
             v, i, om = v[sl], i[sl], om[sl]
             keep = (np.abs(v) < 0.98 * self.p.v_max) & (np.abs(om) > _MIN_SPEED)
