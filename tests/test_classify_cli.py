@@ -144,3 +144,35 @@ def test_real_healthy_logs_are_never_called_a_motor_fault(real_logs, capsys):
     assert len(docs) == len(logs)
     for d in docs:
         assert d["location"] in ("none", "unknown"), (d["log"], d["location"], d["probabilities"]["location"])
+
+
+def test_state_only_fault_on_an_uncalibrated_rig_the_estimator_finds_healthy_is_not_named(sim_logs, monkeypatch):
+    """The rule of predict_runs: with state and command alone, a classifier's motor fault that the estimator (against
+    the log's own healthy stretch) does not confirm is unknown unless the rig is calibrated (--params)."""
+    from pipeline.classify import predict as pred
+    from pipeline.classify.model import DiagnosisModel, Verdict
+    from pipeline.logs import read_run
+    from pipeline.signals import COMMAND_SIGNALS, REFERENCE_SIGNALS, STATE_SIGNALS
+
+    model = train_model(synthetic_table(40), sets=("state",), settings=TINY, fingerprint=False)
+    run = read_run(sim_logs[0])
+    run.data = run.data[[c for c in run.data.columns if c in (*STATE_SIGNALS, *COMMAND_SIGNALS, *REFERENCE_SIGNALS)]]
+    probs = {"location": {"none": 0.05, "motor0": 0.0, "motor1": 0.95, "both": 0.0}, "kind": {}}
+
+    def motor1(self, table, name):
+        return [Verdict("motor1", "actuator", None, probs, "state") for _ in range(len(table))]
+
+    monkeypatch.setattr(DiagnosisModel, "predict_frame", motor1)
+    monkeypatch.setattr(pred, "_estimator_verdict", lambda *a: {"verdict": "healthy", "reason": ""})
+    (p,) = pred.predict_runs([run], ["plain"], model)
+    assert p.verdict.location == "unknown" and p.verdict.novelty == pred.NOMINAL_ONLY
+    assert p.verdict.guess == {"location": "motor1", "kind": "actuator"}
+    assert all(w.location == "unknown" for _, _, w in p.windows)
+    assert "calibrate the rig" in p.summary().lower() and "motor1" in p.summary()
+    # the estimator confirms a fault, or the rig is calibrated: the classifier's answer stands
+    monkeypatch.setattr(pred, "_estimator_verdict", lambda *a: {"verdict": "fault", "reason": ""})
+    assert pred.predict_runs([run], ["plain"], model)[0].verdict.location == "motor1"
+    from aero2sim.params import HardwareParams
+
+    monkeypatch.setattr(pred, "_estimator_verdict", lambda *a: {"verdict": "healthy", "reason": ""})
+    assert pred.predict_runs([run], ["plain"], model, params=HardwareParams())[0].verdict.location == "motor1"

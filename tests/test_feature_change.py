@@ -87,3 +87,35 @@ def test_sensor_consistency_is_quiet_on_a_healthy_rig_and_names_the_faulty_senso
     assert acc["accel_x_step"] == pytest.approx(0.5, rel=0.3) and acc["accel_y_step"] < 0.1
     cur = _consistency([SensorFault("current0", "bias", 0.1, 10.0)])
     assert cur["motor0_elec_step"] > 2 * healthy["motor0_elec_step"]
+
+
+def test_kinematic_consistency_is_quiet_under_another_rate_filter():
+    """A real rig's rate comes from its own filter (not the simulator's first-order one): a healthy log must
+    stay below the dead zone of two encoder steps."""
+    from scipy.signal import butter, lfilter
+
+    from pipeline.features.consistency import DEAD_STEPS, kinematic_residual, residual_features
+
+    sc = Scenario(duration=20.0, seed=7)
+    run = runs_from_simulation(simulate([sc], model="hardware"))[0]
+    pitch = run.array(["pitch"])[:, 0]
+    b, a = butter(2, 30.0, fs=FS)  # a second-order 30 Hz rate filter of the encoder differences
+    rate = lfilter(b, a, np.gradient(pitch, 1.0 / FS))
+    q = _P.encoder_resolution[0]
+    f = residual_features("pitch_kin", kinematic_residual(rate, pitch, FS), FS, quantum=q)
+    assert f["pitch_kin_step"] == 0.0 and f["pitch_kin_peak"] == 0.0 and f["pitch_kin_drift"] < 1e-3
+    # ... and a bias that starts in the stretch still shows, less the dead zone
+    on = np.arange(pitch.size) / FS >= 10.0
+    g = residual_features("pitch_kin", kinematic_residual(rate, pitch + 0.02 * on, FS), FS, quantum=q)
+    assert g["pitch_kin_step"] == pytest.approx(0.02 - DEAD_STEPS * q, abs=0.004)
+
+
+def test_quanser_pd_log_is_consistent(real_log):
+    from pipeline.classify.schema import COLUMNS
+    from pipeline.features.segments import segment_features
+    from pipeline.logs import read_run
+
+    run = read_run(real_log("DataPDControlRef.mat"))
+    f = segment_features(run, None, names=[c for c in COLUMNS if "_kin_" in c])[0]
+    assert all(f[f"{ax}_kin_{s}"] == 0.0 for ax in ("pitch", "yaw") for s in ("step", "peak")), f
+    assert np.isnan(f["rotor0_kin_step"])  # no rotor encoders in that log
