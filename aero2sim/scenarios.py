@@ -164,7 +164,12 @@ def reference_signal(sc: Scenario, t: np.ndarray, rng: np.random.Generator) -> n
     half = np.array([sc.pitch_half, sc.yaw_half])
     tt = t[:, None]
     if sc.reference == "square":
-        return amp * np.where(np.floor(tt / half) % 2 == 0, 1.0, -1.0)
+        k = np.floor(tt / half)
+        if np.isfinite(k).all() and np.abs(k).max(initial=0.0) < 2.0**52:
+            # floor(t / half) is a whole number held exactly in int64: its last bit says what ``% 2 == 0``
+            # says, without numpy's float remainder (several times the cost)
+            return amp * np.where((k.astype(np.int64) & 1).astype(bool), -1.0, 1.0)
+        return amp * np.where(k % 2 == 0, 1.0, -1.0)
     if sc.reference == "sine":
         return amp * np.sin(np.pi * tt / half)
     if sc.reference == "steps":

@@ -252,12 +252,11 @@ def simulate(
         gust = np.stack(
             [_ou(rng, T, dt, sc.gust) if sc.gust > 0 else np.zeros((T, 2)) for sc, rng in zip(scenarios, rngs)]
         )
-    gam = np.stack(
-        [
-            np.asarray(sc.gamma)[None, :] * loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty)[:, None]
-            for sc in scenarios
-        ]
-    )
+    gam = np.zeros((n, T, 2))
+    for i, sc in enumerate(scenarios):
+        if any(g != 0.0 for g in sc.gamma):  # else gamma * activation is +0.0 throughout (gamma >= 0): as laid
+            act = loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty)
+            gam[i] = np.asarray(sc.gamma)[None, :] * act[:, None]
 
     # ---- plant, sensors, controller ----
     if model == "hardware":

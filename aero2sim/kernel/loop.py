@@ -58,8 +58,10 @@ def motor_rate(P, m, om, v):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def accel(P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use_td, z0, z1, use_z):
-    """Accelerations ``(dw0, dw1, dom0, dom1, stuck0, stuck1, Fr0, Fi0, Fr1, Fi1)`` of one run
-    (:meth:`HardwarePlant._accel`): the last four are the rotating 1P forces of the rotors [N].
+    """Accelerations ``(dw0, dw1, dom0, dom1, stuck0, stuck1, Fr0, Fi0, Fr1, Fi1, sin q0, cos q0)`` of one run
+    (:meth:`HardwarePlant._accel`): ``Fr0 .. Fi1`` are the rotating 1P forces of the rotors [N]; the pitch's
+    sine and cosine are handed back for the IMU of the same state (:func:`_logged`), which needs the same two
+    numbers.
 
     ``geN`` is the thrust coefficient ``g_coef (1 - gamma)``, ``tdN`` the disturbance torque [N m] (added
     where ``use_td``),
@@ -97,7 +99,8 @@ def accel(P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use
     Fi0 = u0 * (P[C_UR] * s0 + P[C_UI] * c0)
     Mr1 = g1 * (P[C_HR + 1] * c1 - P[C_HI + 1] * s1)
     Mi0 = g0 * (P[C_HR] * s0 + P[C_HI] * c0)
-    t0 = t0 + (P[C_GRAV] * np.cos(q0) - P[C_KSP] * np.sin(q0) + P[C_HUB] * Fr0 + Mi0 - P[C_DT] * Fr1)
+    cq, sq = np.cos(q0), np.sin(q0)
+    t0 = t0 + (P[C_GRAV] * cq - P[C_KSP] * sq + P[C_HUB] * Fr0 + Mi0 - P[C_DT] * Fr1)
     t1 = t1 + (P[C_DT] * Fi0 + Mr1)
     if use_td:
         t0 = t0 + td0
@@ -115,7 +118,8 @@ def accel(P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use
                 st1 = False
         t0 = t0 - f0
         t1 = t1 - f1
-    return t0 / P[C_J], t1 / P[C_J + 1], dom0, dom1, st0, st1, Fr0, Fi0, Fr1, u1 * (P[C_UR + 1] * s1 + P[C_UI + 1] * c1)
+    Fi1 = u1 * (P[C_UR + 1] * s1 + P[C_UI + 1] * c1)
+    return t0 / P[C_J], t1 / P[C_J + 1], dom0, dom1, st0, st1, Fr0, Fi0, Fr1, Fi1, sq, cq
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -138,27 +142,27 @@ def dahl_advance(z, w, dt, a, zss):
 def hardware_step(P, x, V0, V1, gam0, gam1, td0, td1, use_td, h, n_sub, rec):
     """Advance one run's state ``x`` = [q0, q1, w0, w1, om0, om1, phi0, phi1, z0, z1] in place by one
     control period with the voltages held (:meth:`HardwarePlant.step`: explicit midpoint, ``n_sub``
-    substeps of ``h`` seconds, exact Dahl advance, stick-slip hold, inelastic pitch stop). ``rec`` (6,)
+    substeps of ``h`` seconds, exact Dahl advance, stick-slip hold, inelastic pitch stop). ``rec`` (8,)
     receives the accelerations and 1P forces at the state before the step (``dw0, dw1, Fr0, Fi0, Fr1,
-    Fi1``), what :meth:`HardwarePlant.record_signals` computes."""
+    Fi1``), what :meth:`HardwarePlant.record_signals` computes, and that state's ``sin q0, cos q0``."""
     q0, q1, w0, w1, om0, om1, ph0, ph1, z0, z1 = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9]
     ge0 = P[C_GCOEF] * (1.0 - gam0)
     ge1 = P[C_GCOEF + 1] * (1.0 - gam1)
     hh = 0.5 * h
     dahl = P[C_DAHL] > 0.0
     for sub in range(n_sub):
-        dw0, dw1, dom0, dom1, st0, st1, Fr0, Fi0, Fr1, Fi1 = accel(
+        dw0, dw1, dom0, dom1, st0, st1, Fr0, Fi0, Fr1, Fi1, sq, cq = accel(
             P, q0, q1, w0, w1, om0, om1, ph0, ph1, V0, V1, ge0, ge1, td0, td1, use_td, z0, z1, True
         )
-        if sub == 0:  # the state's own accelerations and forces, for the logged signals
-            rec[0], rec[1], rec[2], rec[3], rec[4], rec[5] = dw0, dw1, Fr0, Fi0, Fr1, Fi1
+        if sub == 0:  # the state's own accelerations, forces and pitch sine/cosine, for the logged signals
+            rec[0], rec[1], rec[2], rec[3], rec[4], rec[5], rec[6], rec[7] = dw0, dw1, Fr0, Fi0, Fr1, Fi1, sq, cq
         wm0, wm1 = w0 + hh * dw0, w1 + hh * dw1
         omm0, omm1 = om0 + hh * dom0, om1 + hh * dom1
         zm0, zm1 = z0, z1
         if dahl:
             zm0 = dahl_advance(z0, w0, hh, P[C_ADAHL], P[C_ZSS])
             zm1 = dahl_advance(z1, w1, hh, P[C_ADAHL + 1], P[C_ZSS + 1])
-        dw0, dw1, dom0, dom1, st0, st1, _, _, _, _ = accel(
+        dw0, dw1, dom0, dom1, st0, st1, _, _, _, _, _, _ = accel(
             P, q0 + hh * w0, q1 + hh * w1, wm0, wm1, omm0, omm1, ph0 + hh * om0, ph1 + hh * om1,
             V0, V1, ge0, ge1, td0, td1, use_td, zm0, zm1, dahl,
         )  # fmt: skip
@@ -254,14 +258,10 @@ def _pd(pd, state, first, sat, vmax, r0, r1, y, u):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _mod(a, b):
-    """``numpy.mod`` of floats (the sign of the divisor)."""
-    m = np.fmod(a, b)
-    if m != 0.0:
-        if (b < 0.0) != (m < 0.0):
-            m += b
-    else:
-        m = np.copysign(0.0, b)
-    return m
+    """``numpy.mod`` of floats (the sign of the divisor; ``b`` nonzero). Numba's float ``%`` is Python's:
+    ``fmod`` (LLVM's ``frem``, exact), then the same sign fix and signed zero as numpy's ``npy_divmod``, without
+    the helper call ``np.fmod`` costs."""
+    return a % b
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -284,8 +284,8 @@ def _logged(sig, r, k, x, u, rec, P, imu, noise, scale, mres, moff, mstate, mb0,
         sig[r, k, 12 + m] = _mod(qm, 2.0 * np.pi)
         i = min(max((u[m] - P[0 + m] * x[4 + m]) * P[2 + m], -P[4 + m]), P[4 + m])
         sig[r, k, 10 + m] = i + np.float64(noise[k, m]) * scale[0]
-    th, dth, ddth, dps, ddps = x[0], x[2], rec[0], x[3], rec[1]
-    s, c = np.sin(th), np.cos(th)
+    dth, ddth, dps, ddps = x[2], rec[0], x[3], rec[1]
+    s, c = rec[6], rec[7]  # sin, cos of the pitch x[0], computed by the plant's first evaluation
     wx, wy, wz = dps * s, -dth, dps * c
     ax, ay, az = ddps * s + dps * dth * c, -ddth, ddps * c - dps * dth * s
     rx, ry, rz = imu[0], imu[1], imu[2]
@@ -357,7 +357,7 @@ def closed_loop(
         imu, noise, scale, mres, moff, mb0, ma1,
         sig, states, speed,
         np.zeros(10), np.zeros(4), np.zeros(2), np.zeros(2), np.zeros((2, 2)), np.zeros(2), np.zeros(2),
-        np.zeros(6), np.zeros((2, 2)), np.zeros(10),
+        np.zeros(8), np.zeros((2, 2)), np.zeros(10),
     )  # fmt: skip
 
 
@@ -376,7 +376,8 @@ def _batch(
     x, y, u, xi, pds, prev, rate, rec, mstate, xs,
 ):  # fmt: skip
     """The loop of :func:`closed_loop`, given its work arrays (state (10,), measurement (4,), command (2,),
-    LQI integrator (2,), PD state (2, 2), encoder angles and rates (2,) each, recorded accelerations and forces (6,),
+    LQI integrator (2,), PD state (2, 2), encoder angles and rates (2,) each, recorded accelerations, forces and
+    pitch sine/cosine (8,),
     motor-tachometer state (2, 2), state before the step (10,))."""
     n = x0.shape[0]
     T = t.shape[0]
