@@ -13,7 +13,7 @@ import numpy as np
 from .result import SimulationResult
 from .scenarios import Scenario
 
-__all__ = ["simulate_parallel", "process_map"]
+__all__ = ["simulate_parallel", "process_map", "keep_freed_memory"]
 
 
 def simulate_parallel(scenarios: list[Scenario], workers: int, kw: dict) -> SimulationResult:
@@ -99,6 +99,7 @@ def process_map(fn, jobs: list, workers: int, *, context=None, progress: str | N
     the workers start with the parent's imports and loaded kernels, else ``spawn``); ``fn`` and the jobs
     must be picklable under ``spawn``. ``progress`` names a tqdm bar counting finished jobs. An error
     raised in a job is raised here; a worker that dies raises :class:`RuntimeError` instead of hanging.
+    Each worker starts with :func:`keep_freed_memory`.
     """
     import gc
     import multiprocessing as mp
@@ -111,7 +112,9 @@ def process_map(fn, jobs: list, workers: int, *, context=None, progress: str | N
     # time and copies the pages they sit on
     gc.freeze()
     try:
-        with ProcessPoolExecutor(max(1, min(int(workers), len(jobs))), mp_context=context) as pool:
+        with ProcessPoolExecutor(
+            max(1, min(int(workers), len(jobs))), mp_context=context, initializer=keep_freed_memory
+        ) as pool:
             futures = [pool.submit(fn, *job) for job in jobs]
             if progress:
                 from tqdm.auto import tqdm
@@ -123,6 +126,34 @@ def process_map(fn, jobs: list, workers: int, *, context=None, progress: str | N
         raise RuntimeError(f"a simulation worker process died ({e})") from None
     finally:
         gc.unfreeze()
+
+
+#: glibc's ``mallopt`` parameters (malloc.h) and the values a worker sets: blocks up to 32 MiB (glibc's
+#: largest mmap threshold) come from the heap, and up to 512 MiB of freed heap stays with the process
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MMAP_THRESHOLD, _TRIM_THRESHOLD = 32 << 20, 512 << 20
+
+
+def keep_freed_memory() -> bool:
+    """Let this process reuse the memory it frees (glibc only; a worker process's initializer).
+
+    A task allocates and frees the same large arrays as the one before it (signals, noise, truth, tables:
+    ~50 MB for 4 runs of 60 s). Under glibc's defaults (a dynamic mmap threshold from 128 kB, and the
+    freed top of the heap trimmed past twice that) most of it goes back to the kernel when freed, so the
+    next task takes fresh pages again: page faults and the kernel's zeroing of every page, about half the
+    system time of ``aero2 simulate`` of 200 runs (``docs/performance.md``). Fixed thresholds keep those
+    blocks in the process for the next task; a worker's resident memory stays at its largest task's.
+    Returns whether the C library took both settings (False off glibc, where nothing changes).
+    """
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    ok = mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD) == 1
+    return mallopt(_M_TRIM_THRESHOLD, _TRIM_THRESHOLD) == 1 and ok
 
 
 _SHARED: dict | None = None  # output arrays a forked worker writes into
