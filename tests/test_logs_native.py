@@ -581,3 +581,17 @@ def test_reading_a_long_log_needs_bounded_memory(tmp_path):
     assert len(back.data) == n
     values = n * 8 * 8  # the float64 values of the Run
     assert peak < 12 * values  # holding every message's bytes and dicts at once needs ~4x more
+
+
+def test_parquet_float_columns_are_required_and_keep_nan(tmp_path):
+    """A float run's Parquet columns are required (no definition levels: docs/performance.md section 1); NaN
+    and inf are values there, read back bit for bit."""
+    import pyarrow.parquet as pq
+
+    run = make_run()  # holds NaN, inf and -inf samples
+    path = tmp_path / "run.parquet"
+    write_parquet(run, path)
+    meta = pq.ParquetFile(path).metadata
+    assert all(meta.schema.column(i).max_definition_level == 0 for i in range(meta.num_columns))
+    assert not any(f.nullable for f in pq.read_schema(path))
+    assert_same_run(read_parquet(path), run)

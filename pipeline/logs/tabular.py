@@ -214,7 +214,7 @@ def write_parquet(run: Run, path_or_stream) -> None:
     names = [TIME] + [str(c) for c in run.data.columns]
     if all(dt == np.float64 for dt in run.data.dtypes):
         # the usual run: its columns go to Arrow without a copy, under the schema pandas' conversion gives
-        # (same file bytes, without converting the whole frame through pandas' compatibility layer)
+        # with the columns required (_float_schema), without converting the frame through pandas' layer
         columns = [pa.array(run.t)] + [pa.array(run.data[c].to_numpy()) for c in run.data.columns]
         table = pa.Table.from_arrays(columns, schema=_float_schema(tuple(names)))
     else:
@@ -236,10 +236,13 @@ def write_parquet(run: Run, path_or_stream) -> None:
 
 @functools.lru_cache(maxsize=32)
 def _float_schema(names: tuple[str, ...]):
-    """The Arrow schema (with pandas' metadata) of a table of float64 columns ``names``."""
+    """The Arrow schema (with pandas' metadata) of a table of float64 columns ``names``, every column
+    required (not nullable): a run's samples are numbers (NaN is a value, not a null), so its pages carry
+    no definition levels, which cost a quarter of the writing time and nothing to a reader."""
     import pyarrow as pa
 
-    return pa.Schema.from_pandas(pd.DataFrame({n: np.empty(0) for n in names}), preserve_index=False)
+    inferred = pa.Schema.from_pandas(pd.DataFrame({n: np.empty(0) for n in names}), preserve_index=False)
+    return pa.schema([f.with_nullable(False) for f in inferred], metadata=inferred.metadata)
 
 
 def read_parquet_table(path_or_stream) -> tuple[pd.DataFrame, dict[str, str] | None]:
