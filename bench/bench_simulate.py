@@ -101,10 +101,14 @@ def cli(n_runs: int, duration: float) -> tuple[float, float]:
 
 def stages(n_runs: int, duration: float) -> dict[str, float]:
     """CPU time [s] per run of each step of the CLI's worker tasks (:data:`pipeline.simulation.COMPILED_TASK`
-    runs a task): simulating, splitting the result into Runs, writing each run's Parquet log."""
+    runs a task): simulating, splitting the result into Runs, writing each run's Parquet log. This process
+    first takes the workers' memory settings (:func:`aero2sim.workers.keep_freed_memory`)."""
+    from aero2sim.workers import keep_freed_memory
     from pipeline.logs import write_run
     from pipeline.run import runs_from_simulation
     from pipeline.simulation import COMPILED_TASK
+
+    keep_freed_memory()
 
     scs = random_scenarios(n_runs, seed=0, duration=duration)
     clock, cost = time.process_time, dict.fromkeys(("simulate", "split", "write"), 0.0)

@@ -154,3 +154,32 @@ def test_a_scenario_names_its_own_rig():
     assert res.meta[0]["rig"] == {"Jr": 3.3e-5} and "rig" not in res.meta[1]
     with pytest.raises(ParameterError, match="unknown hardware parameter"):
         Scenario(rig={"Jx": 1.0})
+
+
+@pytest.mark.parametrize(
+    "half",
+    [(10.0, 12.5), (0.7, 3e-3), (-2.0, 1.0), (0.0, 1.0), (1e-300, 1.0), (np.inf, 1.0), (np.nan, 1.0)],
+)
+def test_square_reference_parity_is_the_remainder_formula(half):
+    """The square reference's integer parity gives the bits ``floor(t / half) % 2 == 0`` gives, and falls
+    back to that formula where floor(t / half) is not a whole number held in int64 (0, tiny, inf, NaN)."""
+    from aero2sim.scenarios import reference_signal
+
+    sc = Scenario(duration=60.0, pitch_half=half[0], yaw_half=half[1])
+    t = np.arange(30_000) / 500.0
+    with np.errstate(all="ignore"):  # a zero or NaN half divides by zero, as it always did
+        want = np.array([sc.pitch_amp, sc.yaw_amp]) * np.where(np.floor(t[:, None] / np.array(half)) % 2 == 0, 1, -1.0)
+        got = reference_signal(sc, t, np.random.default_rng(0))
+    assert got.tobytes() == want.tobytes()
+
+
+def test_worker_memory_settings_take_on_glibc():
+    """The workers' malloc settings (aero2sim.workers.keep_freed_memory) are taken by glibc, in a fresh
+    process (they are process-wide); elsewhere the call says it changed nothing."""
+    import platform
+    import subprocess
+    import sys
+
+    code = "from aero2sim.workers import keep_freed_memory; print(keep_freed_memory())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == str(platform.libc_ver()[0] == "glibc")
