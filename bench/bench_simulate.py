@@ -10,7 +10,8 @@ Figures (issue 13 targets in brackets):
 * the one-time compile (a fresh numba cache directory, in a subprocess) and the load of that cache
   by a later process;
 * where a run's time goes in the CLI's worker tasks (CPU per run: simulating, splitting into a Run,
-  writing its Parquet log);
+  writing its Parquet log), and what the CLI's parent spends alone (imports, loading the compiled loop,
+  the interpreter's exit, without and with ``gc.freeze()`` first);
 * from the CLI: ``aero2 simulate --scenario random --runs 200 --duration 60 --format parquet`` as a
   whole process [>= 5,000x real time, <= 2.4 s], wall and CPU time (the process and its workers).
 
@@ -128,6 +129,56 @@ def stages(n_runs: int, duration: float) -> dict[str, float]:
     return {k: v / n_runs for k, v in cost.items()}
 
 
+_PARENT = """
+import resource, sys, time
+c = time.process_time
+t0 = c()
+import pipeline.cli, pipeline.simulation, pyarrow.parquet  # what the command's parent imports
+from aero2sim.kernel import load
+t1 = c()
+load()  # the compiled loop, loaded before the fork
+t2 = c()
+sys.argv = ["aero2", "simulate", "--runs", "1", "--duration", "1", "--out", sys.argv[1]]
+import contextlib, io
+with contextlib.redirect_stdout(io.StringIO()):
+    pipeline.cli.main(sys.argv[1:])
+if sys.argv[-1].endswith("frozen.parquet"):
+    import gc
+    gc.freeze()
+r = resource.getrusage(resource.RUSAGE_SELF)
+print(t1 - t0, t2 - t1, r.ru_utime + r.ru_stime)
+"""
+
+
+def parent_costs(rounds: int = 3) -> tuple[float, float, float, float]:
+    """CPU [s] the CLI's parent spends alone, in fresh interpreters (medians of ``rounds``): importing what it
+    imports, loading the compiled loop, and exiting (from the command's end to the process's end), the
+    last without and with ``gc.freeze()`` before the exit (the interpreter's last collections then skip
+    every object the process holds)."""
+    import resource
+    import statistics
+
+    imports, loads, exits, frozen = [], [], [], []
+    with tempfile.TemporaryDirectory() as out:
+        for _ in range(rounds):
+            for name, sink in (("plain.parquet", exits), ("frozen.parquet", frozen)):
+                before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                res = subprocess.run(
+                    [sys.executable, "-c", _PARENT, str(Path(out) / name)],
+                    capture_output=True, text=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                )  # fmt: skip
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                if res.returncode:
+                    raise RuntimeError(res.stderr)
+                t_imp, t_load, at_end = map(float, res.stdout.split()[-3:])
+                total = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+                sink.append(total - at_end)
+                imports.append(t_imp)
+                loads.append(t_load)
+    med = statistics.median
+    return med(imports), med(loads), med(exits), med(frozen)
+
+
 def peer_system(p: HardwareParams) -> ct.NonlinearIOSystem:
     ctl = LQRController("lqi", v_max=None)
     K, Ki, M = ctl.K_, ctl.Ki_, ctl.M_
@@ -243,6 +294,11 @@ def main() -> None:
         + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in st.items())
         + f"; {sum(st.values()) * 1e3:.1f} ms in all ({a.runs} runs on {a.workers} cores: "
         f"{sum(st.values()) * a.runs / a.workers:.2f} s, start-up aside)"
+    )
+    imp, load_s, exit_s, exit_frozen = parent_costs()
+    print(
+        f"parent: CPU alone in the CLI's parent: imports {imp:.2f} s, loading the compiled loop {load_s:.2f} s, "
+        f"the interpreter's exit {exit_s:.2f} s ({exit_frozen:.2f} s after gc.freeze())"
     )
     if not a.no_cli:
         t_cli, cpu_cli = cli(a.runs, a.duration)
