@@ -146,10 +146,13 @@ def keep_freed_memory() -> bool:
     Returns whether the C library took both settings (False off glibc, where nothing changes).
     """
     import ctypes
+    import platform
 
+    if platform.libc_ver()[0] != "glibc":
+        return False
     try:
         mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
+    except (OSError, AttributeError, TypeError):
         return False
     mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
     ok = mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD) == 1
