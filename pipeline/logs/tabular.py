@@ -214,8 +214,11 @@ def write_parquet(run: Run, path_or_stream) -> None:
     names = [TIME] + [str(c) for c in run.data.columns]
     if all(dt == np.float64 for dt in run.data.dtypes):
         # the usual run: its columns go to Arrow without a copy, under the schema pandas' conversion gives
-        # with the columns required (_float_schema), without converting the frame through pandas' layer
-        columns = [pa.array(run.t)] + [pa.array(run.data[c].to_numpy()) for c in run.data.columns]
+        # with the columns required (_float_schema), without converting the frame through pandas' layer.
+        # One to_numpy of the frame (a view of its float block, each column contiguous) rather than a lookup
+        # per column name (~0.1 ms each on pandas' Arrow-backed string index)
+        values = run.data.to_numpy()
+        columns = [pa.array(run.t)] + [pa.array(values[:, j]) for j in range(values.shape[1])]
         table = pa.Table.from_arrays(columns, schema=_float_schema(tuple(names)))
     else:
         frame = run.data.reset_index()
