@@ -14,7 +14,7 @@ import numpy as np
 
 from ._recursions import affine_scan2, forget, holdoff, inv2, lmul, mv, quad, tv_filter, tvec
 
-__all__ = ["ROW_AXIS", "run_two_stage"]
+__all__ = ["ROW_AXIS", "axis_weights", "run_two_stage"]
 
 #: the axis of each measurement row ``[pitch, yaw, pitch_rate, yaw_rate]``
 ROW_AXIS = [0, 1, 0, 1]
@@ -48,6 +48,33 @@ def _plain_information(d, U: np.ndarray, r: np.ndarray, wv: np.ndarray) -> tuple
     return quad(SU, U) * wv[..., None], tvec(SU, r) * wv
 
 
+def _inputs(f, u: np.ndarray, y: np.ndarray, sensitivities: bool):
+    """What the filter ``f`` feeds on besides the measurements: ``(g, a, sens, ak, held)`` -- the actuator's
+    thrust-equivalent voltages and reaction accelerations (runs, T, 2), its motor sensitivities (or None),
+    the known accelerations and the held axes of the stick gate (runs, T, 2)."""
+    d = f.design_
+    sens = None
+    om0 = f.initial_rotor_speed(u[:, 0])
+    if sensitivities:
+        g, a, dg, da = f.actuator.apply_with_sensitivities(u, d.dt, om0)
+        sens = (dg, da)
+    else:
+        g, a = f.actuator.apply(u, d.dt, om0)
+    ak = d.known_accel(a, y)
+    # held axes (the stick gate; data only: the measured angles' span and the model's acceleration at the
+    # measured state under what acted up to the sample) and the static friction that holds them
+    shift = lambda x: np.concatenate([np.zeros_like(x[:, :1]), x[:, :-1]], 1)  # noqa: E731
+    held = d.stuck(y[..., :2], d.model_acceleration(y, shift(g), shift(ak)))  # (n, T, 2)
+    return g, a, sens, ak, held
+
+
+def axis_weights(f, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The per-axis weights (runs, T, 2) a pass of the filter ``f`` over ``u`` (runs, T, 2), ``y`` (runs,
+    T, 4) gives (:attr:`EstimatorResult.axis_weight`, the stick gate), without the pass: they depend on the
+    data and the actuator model only, not on the filter's estimates."""
+    return f.design_.axis_weights(_inputs(f, u, y, False)[4])
+
+
 def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) -> dict:
     """The two-stage filter ``f`` (an AugmentedKalmanFilter) over records ``u`` (runs, T, 2) [V] and
     ``y`` (runs, T, 4); returns the fields of :class:`~.result.EstimatorResult` (runs first).
@@ -62,18 +89,7 @@ def run_two_stage(f, u: np.ndarray, y: np.ndarray, against_model: bool = False) 
     dt, p = d.dt, tm.p
     Ad, Bd, Dd, Kx = d.Ad, d.Bd, d.Dd, d.Kx
     t = np.arange(T) * dt
-    sens = None
-    om0 = f.initial_rotor_speed(u[:, 0])
-    if tm.needs_sensitivities:
-        g, a, dg, da = f.actuator.apply_with_sensitivities(u, dt, om0)
-        sens = (dg, da)
-    else:
-        g, a = f.actuator.apply(u, dt, om0)
-    ak = d.known_accel(a, y)
-    # held axes (the stick gate; data only: the measured angles' span and the model's acceleration at the
-    # measured state under what acted up to the sample) and the static friction that holds them
-    shift = lambda x: np.concatenate([np.zeros_like(x[:, :1]), x[:, :-1]], 1)  # noqa: E731
-    held = d.stuck(y[..., :2], d.model_acceleration(y, shift(g), shift(ak)))  # (n, T, 2)
+    g, a, sens, ak, held = _inputs(f, u, y, tm.needs_sensitivities)
     akh, holding = d.hold(held, y, g, ak)
     # stage 1: xp_{k+1} = F xp_k + Ad Kx y_k + Bd g_k + Dd a_k,  xp_0 = y_0
     h = np.empty((n, T, 4, 1))

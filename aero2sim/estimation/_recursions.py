@@ -56,6 +56,14 @@ def mv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``A v`` for stacked (..., m, p) and (..., p) -> (..., m)."""
     if A.shape[-1] == 0:
         return np.zeros(A.shape[:-1])
+    big = A.ndim == 4 and v.ndim == 3 and A.shape[:2] == v.shape[:2] and A.shape[1] * A.shape[3] >= 4096
+    if big and A.dtype == v.dtype == np.float64:
+        # whole records: the compiled loop, same sums in the same order (no (runs, T, m) temporary per column)
+        from ..kernel.estimator_loops import matvec
+
+        out = np.empty(A.shape[:-1])
+        matvec(A, v, out)
+        return out
     out = A[..., :, 0] * v[..., 0:1]
     for j in range(1, A.shape[-1]):
         out += A[..., :, j] * v[..., j : j + 1]

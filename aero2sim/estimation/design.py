@@ -22,6 +22,7 @@ from ..friction import coulomb as coulomb_friction
 from ..linear import ACCEL_INPUT, zoh
 from ..params import CONTROL_RATE, HardwareParams
 from ._modal import ModalForm
+from ._offline import ROW_AXIS
 from ._recursions import causal_mean, causal_span, holdoff
 from ._terms import ParameterTerms, extra_names
 
@@ -308,7 +309,7 @@ class FilterDesign:
         """Sensitivity inputs ``reg`` (..., 4, cols) with the rows of a wholly held axis zeroed."""
         if holding is None:
             return reg
-        return reg * (~holding[..., [0, 1, 0, 1]])[..., None]
+        return reg * (~holding[..., ROW_AXIS])[..., None]
 
     def forgetting(self, Mf: np.ndarray) -> np.ndarray:
         """Per-motor forgetting factors (..., 2) from the fast-stage information (..., 2, 2)."""

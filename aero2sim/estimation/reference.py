@@ -29,11 +29,13 @@ Array convention: (T, 2) voltages [V], (T, 4) measured states [rad, rad/s], one 
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..params import HardwareParams
+from ._offline import axis_weights
 from .kalman import AugmentedKalmanFilter
 
 __all__ = [
@@ -77,6 +79,14 @@ INFORMED_SD = 0.05
 MIN_CALIBRATION = 2.0
 #: Time a rotor must have worked on its moving axis inside the healthy window [s].
 MIN_MOVING = 4.0
+#: Threads the reference's independent filter passes run on (the grid's scales of one coordinate, the two
+#: folds, the reverse-thrust trials); 1: one after the other. Environment ``AERO2_THREADS`` (a whole number;
+#: anything else: the default, up to 2).
+THREADS = (
+    max(1, int(os.environ["AERO2_THREADS"]))
+    if os.environ.get("AERO2_THREADS", "").strip().isdigit()
+    else min(2, os.cpu_count() or 1)
+)
 
 
 @dataclass
@@ -165,6 +175,19 @@ def scaled_reverse(params: HardwareParams | None, scale) -> HardwareParams:
     )
 
 
+def _map(fn, items) -> list:
+    """``[fn(x) for x in items]``, on :data:`THREADS` threads when there are several items (the filter's
+    passes spend their time in numpy and in compiled loops that release the GIL). Each call computes the
+    same numbers as alone, so the results do not depend on the threads."""
+    items = list(items)
+    if THREADS <= 1 or len(items) <= 1:
+        return [fn(x) for x in items]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=min(THREADS, len(items))) as pool:
+        return list(pool.map(fn, items))
+
+
 def _plain(params, dt, rotor_inertia, **kw) -> AugmentedKalmanFilter:
     return AugmentedKalmanFilter.for_model("hardware", params, dt=dt, rotor_inertia=rotor_inertia, **kw)
 
@@ -186,15 +209,14 @@ def fit_rotor_inertia(u, y, params: HardwareParams | None, dt: float, grid=ROTOR
     best = [1.0, 1.0]
     seen: dict[tuple, float] = {}  # each pair of scales costed once (the passes share their crossing points)
     for m in (0, 1, 0):
-        costs = []
+        keys = []
         for s in grid:
             scale = list(best)
             scale[m] = s
-            key = tuple(scale)
-            if key not in seen:
-                seen[key] = float(_cost(_plain(params, dt, key).run(u, y)).sum())
-            costs.append(seen[key])
-        best[m] = float(grid[int(np.argmin(costs))])
+            keys.append(tuple(scale))
+        new = [k for k in dict.fromkeys(keys) if k not in seen]  # one coordinate's passes are independent
+        seen.update(zip(new, _map(lambda key: float(_cost(_plain(params, dt, key).run(u, y)).sum()), new)))
+        best[m] = float(grid[int(np.argmin([seen[k] for k in keys]))])
     return tuple(best)
 
 
@@ -206,9 +228,10 @@ def auto_window(u, y, params, dt: float, rotor_inertia, min_moving: float = MIN_
     at most half the log.
     """
     T = u.shape[0]
-    res = _plain(params, dt, rotor_inertia).run(u, y)
+    # the plain filter's stick gate (EstimatorResult.axis_weight), without the filter's pass
+    aw = axis_weights(_plain(params, dt, rotor_inertia), u[None], y[None])[0]
     driven = np.abs(u) > 0.5
-    moving = (res.axis_weight > 0) & driven  # motor m on axis m
+    moving = (aw > 0) & driven  # motor m on axis m
     seen = np.cumsum(moving, axis=0) * dt  # (T, 2) seconds
     lo, hi = T // 3, T // 2
     need = np.array([driven[:, m].any() for m in range(2)])
@@ -235,8 +258,9 @@ def cross_validated_spread(u, y, params, dt: float, window, rotor_inertia) -> tu
     t0, t1 = window
     k0, k1 = int(round(t0 / dt)), int(round(t1 / dt))
     km = (k0 + k1) // 2
-    folds = []
-    for fit_part, judge_part in (((k0, km), (km, k1)), ((km, k1), (k0, km))):
+
+    def fold(parts) -> list:
+        fit_part, judge_part = parts
         # run each fold in time order from its calibration half: the second fold on the window reversed
         # in order of halves (judge part after the calibration part), so the filter calibrates first
         idx = np.r_[np.arange(*fit_part), np.arange(*judge_part)]
@@ -245,15 +269,15 @@ def cross_validated_spread(u, y, params, dt: float, window, rotor_inertia) -> tu
         res = est.run(u[idx], y[idx])
         t = np.arange(idx.size) * dt
         if res.weight[:n_fit].sum() * dt < MIN_CALIBRATION:  # the half calibrated nothing: no fold
-            folds.append([np.nan, np.nan])
-            continue
+            return [np.nan, np.nan]
         judge = (t >= n_fit * dt + 1.0) & (res.weight > 0)
         rel = np.abs(_relative(res, judge)) if judge.any() else np.zeros((0, 2))
         # only where the estimate is informed (its own SD below INFORMED_SD; elsewhere it is the prior) and
         # the calibration half saw the motor act (effectiveness |c| >= 0.2; else it calibrated nothing)
         ok = (res.gamma_std[judge] < INFORMED_SD) & (np.abs(res.baseline) >= 0.2)
-        folds.append([float(rel[ok[:, m], m].max()) if ok[:, m].any() else np.nan for m in range(2)])
-    folds = np.array(folds)
+        return [float(rel[ok[:, m], m].max()) if ok[:, m].any() else np.nan for m in range(2)]
+
+    folds = np.array(_map(fold, [((k0, km), (km, k1)), ((km, k1), (k0, km))]))  # the two folds are independent
     return tuple(None if np.all(np.isnan(folds[:, m])) else float(np.nanmin(folds[:, m])) for m in range(2))
 
 
@@ -265,12 +289,19 @@ def select_reverse_thrust(u, y, params, dt: float, window, rotor_inertia, spread
     for m in range(2):
         if best[m] is None or best[m] <= REVERSE_TRIGGER:
             continue
+        # a motor's trials differ in its own scale only (the other motor's is fixed meanwhile): independent
+        trials = []
         for r in grid:
             if r == 1.0:
                 continue
             trial = list(scales)
             trial[m] = r
-            sp = cross_validated_spread(u, y, scaled_reverse(params, trial), dt, window, rotor_inertia)
+            trials.append(trial)
+        spreads = _map(
+            lambda trial: cross_validated_spread(u, y, scaled_reverse(params, trial), dt, window, rotor_inertia),
+            trials,
+        )
+        for trial, sp in zip(trials, spreads):  # the choice in the order of the grid, as one by one
             if sp[m] is not None and sp[m] < best[m]:
                 scales, best = trial, list(sp)
     return tuple(scales), tuple(best)

@@ -1,6 +1,8 @@
 """Compiled loops of the estimator's whole-log recursions (numba, ``cache=True``; imported on first use).
 
 * :func:`filter2` -- the loop of :func:`aero2sim.kernel.filters.lfilter` (scipy's, bit for bit);
+* :func:`matvec` -- stacked matrix-vector products ``A v`` in the order of operations of
+  :func:`aero2sim.estimation._recursions.mv` (bit for bit), without its temporaries;
 * :func:`windowed_least_squares` -- the slow stage of the two-stage filter with a baseline window
   (:func:`aero2sim.estimation._offline.run_two_stage`): its running information sums and one solve per
   sample, without the (runs, T, p, p) arrays the numpy form builds (p = 17 on the hardware model).
@@ -12,7 +14,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def filter2(b, a, nz, x, z, y):
     """Direct form II transposed with ``nz`` (1 or 2) delays, as scipy's C loop: ``x``, ``y`` (n, T, m),
     delays ``z`` (n, >= nz, m) updated in place to the final ones."""
@@ -40,7 +42,21 @@ def filter2(b, a, nz, x, z, y):
             z[r, 0, j] = z0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
+def matvec(A, v, out):
+    """``out[r, k] = A[r, k] @ v[r, k]`` for ``A`` (n, T, m, p), ``v`` (n, T, p), ``out`` (n, T, m), ``p >= 1``:
+    per element ``A[..., 0] v_0``, then ``+ A[..., j] v_j`` for j = 1 .. p-1, as :func:`mv` sums them."""
+    n, T, m, p = A.shape
+    for r in range(n):
+        for k in range(T):
+            for i in range(m):
+                acc = A[r, k, i, 0] * v[r, k, 0]
+                for j in range(1, p):
+                    acc += A[r, k, i, j] * v[r, k, j]
+                out[r, k, i] = acc
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
 def _solve_into(A, b, x):
     """``x = A^-1 b`` for a small square ``A`` (copied, not changed): Gaussian elimination with partial
     pivoting (LAPACK's ``dgesv`` algorithm; the last bits may differ from it)."""
@@ -72,7 +88,7 @@ def _solve_into(A, b, x):
         x[j] = acc / M[j, j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def windowed_least_squares(SU, Ur, rr, w, win, last, prior, th):
     """The slow stage learning inside a window: ``th`` (n, T, p) written.
 
