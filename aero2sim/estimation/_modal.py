@@ -8,7 +8,6 @@ they become scalar first-order filters (:func:`scipy.signal.lfilter`'s arithmeti
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,33 +71,7 @@ class ModalForm:
         complex-conjugate pair ``mu, conj(mu)`` is filtered in real arithmetic, its
         modal coordinate ``z = e/(1 - mu q^-1)`` as two real second-order filters
         ``z = e (1 - conj(mu) q^-1) / (1 - 2 Re(mu) q^-1 + |mu|^2 q^-2)``.
-
-        Compiled (:func:`aero2sim.kernel.estimator_loops.modal_filter`: one pass, each column on its own);
-        :meth:`solve_numpy` is the same arithmetic with the projections as BLAS products (the sums of 4
-        terms may round differently: within a few ulp, ``tests/test_estimator_loops.py``).
         """
-        from ..kernel.estimator_loops import modal_filter
-
-        h = np.asarray(h, dtype=float)
-        out = np.empty(h.shape)
-        modal_filter(*self._kernel_blocks, h, out)
-        return out
-
-    @functools.cached_property
-    def _kernel_blocks(self) -> tuple:
-        """``(P, Q, pair, row0, row1, mu_re, mu_im, a1, a2)``: the arguments of the compiled filter."""
-        pair = np.array([kind == "pair" for kind, _, _ in self.blocks])
-        row0 = np.array([rows[0] for _, rows, _ in self.blocks], dtype=np.int64)
-        row1 = np.array([rows[-1] for _, rows, _ in self.blocks], dtype=np.int64)
-        mu = [m for _, _, m in self.blocks]
-        # the denominators as solve_numpy hands them to lfilter: [1, -mu] or [1, -2 Re(mu), |mu|^2]
-        a1 = np.array([-2.0 * m.real if p else -m.real for m, p in zip(mu, pair)])
-        a2 = np.array([abs(m) ** 2 if p else 0.0 for m, p in zip(mu, pair)])
-        re, im = np.array([m.real for m in mu]), np.array([m.imag for m in mu])
-        return (np.ascontiguousarray(self.P), np.ascontiguousarray(self.Q), pair, row0, row1, re, im, a1, a2)
-
-    def solve_numpy(self, h: np.ndarray) -> np.ndarray:
-        """:meth:`solve` in numpy: the projections as BLAS products, the filters by :func:`lfilter`."""
         n, T, _, c = h.shape
         h2 = np.moveaxis(h, 2, 0).reshape(4, -1)  # (4, n*T*c): one BLAS product per basis change
         E = (self.P @ h2).reshape(-1, n, T, c)

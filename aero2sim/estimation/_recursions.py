@@ -30,17 +30,7 @@ __all__ = [
 
 
 def lmul(Mat: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """``Mat @ X`` for a constant (4, 4) ``Mat`` and stacked X (..., 4, c).
-
-    Whole records (runs, T, 4, c) in a compiled loop (:func:`~aero2sim.kernel.estimator_loops.left_multiply`:
-    contiguous output, each column computed alone); other shapes as one BLAS product (the sums of 4 terms
-    may round differently from the loop's, by an ulp)."""
-    if X.ndim == 4 and X.dtype == np.float64 and X.shape[1] * X.shape[3] >= 4096 and X.shape[2] >= 1:
-        from ..kernel.estimator_loops import left_multiply
-
-        out = np.empty(X.shape[:2] + (Mat.shape[0], X.shape[3]))
-        left_multiply(np.ascontiguousarray(Mat, dtype=float), X, out)
-        return out
+    """``Mat @ X`` for a constant (4, 4) ``Mat`` and stacked X (..., 4, c), as one BLAS product."""
     return np.moveaxis(np.tensordot(Mat, X, axes=([1], [-2])), 0, -2)
 
 

@@ -1,11 +1,6 @@
 """Compiled loops of the estimator's whole-log recursions (numba, ``cache=True``; imported on first use).
 
 * :func:`filter2` -- the loop of :func:`aero2sim.kernel.filters.lfilter` (scipy's, bit for bit);
-* :func:`modal_filter` -- the first stage's ``s_{k+1} = F s_k + h_k`` on the modes of ``F``
-  (:meth:`aero2sim.estimation._modal.ModalForm.solve`): projection, the modes' first- and second-order
-  filters (lfilter's steps) and reconstruction in one pass over the record;
-* :func:`left_multiply` -- ``Mat @ X`` for a constant (4, 4) matrix and stacked ``X`` (n, T, 4, c), each
-  column on its own (:func:`aero2sim.estimation._recursions.lmul`);
 * :func:`matvec` -- stacked matrix-vector products ``A v`` in the order of operations of
   :func:`aero2sim.estimation._recursions.mv` (bit for bit), without its temporaries;
 * :func:`windowed_least_squares` -- the slow stage of the two-stage filter with a baseline window
@@ -45,80 +40,6 @@ def filter2(b, a, nz, x, z, y):
                     y[r, k, j] = yn
                 z[r, 1, j] = z1
             z[r, 0, j] = z0
-
-
-@njit(cache=True, error_model="numpy", nogil=True)
-def modal_filter(P, Q, pair, row0, row1, mu_re, mu_im, a1, a2, h, s):
-    """``s`` (n, T, 4, c) from ``h`` (n, T, 4, c): ``E = P h`` per sample (P (m, 4)), each block ``b`` of
-    modal rows filtered (a real mode ``row0[b]``: ``z_k = e_k + mu z_{k-1}``; a pair ``row0[b], row1[b]``
-    (``pair[b]``): its input ``e_k - mu e_{k-1}`` in real arithmetic through ``1 / (1 + a1 q^-1 + a2 q^-2)``,
-    the direct form II transposed steps of lfilter), and ``s = Q E`` (Q (4, m)). Zero initial delays."""
-    n, T, _, c = h.shape
-    m = P.shape[0]
-    nb = pair.shape[0]
-    e = np.empty((m, c))
-    eprev = np.zeros((m, c))
-    z = np.empty((m, c))
-    z0 = np.zeros((m, c))
-    z1 = np.zeros((m, c))
-    for r in range(n):
-        z0[:, :] = 0.0
-        z1[:, :] = 0.0
-        for k in range(T):
-            for i in range(m):
-                for j in range(c):
-                    e[i, j] = P[i, 0] * h[r, k, 0, j] + P[i, 1] * h[r, k, 1, j] + P[i, 2] * h[r, k, 2, j] + (
-                        P[i, 3] * h[r, k, 3, j]
-                    )
-            for b in range(nb):
-                i0 = row0[b]
-                if not pair[b]:
-                    for j in range(c):
-                        xn = e[i0, j]
-                        yn = z0[i0, j] + xn
-                        z0[i0, j] = xn * 0.0 - yn * a1[b]
-                        z[i0, j] = yn
-                    continue
-                i1 = row1[b]
-                for j in range(c):
-                    er, ei = e[i0, j], e[i1, j]
-                    if k > 0:
-                        xr = er - (mu_re[b] * eprev[i0, j] + mu_im[b] * eprev[i1, j])
-                        xi = ei - (mu_re[b] * eprev[i1, j] - mu_im[b] * eprev[i0, j])
-                    else:
-                        xr, xi = er, ei
-                    yr = z0[i0, j] + xr
-                    z0[i0, j] = z1[i0, j] + xr * 0.0 - yr * a1[b]
-                    z1[i0, j] = xr * 0.0 - yr * a2[b]
-                    yi = z0[i1, j] + xi
-                    z0[i1, j] = z1[i1, j] + xi * 0.0 - yi * a1[b]
-                    z1[i1, j] = xi * 0.0 - yi * a2[b]
-                    z[i0, j], z[i1, j] = yr, yi
-                    eprev[i0, j], eprev[i1, j] = er, ei
-            for q in range(4):
-                for j in range(c):
-                    acc = Q[q, 0] * z[0, j]
-                    for i in range(1, m):
-                        acc += Q[q, i] * z[i, j]
-                    s[r, k, q, j] = acc
-
-
-@njit(cache=True, error_model="numpy", nogil=True)
-def left_multiply(M, X, out):
-    """``out[r, k] = M @ X[r, k]`` for ``M`` (a, b), ``X`` (n, T, b, c), ``out`` (n, T, a, c), ``b >= 1``: the
-    sum over ``q`` from 0 up, the same steps for every column."""
-    n, T, b, c = X.shape
-    a = M.shape[0]
-    for r in range(n):
-        for k in range(T):
-            for i in range(a):
-                m0 = M[i, 0]
-                for j in range(c):
-                    out[r, k, i, j] = m0 * X[r, k, 0, j]
-                for q in range(1, b):
-                    mq = M[i, q]
-                    for j in range(c):  # along the columns: the same sum per element, vectorisable
-                        out[r, k, i, j] += mq * X[r, k, q, j]
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
