@@ -8,14 +8,16 @@ conditions on the hardware plant (500 Hz, every signal group), then times
   about 790 features per channel) and with ``MinimalFCParameters`` on the same runs, for
   the channels our features read (pitch, yaw, both voltages, the three accelerometer axes),
 
-and prints seconds per run, features per run and the ratio tsfresh / ours. tsfresh is an
+and prints seconds per run (wall and CPU time, best of ``--repeat``, after a warm-up run), features per run and the ratio tsfresh / ours. tsfresh is an
 optional peer (``pip install tsfresh``); without it only our timings are printed.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -41,12 +43,19 @@ def main() -> None:
     runs = runs_from_simulation(simulate(sc))
     names = [f"r{i}" for i in range(len(runs))]
     n = len(runs)
+    feature_table(runs[:1], names[:1])  # warm-up: imports, numba's load of its cached kernels
     t_est = best_of(lambda: feature_table(runs, names), a.repeat) / n
     t_no = best_of(lambda: feature_table(runs, names, estimator=False), a.repeat) / n
+    c_est = best_of(lambda: feature_table(runs, names), a.repeat, clock=time.process_time) / n
+    c_no = best_of(lambda: feature_table(runs, names, estimator=False), a.repeat, clock=time.process_time) / n
     nf = len(feature_names())
-    print(f"{n} runs x {a.duration:g} s at 500 Hz")
-    print(f"ours, with estimator    : {t_est:7.3f} s/run  ({nf} features, {a.duration / t_est:,.0f}x real time)")
-    print(f"ours, without estimator : {t_no:7.3f} s/run")
+    print(f"{n} runs x {a.duration:g} s at 500 Hz (load average {os.getloadavg()[0]:.1f})")
+    print(
+        f"ours, with estimator    : {t_est:7.3f} s/run wall, {c_est:7.3f} s/run CPU  ({nf} features, "
+        f"{a.duration / t_est:,.0f}x real time; target <= 0.050 s/run)"
+    )
+    print(f"ours, without estimator : {t_no:7.3f} s/run wall, {c_no:7.3f} s/run CPU")
+    print(f"the estimator's share   : {t_est - t_no:7.3f} s/run wall, {c_est - c_no:7.3f} s/run CPU")
     try:
         from tsfresh import extract_features
         from tsfresh.feature_extraction import EfficientFCParameters, MinimalFCParameters

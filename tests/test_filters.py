@@ -77,3 +77,27 @@ def test_savgol_refuses_even_or_long_windows():
         savgol_filter(np.ones(50), 10, 2)
     with pytest.raises(ValueError, match="at most 50"):
         savgol_filter(np.ones(50), 51, 2)
+
+
+def test_compiled_modal_filters_are_lfilter_bit_for_bit():
+    """ModalForm.solve (the modes' filters compiled, in place) against solve_numpy (lfilter per mode) on a
+    matrix with real modes and a complex pair, and on the hardware estimator's own first stage."""
+    import numpy as np
+
+    from aero2sim.estimation import AugmentedKalmanFilter
+    from aero2sim.estimation._modal import ModalForm
+
+    rng = np.random.default_rng(5)
+    W = rng.standard_normal((4, 4))
+    D = np.zeros((4, 4))
+    D[:2, :2] = [[0.97, -0.02], [0.02, 0.97]]  # a complex pair 0.97 +- 0.02j
+    D[2, 2], D[3, 3] = 0.9, -0.5  # two real modes
+    F = W @ D @ np.linalg.inv(W)
+    mu_f, W_f = np.linalg.eig(F)
+    forms = [ModalForm.from_eig(mu_f, W_f, np.linalg.inv(W_f))]
+    forms.append(AugmentedKalmanFilter.for_model("hardware", dt=0.002, baseline=(0.0, 5.0)).design_.modal)
+    assert {kind for kind, _, _ in forms[0].blocks} == {"real", "pair"}
+    for form in forms:
+        for shape in [(2, 3000, 4, 5), (1, 1, 4, 2), (1, 4000, 4, 1)]:
+            h = rng.standard_normal(shape)
+            assert np.array_equal(form.solve(h), form.solve_numpy(h))

@@ -8,6 +8,7 @@ they become scalar first-order filters (:func:`scipy.signal.lfilter`'s arithmeti
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,6 +63,19 @@ class ModalForm:
                 Q += [2 * wv.real, -2 * wv.imag]
         return cls(np.array(P), np.array(Q).T.copy(), tuple(blocks))
 
+    @functools.cached_property
+    def _mode_filters(self) -> tuple:
+        """``(pair, row0, row1, mu_re, mu_im, a1, a2)`` of each block for
+        :func:`~aero2sim.kernel.estimator_loops.modal_modes`: the denominators :meth:`solve` gives
+        ``lfilter``, ``[1, -mu]`` or ``[1, -2 Re(mu), |mu|^2]``."""
+        pair = np.array([kind == "pair" for kind, _, _ in self.blocks])
+        row0 = np.array([rows[0] for _, rows, _ in self.blocks], dtype=np.int64)
+        row1 = np.array([rows[-1] for _, rows, _ in self.blocks], dtype=np.int64)
+        mu = [m for _, _, m in self.blocks]
+        a1 = np.array([-2.0 * m.real if p else -m.real for m, p in zip(mu, pair)])
+        a2 = np.array([abs(m) ** 2 if p else 0.0 for m, p in zip(mu, pair)])
+        return pair, row0, row1, np.array([m.real for m in mu]), np.array([m.imag for m in mu]), a1, a2
+
     def solve(self, h: np.ndarray) -> np.ndarray:
         """Solve ``s_{k+1} = F s_k + h_k``, ``s_0 = h_{-1}`` for all k at once.
 
@@ -71,9 +85,24 @@ class ModalForm:
         complex-conjugate pair ``mu, conj(mu)`` is filtered in real arithmetic, its
         modal coordinate ``z = e/(1 - mu q^-1)`` as two real second-order filters
         ``z = e (1 - conj(mu) q^-1) / (1 - 2 Re(mu) q^-1 + |mu|^2 q^-2)``.
+
+        The basis changes are BLAS products; the modes' filters run compiled, in place
+        (:func:`~aero2sim.kernel.estimator_loops.modal_modes`), the same steps as :meth:`solve_numpy`
+        (bit for bit, ``tests/test_filters.py``) without its temporaries.
         """
+        from ..kernel.estimator_loops import modal_modes
+
         n, T, _, c = h.shape
         h2 = np.moveaxis(h, 2, 0).reshape(4, -1)  # (4, n*T*c): one BLAS product per basis change
+        E = np.ascontiguousarray(self.P @ h2, dtype=float).reshape(-1, n, T, c)
+        modal_modes(E, *self._mode_filters)
+        s = self.Q @ E.reshape(E.shape[0], -1)
+        return np.moveaxis(s.reshape(4, n, T, c), 0, 2)
+
+    def solve_numpy(self, h: np.ndarray) -> np.ndarray:
+        """:meth:`solve` with the modes' filters by :func:`~aero2sim.kernel.filters.lfilter` (the reference)."""
+        n, T, _, c = h.shape
+        h2 = np.moveaxis(h, 2, 0).reshape(4, -1)
         E = (self.P @ h2).reshape(-1, n, T, c)
         for kind, rows, mu in self.blocks:
             if kind == "real":

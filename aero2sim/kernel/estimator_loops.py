@@ -1,6 +1,9 @@
 """Compiled loops of the estimator's whole-log recursions (numba, ``cache=True``; imported on first use).
 
 * :func:`filter2` -- the loop of :func:`aero2sim.kernel.filters.lfilter` (scipy's, bit for bit);
+* :func:`modal_modes` -- the modes' filters of the first stage (:meth:`aero2sim.estimation._modal.ModalForm.solve`)
+  in place, a complex pair's input and its two second-order filters in one loop: :func:`filter2`'s steps,
+  bit for bit;
 * :func:`matvec` -- stacked matrix-vector products ``A v`` in the order of operations of
   :func:`aero2sim.estimation._recursions.mv` (bit for bit), without its temporaries;
 * :func:`windowed_least_squares` -- the slow stage of the two-stage filter with a baseline window
@@ -40,6 +43,53 @@ def filter2(b, a, nz, x, z, y):
                     y[r, k, j] = yn
                 z[r, 1, j] = z1
             z[r, 0, j] = z0
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def modal_modes(E, pair, row0, row1, mu_re, mu_im, a1, a2):
+    """Filter the modal coordinates ``E`` (m, n, T, c) in place along T, from zero delays: per block ``b`` a
+    real mode ``E[row0[b]]`` through ``1 / (1 + a1[b] q^-1)``; a pair (``pair[b]``) ``er, ei = E[row0[b]],
+    E[row1[b]]`` as ``er_k - (mu_re er_{k-1} + mu_im ei_{k-1})`` and ``ei_k - (mu_re ei_{k-1} - mu_im
+    er_{k-1})`` through ``1 / (1 + a1[b] q^-1 + a2[b] q^-2)``, each filter :func:`filter2`'s steps with
+    ``b = (1, 0, 0)`` (what :meth:`ModalForm.solve_numpy` hands to ``lfilter``)."""
+    _, n, T, c = E.shape
+    b0, b1, b2 = 1.0, 0.0, 0.0
+    zr0 = np.empty(c)
+    zr1 = np.empty(c)
+    zi0 = np.empty(c)
+    zi1 = np.empty(c)
+    pr = np.empty(c)
+    pi = np.empty(c)
+    for b in range(pair.shape[0]):
+        i0, i1 = row0[b], row1[b]
+        A1, A2, mr, mi = a1[b], a2[b], mu_re[b], mu_im[b]
+        for r in range(n):
+            zr0[:] = 0.0
+            zr1[:] = 0.0
+            zi0[:] = 0.0
+            zi1[:] = 0.0
+            for k in range(T):
+                for j in range(c):
+                    if not pair[b]:
+                        xn = E[i0, r, k, j]
+                        yn = zr0[j] + b0 * xn
+                        zr0[j] = xn * b1 - yn * A1
+                        E[i0, r, k, j] = yn
+                        continue
+                    er, ei = E[i0, r, k, j], E[i1, r, k, j]
+                    xr, xi = er, ei
+                    if k > 0:
+                        xr = er - (mr * pr[j] + mi * pi[j])
+                        xi = ei - (mr * pi[j] - mi * pr[j])
+                    pr[j], pi[j] = er, ei
+                    yn = zr0[j] + b0 * xr
+                    zr0[j] = zr1[j] + xr * b1 - yn * A1
+                    zr1[j] = xr * b2 - yn * A2
+                    E[i0, r, k, j] = yn
+                    yn = zi0[j] + b0 * xi
+                    zi0[j] = zi1[j] + xi * b1 - yn * A1
+                    zi1[j] = xi * b2 - yn * A2
+                    E[i1, r, k, j] = yn
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
