@@ -11,8 +11,8 @@ system of the process; on a loaded machine the wall time also counts the waits f
 With ``--base DIR`` (another source tree, e.g. ``git archive main | tar -x -C DIR``) that tree's diagnose is timed
 too, the two in turn, and the ratio printed.
 
-Run: ``python bench/bench_diagnose.py [--repeat 3] [--seconds 60] [--log FILE] [--base DIR]`` (default: a simulated run with
-a blade break at half time, written to a temporary MCAP file).
+Run: ``python bench/bench_diagnose.py [--repeat 3] [--seconds 60] [--log FILE] [--base DIR]`` (default: a simulated
+run with a blade break at half time, written to a temporary MCAP file).
 """
 
 from __future__ import annotations
@@ -74,7 +74,8 @@ def main() -> None:
         b_wall, b_cpu = process([sys.executable, "-c", _BARE, str(log)], a.repeat)
         load1 = os.getloadavg()[0]
     ok = lambda good: "OK" if good else "MISSED"  # noqa: E731
-    print(f"log: {log.name if a.log else f'simulated {a.seconds:g} s, 500 Hz, MCAP'} (load average {load0:.1f} -> {load1:.1f})")
+    name = log.name if a.log else f"simulated {a.seconds:g} s, 500 Hz, MCAP"
+    print(f"log: {name} (load average {load0:.1f} -> {load1:.1f})")
     print(f"aero2 diagnose : wall {d_wall:.2f} s, CPU {d_cpu:.2f} s (target <= 1.0 s): {ok(d_wall <= 1.0)}")
     if a.base:
         o_wall, o_cpu = (min(x) for x in zip(*times[a.base.resolve()]))

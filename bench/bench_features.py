@@ -8,7 +8,8 @@ conditions on the hardware plant (500 Hz, every signal group), then times
   about 790 features per channel) and with ``MinimalFCParameters`` on the same runs, for
   the channels our features read (pitch, yaw, both voltages, the three accelerometer axes),
 
-and prints seconds per run (wall and CPU time, best of ``--repeat``, after a warm-up run), features per run and the ratio tsfresh / ours. tsfresh is an
+and prints seconds per run (wall and CPU time, best of ``--repeat``, after a warm-up run), features per run
+and the ratio tsfresh / ours. tsfresh is an
 optional peer (``pip install tsfresh``); without it only our timings are printed.
 """
 

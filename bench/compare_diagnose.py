@@ -88,7 +88,9 @@ def main() -> int:
             ok = rel <= a.rtol and not other
             bad |= not ok
             where = f" at {_WORST[0][1]} ({_WORST[0][2]!r} vs {_WORST[0][3]!r})" if rel else ""
-            print(f"{'same' if ok else 'DIFFERENT'}  {cmd[0]:8s} {log.name}: largest relative difference {rel:.3g}{where}")
+            print(
+                f"{'same' if ok else 'DIFFERENT'}  {cmd[0]:8s} {log.name}: largest relative difference {rel:.3g}{where}"
+            )
             for m in other[:10]:
                 print(f"    {m}")
     return 1 if bad else 0
