@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import logging
 import os
 import re
@@ -125,7 +126,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     _configure_logging(args.verbose, args.quiet, args.command)
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        if argv is None:  # a process of its own: the interpreter's exit need not walk the heap (~0.3 s CPU)
+            gc.freeze()
+        return code
     except (PipelineError, Aero2SimError) as e:
         print(f"aero2 {args.command}: error: {_one_line(str(e))}", file=sys.stderr)
         return 2
