@@ -19,11 +19,13 @@ from ..run import Run
 from ..signals import IMU_SIGNALS, REQUIRED_SIGNALS, signal
 from ._filters import zero_phase
 from .balance import BalanceSignals
+from .change import largest_rise
+from .consistency import KINEMATIC_PAIRS, kinematic_residual, residual_features, step_either_way
 from .spectral import MIN_MOTION, free_oscillation, peak_frequency
 from .time_response import STEP_METRICS, step_metrics, summarise_steps
 from .vibration import fit_coefficient, imbalance_blade, order_amplitude, rotor_imbalance, synchronous_regressors
 
-__all__ = ["AXES", "BALANCE_SOURCES", "window_bounds", "segment_features"]
+__all__ = ["AXES", "BALANCE_SOURCES", "CONSISTENCY_NAMES", "window_bounds", "segment_features"]
 
 #: Axes and the voltage that drives each: pitch with voltage0 (motor 0), yaw with voltage1 (motor 1).
 AXES = (("pitch", "voltage0"), ("yaw", "voltage1"))
@@ -155,10 +157,34 @@ def _balance_features(sig: BalanceSignals, sl: slice) -> dict[str, float]:
     return out
 
 
-def _estimator(run: Run, model: str, params, warnings: list | None):
+#: Range of the rotor-inertia scale the estimator takes from a log's motor fit (:func:`logged_rotor_inertia`).
+ROTOR_INERTIA_RANGE = (0.5, 8.0)
+
+
+def logged_rotor_inertia(sig: BalanceSignals | None) -> tuple[float, float]:
+    """Each motor's ``Jr`` over nominal, fitted to the whole log's speed and current (the motor drive fit,
+    :func:`~pipeline.features.balance.motor_drive`), clipped to :data:`ROTOR_INERTIA_RANGE`; 1 where the log has
+    no speed or current, or the fit is undetermined (a rotor that barely turned).
+
+    Why: against the nominal model the estimator takes a rotor 2-4x slower than the default for lost thrust
+    while it accelerates (docs/features.md, *Estimator*); with the speed logged its lag is known."""
+    if sig is None:
+        return (1.0, 1.0)
+    lo, hi = ROTOR_INERTIA_RANGE
+    out = []
+    for m in range(2):
+        s = sig.drive(slice(None), m)["inertia"]
+        out.append(float(np.clip(s, lo, hi)) if np.isfinite(s) and s > 0 else 1.0)
+    return (out[0], out[1])
+
+
+def _estimator(run: Run, model: str, params, warnings: list | None, rotor_inertia=(1.0, 1.0)):
+    from aero2sim.estimation import HealthyReference
+
     from ..diagnosis import diagnose_run
 
-    rd = diagnose_run(run, model=model, params=params, baseline="none")
+    ref = HealthyReference(rotor_inertia=tuple(rotor_inertia)) if model == "hardware" else None
+    rd = diagnose_run(run, model=model, params=params, baseline="none", reference=ref)
     if warnings is not None:
         warnings.extend(rd.warnings)
     diag = rd.diagnosis
@@ -186,11 +212,79 @@ def _settled(t: np.ndarray, after: np.ndarray, warmup: float, what: str, notes: 
     return t >= half
 
 
+#: Names of the sensor-consistency features (:mod:`pipeline.features.consistency`), in table order.
+CONSISTENCY_NAMES = (
+    [f"{k}_{s}" for k in KINEMATIC_PAIRS for s in ("step", "drift", "peak")]
+    + [f"motor{m}_elec_step" for m in range(2)]
+    + [f"{a}_step" for a in ("accel_x", "accel_y", "accel_z")]
+)
+_CONSISTENCY = frozenset(CONSISTENCY_NAMES)
+_GRAVITY = 9.81  # [m/s^2], as aero2sim.sensors
+_MIN_SPEED = 5.0  # [rad/s]: below it a rotor's electrical fit is left out (the brushes' dead band)
+
+
+class _Consistency:
+    """The whole log's redundant pairs, prepared once (angles unwrapped, gyro over cos pitch)."""
+
+    def __init__(self, run: Run, fs: float, p: HardwareParams):
+        self.fs, self.p, self.pairs = fs, p, {}
+        res = p.encoder_resolution
+        rotor = 2 * np.pi / p.motor_counts
+        #: each pair's angle resolution [rad]: the yaw encoder also for the gyro's pair
+        self.quantum = {
+            "pitch_kin": res[0],
+            "yaw_kin": res[1],
+            "gyro_z_kin": res[1],
+            "rotor0_kin": rotor,
+            "rotor1_kin": rotor,
+        }
+        cos_pitch = np.cos(_col(run, "pitch"))
+        for k, (rate, ang) in KINEMATIC_PAIRS.items():
+            if not run.has(rate, ang):
+                continue
+            r, a = _col(run, rate), _col(run, ang)
+            if ang.startswith("angle"):
+                a = np.unwrap(a)
+            if rate == "gyro_z":
+                r = r / np.where(np.abs(cos_pitch) > 0.2, cos_pitch, np.nan)
+            if np.isfinite(r).all() and np.isfinite(a).all():
+                self.pairs[k] = (r, a)
+        self.elec = {}
+        for m in range(2):
+            if run.has(f"current{m}", f"speed{m}"):
+                v = np.clip(_col(run, f"voltage{m}"), -p.v_max, p.v_max)
+                self.elec[m] = (v, _col(run, f"current{m}"), _col(run, f"speed{m}"))
+        self.accel = {}
+        if run.has("accel_x", "accel_y", "accel_z"):
+            th = _col(run, "pitch")
+            grav = {"accel_x": _GRAVITY * np.sin(th), "accel_y": 0.0, "accel_z": _GRAVITY * np.cos(th)}
+            self.accel = {a: _col(run, a) - grav[a] for a in grav}
+
+    def features(self, sl: slice) -> dict[str, float]:
+        out = {}
+        for k, (r, a) in self.pairs.items():
+            e = kinematic_residual(r[sl], a[sl], self.fs)
+            out.update(residual_features(k, e, self.fs, quantum=self.quantum[k]))
+        for m, (v, i, om) in self.elec.items():
+            v, i, om = v[sl], i[sl], om[sl]
+            keep = (np.abs(v) < 0.98 * self.p.v_max) & (np.abs(om) > _MIN_SPEED)
+            if keep.sum() > 4 * self.fs:
+                X = np.stack([i[keep], om[keep], np.ones(int(keep.sum()))], 1)
+                beta = np.linalg.lstsq(X, v[keep], rcond=None)[0]
+                out[f"motor{m}_elec_step"] = step_either_way(v[keep] - X @ beta, self.fs)
+        for a, x in self.accel.items():
+            out[f"{a}_step"] = step_either_way(x[sl], self.fs)
+        return out
+
+
 def _groups_wanted(names) -> set[str]:
-    """Which groups of (costly) features ``names`` ask for: axis, orders, imbalance, balance, estimator."""
+    """Which groups of (costly) features ``names`` ask for: axis, orders, imbalance, balance, estimator,
+    consistency."""
     out = set()
     for n in names:
-        if n.startswith(("pitch_", "yaw_")):
+        if n in _CONSISTENCY:
+            out.add("consistency")
+        elif n.startswith(("pitch_", "yaw_")):
             out.add("axis")
         elif n.startswith("rotor") and ("_1p_" in n or "_2p_" in n):
             out.add("orders")
@@ -261,7 +355,20 @@ def segment_features(
     )
     want = _groups_wanted(names)
     vib = _Vibration(run, fs, orders="orders" in want) if want & {"orders", "imbalance"} else None
-    est = _estimator(run, model, params, warnings) if estimator and "estimator" in want else None
+    cons = _Consistency(run, fs, p) if "consistency" in want else None
+    est = None
+    if estimator and "estimator" in want:
+        if sig is None and run.has("speed0", "speed1", "current0", "current1"):
+            sig = BalanceSignals(
+                run.array(["pitch", "yaw"]),
+                run.array(["pitch_rate", "yaw_rate"]),
+                fs,
+                p,
+                np.stack(volts, 1),
+                speed=logged(["speed0", "speed1"]),
+                current=logged(["current0", "current1"]),
+            )
+        est = _estimator(run, model, params, warnings, logged_rotor_inertia(sig))
     rows = []
     for t0, t1 in bounds:
         i0, i1 = np.searchsorted(t, [t0, t1 - 1e-9])
@@ -278,6 +385,8 @@ def segment_features(
                 out.update(vib.features(m, sl, p))
         if "balance" in want:
             out.update(_balance_features(sig, sl))
+        if cons is not None:
+            out.update(cons.features(sl))
         if est is not None:
             gamma_hat, det_time, warm, warmup, undriven = est
             keep = _settled(t[sl], warm[sl], warmup, "the estimator's warm-up", warnings)
@@ -287,6 +396,7 @@ def segment_features(
                 g = gamma_hat[sl, m][keep]
                 out[f"gamma{m}_median"] = float(np.median(g))
                 out[f"gamma{m}_p90"] = float(np.percentile(g, 90))
+                out[f"gamma{m}_rise"] = largest_rise(g, fs)
                 # the detector's decision by the end of the stretch
                 out[f"detected{m}"] = float(bool(det_time[m] <= t[sl][-1]))
         rows.append({k: out[k] for k in names})

@@ -13,9 +13,13 @@ Groups (``docs/features.md`` has every formula and why):
 * **rotor-harmonic vibration** (order tracking, :mod:`pipeline.features.vibration`): amplitude of
   the accelerometer and gyro at orders 1 and 2 of each rotor [m/s^2, rad/s] — a broken
   blade unbalances its rotor at once per revolution (1P);
+* **sensor consistency** (:mod:`pipeline.features.consistency`): each rate against its angle, each
+  motor's electrical equation, the accelerometer against gravity -- steps, drift and jumps of the
+  residuals, the signature of a sensor fault;
 * **estimator**: the augmented-state Kalman estimate of each rotor's loss of
-  effectiveness (:func:`pipeline.diagnosis.diagnose_run`): median and 90th percentile
-  after the warm-up, and the detector's decision.
+  effectiveness (:func:`pipeline.diagnosis.diagnose_run`, each rotor's lag from the logged speed and
+  current where they are logged): median, 90th percentile and largest rise
+  (:func:`pipeline.features.change.largest_rise`) after the warm-up, and the detector's decision.
 
 A feature whose signal a log lacks is NaN (a plain Quanser log has no motor or IMU
 topics); :func:`feature_table` says what was missing. Labels (when the run carries
@@ -39,7 +43,7 @@ from ..logs import read_run
 from ..run import Run
 from ..signals import IMU_SIGNALS, REFERENCE_SIGNALS, WRAPPED_SIGNALS
 from .balance import BALANCE_KEYS
-from .segments import AXES, BALANCE_SOURCES, segment_features, window_bounds
+from .segments import AXES, BALANCE_SOURCES, CONSISTENCY_NAMES, segment_features, window_bounds
 from .targets import LABEL_COLUMNS, label_columns
 from .time_response import STEP_METRICS as _STEP_KEYS
 
@@ -59,7 +63,7 @@ __all__ = [
 log = logging.getLogger("pipeline")
 
 #: Bumped whenever a feature's definition changes (stored in the table's metadata).
-FEATURE_VERSION = 4
+FEATURE_VERSION = 5
 #: Columns of a windowed table that say which stretch a row is [s from the log's start].
 SEGMENT_COLUMNS = ("t_start", "t_stop")
 #: Signal groups whose absence a table lists per run (``attrs["missing"]``): name -> the signals they need.
@@ -79,14 +83,14 @@ def feature_names() -> list[str]:
     for m in range(2):
         names += [f"rotor{m}_1p_accel", f"rotor{m}_2p_accel", f"rotor{m}_1p_gyro"]
     for m in range(2):
-        names += [f"gamma{m}_median", f"gamma{m}_p90", f"detected{m}"]
+        names += [f"gamma{m}_median", f"gamma{m}_p90", f"detected{m}", f"gamma{m}_rise"]
     for m in range(2):
         names += [f"rotor{m}_imbalance", f"rotor{m}_imbalance_blade"]
     for src in BALANCE_SOURCES:
         names += [f"balance_{src}_{k}" for k in BALANCE_KEYS]
     for m in range(2):
         names += [f"motor{m}_{k}" for k in ("drag", "km", "inertia")]
-    return names
+    return names + list(CONSISTENCY_NAMES)
 
 
 def run_features(
