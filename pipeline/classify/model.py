@@ -231,15 +231,7 @@ class DiagnosisModel:
         rows, judged by models that never saw their run (the location heads' calibrated out-of-fold
         probabilities: no extra fit), clipped to [0.5, :data:`MAX_THRESHOLD`]: at most about 2 % of
         healthy training logs would be called faulty, and no fault needs more than 0.8 to be named."""
-        whole = np.asarray(_is_whole(table))
-        healthy = whole & (table["label_location"].astype(str).to_numpy() == "none")
-        worst = 0.0
-        for m in self.models_.values():
-            head = m.heads_["location"]
-            if head.oof_ is None or not healthy.any() or "none" not in head.classes_:
-                continue
-            p_none = head.oof_[:, list(head.classes_).index("none")]
-            worst = max(worst, float(np.quantile(1.0 - p_none[healthy], HEALTHY_QUANTILE)))
+        worst = max((float(np.quantile(p, HEALTHY_QUANTILE)) for p in self._healthy_oof(table) if p.size), default=0.0)
         return float(min(MAX_THRESHOLD, max(0.5, worst + 1e-3)))
 
     # ---- prediction ----------------------------------------------------

@@ -25,6 +25,7 @@ from ._filters import zero_phase
 
 __all__ = [
     "BALANCE_KEYS",
+    "SATURATED",
     "LOWPASS",
     "tach_aligned",
     "rotor_speed_model",
@@ -33,6 +34,9 @@ __all__ = [
     "torque_balance",
     "motor_drive",
 ]
+
+#: Share of the voltage limit from which a command counts as saturated (the electrical fits leave it out).
+SATURATED = 0.98
 
 #: What :func:`torque_balance` returns, in table order.
 BALANCE_KEYS = ("thrust0", "thrust1", "mass_offset", "fit_pitch", "fit_yaw", "cross0", "cross1")
@@ -118,7 +122,7 @@ def _fit_pitch_yaw(q, w, g, dom, acc, keep0, fs: float, p: HardwareParams) -> di
 def _drive(v, om, i, dom, keep0, fs: float, p: HardwareParams) -> dict:
     """The two motor fits on the (aligned, filtered, sliced) arrays; see :func:`motor_drive`."""
     keep = keep0 & (np.abs(om) > _MIN_SPEED) & (np.abs(i) < 0.9 * p.i_max)
-    ke = keep & (np.abs(v) < 0.98 * p.v_max)
+    ke = keep & (np.abs(v) < SATURATED * p.v_max)
     elec, _ = _lstsq(np.stack([i, om], 1)[ke], v[ke], int(fs))
     mech, _ = _lstsq(np.stack([om * np.abs(om), dom, np.ones_like(om)], 1)[keep], i[keep], int(fs))
     km = elec[1]

@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..run import Run
 from ..signals import IMU_SIGNALS, REQUIRED_SIGNALS, signal
 from ._filters import zero_phase
-from .balance import BalanceSignals
+from .balance import SATURATED, BalanceSignals
 from .change import largest_rise
 from .consistency import KINEMATIC_PAIRS, kinematic_residual, residual_features, step_either_way
 from .spectral import MIN_MOTION, free_oscillation, peak_frequency
@@ -57,7 +57,7 @@ def _command_features(v: dict, sl: slice, v_max: float) -> dict[str, float]:
         x = v[m][sl]
         out[f"voltage{m}_mean"] = float(np.mean(x))
         out[f"voltage{m}_sd"] = float(np.std(x))
-        out[f"voltage{m}_saturated"] = float(np.mean(np.abs(x) >= 0.98 * v_max))
+        out[f"voltage{m}_saturated"] = float(np.mean(np.abs(x) >= SATURATED * v_max))
     return out
 
 
@@ -267,7 +267,7 @@ class _Consistency:
             out.update(residual_features(k, e, self.fs, quantum=self.quantum[k]))
         for m, (v, i, om) in self.elec.items():
             v, i, om = v[sl], i[sl], om[sl]
-            keep = (np.abs(v) < 0.98 * self.p.v_max) & (np.abs(om) > _MIN_SPEED)
+            keep = (np.abs(v) < SATURATED * self.p.v_max) & (np.abs(om) > _MIN_SPEED)
             if keep.sum() > 4 * self.fs:
                 X = np.stack([i[keep], om[keep], np.ones(int(keep.sum()))], 1)
                 beta = np.linalg.lstsq(X, v[keep], rcond=None)[0]
@@ -340,10 +340,13 @@ def segment_features(
     after_all = t >= skip
     volts = [_col(run, f"voltage{m}") for m in range(2)]
     logged = lambda names_: run.array(names_) if run.has(*names_) else None  # noqa: E731
-    sig = (
-        None
-        if "balance" not in _groups_wanted(names)
-        else BalanceSignals(
+    want = _groups_wanted(names)
+    motors_logged = run.has("speed0", "speed1", "current0", "current1")
+    # the model-based fits' filtered signals: for the torque balance and motor drive, and for the estimator's
+    # rotor lag where the speeds and currents are logged
+    sig = None
+    if "balance" in want or (estimator and "estimator" in want and motors_logged):
+        sig = BalanceSignals(
             run.array(["pitch", "yaw"]),
             run.array(["pitch_rate", "yaw_rate"]),
             fs,
@@ -352,22 +355,10 @@ def segment_features(
             speed=logged(["speed0", "speed1"]),
             current=logged(["current0", "current1"]),
         )
-    )
-    want = _groups_wanted(names)
     vib = _Vibration(run, fs, orders="orders" in want) if want & {"orders", "imbalance"} else None
     cons = _Consistency(run, fs, p) if "consistency" in want else None
     est = None
     if estimator and "estimator" in want:
-        if sig is None and run.has("speed0", "speed1", "current0", "current1"):
-            sig = BalanceSignals(
-                run.array(["pitch", "yaw"]),
-                run.array(["pitch_rate", "yaw_rate"]),
-                fs,
-                p,
-                np.stack(volts, 1),
-                speed=logged(["speed0", "speed1"]),
-                current=logged(["current0", "current1"]),
-            )
         est = _estimator(run, model, params, warnings, logged_rotor_inertia(sig))
     rows = []
     for t0, t1 in bounds:
