@@ -122,6 +122,12 @@ def test_dvc_repro_quietly(tmp_path):
     text = re.sub(
         r"(?ms)^detection:.*?(?=^\S)", "detection:\n  healthy: 2\n  faulty: 0\n  seed: 7\n  duration: 20\n", text
     )
+    # the classifier's sets: enough runs for every class and the 3-fold CV, not the 700 of the real pipeline
+    train = re.search(r"(?ms)^train:.*?(?=^\S|\Z)", text).group(0)
+    small = re.sub(
+        r"runs: \d+", "runs: 60", re.sub(r"heldout: \d+", "heldout: 20", re.sub(r"healthy: \d+", "healthy: 10", train))
+    )
+    text = text.replace(train, small)
     params.write_text(text)
     bin_dir = tmp_path / "bin"  # `aero2` of this checkout, whatever is installed
     bin_dir.mkdir()
