@@ -176,8 +176,9 @@ def predict_runs(runs, names, model: DiagnosisModel, *, params=None, estimator_m
         if diagnosis["verdict"] == "unreliable" and verdicts[0].location != "unknown":
             verdicts[0] = _unknown(verdicts[0], f"the fault estimator cannot judge this log: {diagnosis['reason']}")
         elif usable[0] == "state" and params is None and diagnosis["verdict"] == "healthy":
-            why = NOMINAL_ONLY
-            verdicts = [_unknown(v, why) if v.location in ("motor0", "motor1", "both") else v for v in verdicts]
+            verdicts = [
+                _unknown(v, NOMINAL_ONLY) if v.location in ("motor0", "motor1", "both") else v for v in verdicts
+            ]
         rows = table.reset_index()
         windows = [(float(rows["t_start"][k]), float(rows["t_stop"][k]), verdicts[k]) for k in range(1, len(rows))]
         keys = ("file", "trained_on", "runs", "feature_version", "created", "fault_threshold")

@@ -73,12 +73,10 @@ def run(args) -> int:
 
 def _score(model, table, args) -> int:
     from .._io import atomic_write, json_safe
-    from ..classify import evaluate, evaluation_figures
+    from ..classify import evaluate, evaluation_figures, read_feature_table
 
     healthy = None
     if args.healthy is not None:
-        from ..classify import read_feature_table
-
         healthy = read_feature_table(args.healthy)
         if healthy is None:
             raise InputError(

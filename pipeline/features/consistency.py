@@ -70,21 +70,20 @@ def step_either_way(e: np.ndarray, fs: float) -> float:
 DEAD_STEPS = 2.0
 
 
-def residual_features(prefix: str, e: np.ndarray, fs: float, drift: bool = True, quantum: float = 0.0) -> dict:
-    """``{prefix}_step``, and with ``drift`` ``{prefix}_drift`` and ``{prefix}_peak``, of residual ``e`` (T,).
+def residual_features(prefix: str, e: np.ndarray, fs: float, quantum: float = 0.0) -> dict:
+    """``{prefix}_step``, ``{prefix}_drift`` and ``{prefix}_peak`` of residual ``e`` (T,).
 
     ``quantum``: the resolution of the residual's unit [e.g. rad per encoder step]; :data:`DEAD_STEPS` of it are
     taken off ``step`` and ``peak`` (and off ``drift`` as that much per stretch), floored at 0."""
     dead = DEAD_STEPS * float(quantum)
     cut = lambda x: float(max(0.0, x - dead)) if np.isfinite(x) else float("nan")  # noqa: E731
     out = {f"{prefix}_step": cut(step_either_way(e, fs))}
-    if drift:
-        if e.size >= 3:
-            t = np.arange(e.size) / fs
-            tc = t - t.mean()
-            slope = abs(np.dot(tc, e - e.mean()) / np.dot(tc, tc))
-            out[f"{prefix}_drift"] = float(max(0.0, slope - dead / max(t[-1], 1.0 / fs)))
-            out[f"{prefix}_peak"] = cut(np.max(np.abs(np.diff(e))))
-        else:
-            out[f"{prefix}_drift"] = out[f"{prefix}_peak"] = float("nan")
+    if e.size >= 3:
+        t = np.arange(e.size) / fs
+        tc = t - t.mean()
+        slope = abs(np.dot(tc, e - e.mean()) / np.dot(tc, tc))
+        out[f"{prefix}_drift"] = float(max(0.0, slope - dead / max(t[-1], 1.0 / fs)))
+        out[f"{prefix}_peak"] = cut(np.max(np.abs(np.diff(e))))
+    else:
+        out[f"{prefix}_drift"] = out[f"{prefix}_peak"] = float("nan")
     return out

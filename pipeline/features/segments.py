@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aero2sim.params import HardwareParams
+from aero2sim.params import G, HardwareParams
 
 from ..errors import InputError
 from ..run import Run
@@ -219,7 +219,6 @@ CONSISTENCY_NAMES = (
     + [f"{a}_step" for a in ("accel_x", "accel_y", "accel_z")]
 )
 _CONSISTENCY = frozenset(CONSISTENCY_NAMES)
-_GRAVITY = 9.81  # [m/s^2], as aero2sim.sensors
 _MIN_SPEED = 5.0  # [rad/s]: below it a rotor's electrical fit is left out (the brushes' dead band)
 
 
@@ -257,7 +256,7 @@ class _Consistency:
         self.accel = {}
         if run.has("accel_x", "accel_y", "accel_z"):
             th = _col(run, "pitch")
-            grav = {"accel_x": _GRAVITY * np.sin(th), "accel_y": 0.0, "accel_z": _GRAVITY * np.cos(th)}
+            grav = {"accel_x": G * np.sin(th), "accel_y": 0.0, "accel_z": G * np.cos(th)}
             self.accel = {a: _col(run, a) - grav[a] for a in grav}
 
     def features(self, sl: slice) -> dict[str, float]:
