@@ -2,10 +2,17 @@
 
 The closed-loop case of issue 5: a PD-controlled rig with saturating +-24 V steps,
 logged with state and voltages only, simulated with HardwarePlant and known
-(perturbed) parameters :data:`TRUE`.
+(perturbed) parameters :data:`TRUE`. :func:`calibrate_simulated_rig` is the one ``aero2 calibrate``
+of such a log that the CLI and report tests share (``tests/conftest.py``'s ``simulated_rig``).
 """
 
 from __future__ import annotations
+
+import contextlib
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -65,3 +72,56 @@ def segment(Y, U, dt=0.002, name="pd"):
     q = Y[:, :2]
     w = np.stack([ident.causal_rates(q[:, j], dt, ident.select_rate_window(q[:, j], dt)) for j in range(2)], 1)
     return ident.Segment(q, w, U, dt, log=name)
+
+
+def write_pd_log(path, seed: int, duration: float = 14.0, flip_pitch: bool = False) -> Path:
+    """:func:`pd_log` of the :data:`TRUE` rig written as a log file (format from the suffix), pitch
+    negated with ``flip_pitch`` (a rig whose positive pitch is the plant's negative)."""
+    import pandas as pd
+
+    from pipeline.logs import write_run
+    from pipeline.run import Run, RunMeta
+
+    true = HardwareParams().replace(**TRUE)
+    t, Y, U, _ = pd_log(true, duration=duration, seed=seed)
+    df = pd.DataFrame(
+        {
+            "pitch": -Y[:, 0] if flip_pitch else Y[:, 0],
+            "yaw": Y[:, 1],
+            "pitch_rate": Y[:, 2],
+            "yaw_rate": Y[:, 3],
+            "voltage0": U[:, 0],
+            "voltage1": U[:, 1],
+        },
+        index=pd.Index(t, name="time"),
+    )
+    write_run(Run(df, RunMeta(sample_rate=500.0, source="simulation")), path)
+    return Path(path)
+
+
+@dataclass(frozen=True)
+class CalibratedRig:
+    """One ``aero2 calibrate LOG --out RIG --report REPORT --json`` of a simulated rig, and what it said."""
+
+    log: Path  #: the calibration log: 14 s, pitch flipped
+    other: Path  #: another log of the same rig (8 s, pitch flipped), for --validate
+    rig: Path  #: the rig file written
+    report: Path  #: the calibration report written
+    code: int  #: the command's exit code
+    summary: dict  #: its --json output
+    err: str  #: what it wrote on stderr
+
+
+def calibrate_simulated_rig(folder: Path) -> CalibratedRig:
+    """Write two logs of the :data:`TRUE` rig (pitch flipped) into ``folder`` and calibrate on the first,
+    through :func:`pipeline.cli.main` (the fit takes most of half a minute: done once per session)."""
+    from pipeline.cli import main
+
+    log = write_pd_log(folder / "rig-a.csv", seed=1, flip_pitch=True)
+    other = write_pd_log(folder / "rig-b.csv", seed=2, duration=8.0, flip_pitch=True)
+    rig, report = folder / "rig.yaml", folder / "report.html"
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["calibrate", str(log), "--out", str(rig), "--report", str(report), "--json"])
+    summary = json.loads(out.getvalue()) if code == 0 else {}
+    return CalibratedRig(log, other, rig, report, code, summary, err.getvalue())

@@ -54,3 +54,57 @@ def real_logs() -> Path:
 def real_dir_or_none() -> Path | None:
     """The folder of real Aero 2 logs, or None (for tests that run either way)."""
     return REAL_DIR
+
+
+@pytest.fixture(scope="session")
+def simulated_rig(tmp_path_factory):
+    """One ``aero2 calibrate`` of a simulated rig's log (``_calibration_data.calibrate_simulated_rig``),
+    shared by the calibration CLI and report tests."""
+    from _calibration_data import calibrate_simulated_rig
+
+    return calibrate_simulated_rig(tmp_path_factory.mktemp("rig"))
+
+
+# ----------------------------------------------------------------------------- CPU time per test
+# ``--durations`` is wall time, which on a shared machine measures the neighbours as much as the test;
+# ``--cpu-durations=N`` lists the N tests that used the most CPU (this process and the subprocesses it
+# waited for, setup + call + teardown) and the total (docs/testing.md).
+def pytest_addoption(parser):
+    parser.addoption(
+        "--cpu-durations",
+        type=int,
+        default=None,
+        metavar="N",
+        help="list the N tests using the most CPU time (self + waited-for children) and the total",
+    )
+
+
+def _cpu_seconds() -> float:
+    import resource
+
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
+
+_CPU: dict[str, float] = {}
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    if item.config.getoption("--cpu-durations") is None:
+        yield
+        return
+    t0 = _cpu_seconds()
+    yield
+    _CPU[item.nodeid] = _cpu_seconds() - t0
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    n = config.getoption("--cpu-durations")
+    if n is None:
+        return
+    tr = terminalreporter
+    tr.write_sep("=", f"most CPU time (top {n} of {len(_CPU)} tests)")
+    for nodeid, s in sorted(_CPU.items(), key=lambda kv: -kv[1])[:n]:
+        tr.write_line(f"{s:8.2f}s cpu  {nodeid}")
+    tr.write_line(f"{sum(_CPU.values()):8.2f}s cpu  total of the tests ({_cpu_seconds():.2f}s for the whole session)")

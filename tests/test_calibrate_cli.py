@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from _calibration_data import TRUE, pd_log
+from _calibration_data import write_pd_log
 
 from aero2sim.params import HardwareParams
 from pipeline.cli import main
@@ -17,90 +17,58 @@ from pipeline.rigfile import read_params
 from pipeline.run import Run, RunMeta
 
 
-def _write_pd_log(path, seed, duration=14.0, flip_pitch=False):
-    true = HardwareParams().replace(**TRUE)
-    t, Y, U, _ = pd_log(true, duration=duration, seed=seed)
-    df = pd.DataFrame(
-        {
-            "pitch": -Y[:, 0] if flip_pitch else Y[:, 0],
-            "yaw": Y[:, 1],
-            "pitch_rate": Y[:, 2],
-            "yaw_rate": Y[:, 3],
-            "voltage0": U[:, 0],
-            "voltage1": U[:, 1],
-        },
-        index=pd.Index(t, name="time"),
-    )
-    write_run(Run(df, RunMeta(sample_rate=500.0, source="simulation")), path)
-    return path
-
-
-@pytest.fixture(scope="module")
-def calibrated(tmp_path_factory):
-    d = tmp_path_factory.mktemp("cal")
-    log = _write_pd_log(d / "rig-a.csv", seed=1, flip_pitch=True)
-    other = _write_pd_log(d / "rig-b.csv", seed=2, duration=8.0, flip_pitch=True)
-    out, rep = d / "rig.yaml", d / "report.html"
-    return d, log, other, out, rep
-
-
 @pytest.fixture(scope="module")
 def short_log(tmp_path_factory):
     """A 2 s log: enough for the argument checks, which fail before any fit."""
-    return _write_pd_log(tmp_path_factory.mktemp("short") / "rig-s.csv", seed=1, duration=2.0)
+    return write_pd_log(tmp_path_factory.mktemp("short") / "rig-s.csv", seed=1, duration=2.0)
 
 
 @pytest.mark.slow
-def test_calibrate_writes_loadable_yaml_json_and_report(calibrated, capsys):
-    d, log, other, out, rep = calibrated
-    code = main(["calibrate", str(log), "--out", str(out), "--report", str(rep), "--json"])
-    assert code == 0
-    summary = json.loads(capsys.readouterr().out)
+def test_calibrate_writes_loadable_yaml_json_and_report(simulated_rig):
+    cal = simulated_rig  # `aero2 calibrate rig-a.csv --out rig.yaml --report report.html --json`, once a session
+    assert cal.code == 0, cal.err
+    summary = cal.summary
     for k in ("fit_1s", "fit_free_run", "fit_one_step", "fit_0.1s", "fit_0.5s"):
         assert set(summary[k]) == {"pitch", "yaw"}
     assert summary["fit_1s"]["pitch"] > summary["held_out"]["paper"]["fit_1s"]["pitch"]
-    p = read_params(out)  # what `aero2 simulate --params` does
+    p = read_params(cal.rig)  # what `aero2 simulate --params` does
     assert isinstance(p, HardwareParams)
-    doc = yaml.safe_load(out.read_text())
+    doc = yaml.safe_load(cal.rig.read_text())
     meta = doc["calibration"]
     assert meta["source_logs"][0]["signs"] == [-1, 1]  # the flipped pitch was detected
     assert "km" in meta["kept_prior"] and "rotor-speed" in meta["kept_prior"]["km"]
     assert set(meta["fit_held_out"]) == {"paper", "table1", "prior", "calibrated"}
     assert all("stderr" in v for v in meta["fitted"].values())
-    html = rep.read_text()
+    html = cal.report.read_text()
     assert "data:image/png;base64," in html and "<script" not in html and "http" not in html.split("<body>")[1]
     assert "paper" in html and "Table 1" in html and "calibrated" in html
 
 
 @pytest.mark.slow
-def test_validate_prints_fits_for_another_log(calibrated, capsys):
-    d, log, other, out, rep = calibrated
-    if not out.exists():
-        assert main(["calibrate", str(log), "--out", str(out)]) == 0
-        capsys.readouterr()
-    assert main(["calibrate", "--validate", str(other), "--params", str(out), "--json"]) == 0
+def test_validate_prints_fits_for_another_log(simulated_rig, capsys):
+    cal = simulated_rig
+    assert cal.code == 0, cal.err
+    assert main(["calibrate", "--validate", str(cal.other), "--params", str(cal.rig), "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["scored"] == "whole log"
     assert res["fit_1s"]["pitch"] is not None and res["fit_free_run"]["yaw"] is not None
     assert res["fit_1s"]["pitch"] > res["models"]["paper"]["fit_1s"]["pitch"]
     # a calibration log is only scored on its held-out part
-    assert main(["calibrate", "--validate", str(log), "--params", str(out), "--json"]) == 0
+    assert main(["calibrate", "--validate", str(cal.log), "--params", str(cal.rig), "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["scored"].startswith("held-out part only")
 
 
 @pytest.mark.slow
-def test_validate_says_what_the_fit_figure_means_and_shows_progress(calibrated, capsys):
+def test_validate_says_what_the_fit_figure_means_and_shows_progress(simulated_rig, capsys):
     """A newcomer reads "pitch 85 %": the output says what 100 % and 0 % are; progress goes to stderr, -q hides it."""
-    d, log, other, out, rep = calibrated
-    if not out.exists():
-        assert main(["-q", "calibrate", str(log), "--out", str(out)]) == 0
-        capsys.readouterr()
-    assert main(["calibrate", "--validate", str(other), "--params", str(out)]) == 0
-    cap = capsys.readouterr()
-    assert "100 % = the model predicts the logged angle exactly" in cap.out and "higher is better" in cap.out
-    assert cap.err.startswith("aero2 calibrate: scoring the parameters")
-    assert main(["-q", "calibrate", "--validate", str(other), "--params", str(out)]) == 0
+    cal = simulated_rig
+    assert cal.code == 0, cal.err
+    assert main(["calibrate", "--validate", str(cal.other), "--params", str(cal.rig)]) == 0
+    out = capsys.readouterr()
+    assert "100 % = the model predicts the logged angle exactly" in out.out and "higher is better" in out.out
+    assert out.err.startswith("aero2 calibrate: scoring the parameters")
+    assert main(["-q", "calibrate", "--validate", str(cal.other), "--params", str(cal.rig)]) == 0
     assert capsys.readouterr().err == ""
 
 

@@ -2,7 +2,8 @@
 
 The closed-loop requirements are tested on :func:`aero2sim.simulation.simulate` with the
 estimator and the detector running online in the loop; the runs are the cached ones of
-``_estimation_data.py`` (shared with ``test_estimator.py``).
+``_estimation_data.py`` (shared with ``test_estimator.py``). The 50 healthy runs are simulated
+compiled and diagnosed over their logs, which is what the loop gives (checked on two of them).
 """
 
 from __future__ import annotations
@@ -48,26 +49,53 @@ def test_fig7_detected_within_05s_on_both_motors_online_and_offline():
     assert det.summary()["motor1"]["detected"] is True
 
 
+def _healthy_scenarios(n: int, duration: float) -> list[Scenario]:
+    """n healthy hardware runs: random steps, sensor noise, +-10 % variation."""
+    return [
+        Scenario(duration=duration, reference="steps", seed=1000 + i, variation=0.1, name="healthy") for i in range(n)
+    ]
+
+
+def _healthy_estimator() -> AugmentedKalmanFilter:
+    """Nominal constants, the first 10 s as baseline (as ``aero2 diagnose`` runs it)."""
+    return AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
+
+
 @functools.cache
 def healthy_runs(n: int = 50):
-    """n healthy hardware runs x 60 s in one batch: random steps, sensor noise, +-10 % variation.
-
-    The estimator (nominal constants, first 10 s as baseline) and the detector run online.
-    """
-    scs = [Scenario(duration=60.0, reference="steps", seed=1000 + i, variation=0.1, name="healthy") for i in range(n)]
-    est = AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET))
-    return simulate(scs, model="hardware", estimator=est, detector=FaultDetector(ignore_before=ONSET))
+    """n healthy hardware runs x 60 s in one batch, compiled (no estimator in the loop: it would only
+    log, and forces the step-by-step numpy loop, ~50 s here), with the estimator and the detector run
+    over the logs -- what they give online, :func:`test_healthy_estimates_in_the_loop_are_the_offline_ones`."""
+    res = simulate(_healthy_scenarios(n, 60.0), model="hardware")
+    u, y = logs(res)
+    gamma = _healthy_estimator().run(u, y).gamma_hat
+    return res, gamma, FaultDetector(ignore_before=ONSET).run(gamma, res.t)
 
 
 @pytest.mark.slow
 def test_no_false_detection_on_50_healthy_hardware_runs():
-    res = healthy_runs()
-    g = logged_gamma(res)[:, res.t >= 1.0]
+    res, gamma, det = healthy_runs()
+    g = gamma[:, res.t >= 1.0]
     assert g.max() < 0.1, f"healthy gamma_hat reached {g.max():.3f} (run {np.argmax(g.max((1, 2)))})"
-    assert not (res.signal("detected") > 0).any(), "false alarm in the loop"
-    u, y = logs(res, slice(0, 10))  # and offline, over the logs, with the decision over the whole log
-    diag = diagnose(u, y, res.t, estimator=AugmentedKalmanFilter.for_model("hardware", baseline=(0.0, ONSET)))
+    assert not det.detected.any(), "false alarm"
+    assert not det.active.any()
+    u, y = logs(res, slice(0, 10))  # and through diagnose, with its decision over the whole log
+    diag = diagnose(u, y, res.t, estimator=_healthy_estimator())
     assert not diag.detection.detected.any()
+
+
+@pytest.mark.slow
+def test_healthy_estimates_in_the_loop_are_the_offline_ones():
+    """The estimator and detector online in the loop (two of the healthy runs, 5 s past the baseline):
+    the same estimates as over the log, the same plant run as without them, and no alarm in the loop."""
+    scs = _healthy_scenarios(2, ONSET + 5.0)
+    res = simulate(scs, model="hardware", estimator=_healthy_estimator(), detector=FaultDetector(ignore_before=ONSET))
+    u, y = logs(res)
+    assert_allclose(logged_gamma(res), _healthy_estimator().run(u, y).gamma_hat, atol=1e-9)
+    u0, y0 = logs(simulate(scs, model="hardware"))  # the compiled loop, as healthy_runs simulates
+    np.testing.assert_array_equal(u0, u)
+    np.testing.assert_array_equal(y0, y)
+    assert not (res.signal("detected") > 0).any(), "false alarm in the loop"
 
 
 @pytest.mark.slow

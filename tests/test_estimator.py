@@ -406,12 +406,16 @@ def _step_summary(res, i, axis, t_from):
 
 @functools.cache
 def accommodation_runs():
-    """Hardware plant: healthy, gamma0 = 0.5, gamma1 = 0.5 at 10 s; +-5 / +-10 deg square wave; 45 s."""
+    """Hardware plant: healthy, gamma0 = 0.5, gamma1 = 0.5 at 10 s; +-5 / +-10 deg square wave; 45 s.
+
+    Without accommodation the estimator only logs, so those runs are simulated compiled without it (the
+    same plant run, ``test_detection.py``); with it, the estimator runs online and feeds the controller.
+    """
     kw = dict(duration=45.0, seed=1, onset=ONSET, pitch_amp=float(np.deg2rad(5.0)), yaw_amp=float(np.deg2rad(10.0)))
     scs = [Scenario(**kw), Scenario(gamma=(0.5, 0.0), **kw), Scenario(gamma=(0.0, 0.5), **kw)]
     return {
-        acc: simulate(scs, model="hardware", estimator=AugmentedKalmanFilter.for_model("hardware"), accommodate=acc)
-        for acc in (False, True)
+        False: simulate(scs, model="hardware"),
+        True: simulate(scs, model="hardware", estimator=AugmentedKalmanFilter.for_model("hardware"), accommodate=True),
     }
 
 

@@ -4,7 +4,8 @@ The ``aero2`` lines run in process, in the page's order, in a directory holding 
 clone holds that they read (``data/samples``), with short run lengths where a flag allows
 (``tests/_doc_commands.py``). Each must exit 0 with no traceback and no RuntimeWarning. The
 README's ``dvc repro --quiet`` runs in a copy of the project (shorter runs through
-``params.yaml``), and must not end with dvc's ``dvc push`` hint: there is no remote.
+``params.yaml``, Fig. 7's at 18 s, numba's cache of the kernel copied beside it), and must not end
+with dvc's ``dvc push`` hint: there is no remote.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from _doc_commands import ROOT, commands, fresh_clone, run_aero2
+from _doc_commands import ROOT, commands, fresh_clone, run_aero2, short_duration
 
 README = ROOT / "README.md"
 QUICKSTART = ROOT / "docs" / "quickstart.md"
@@ -129,6 +130,18 @@ def test_dvc_repro_quietly(tmp_path):
     )
     text = text.replace(train, small)
     params.write_text(text)
+    # Fig. 7's two runs at the README test's 18 s, not 60 s (its cmd has no duration parameter)
+    stages = copy / "dvc.yaml"
+    fig7 = "aero2 simulate --scenario fig7 --out data/fig7"
+    assert fig7 in stages.read_text(), "dvc.yaml's fig7 stage changed: shorten its runs here again"
+    stages.write_text(stages.read_text().replace(fig7, f"{fig7} --duration {short_duration(fig7.split())}"))
+    # numba's cache of the compiled kernel, as this checkout holds it (the suite's earlier tests compiled it):
+    # the copy then loads the loop instead of compiling it again (~20 s of CPU); numba checks each entry
+    # against its source file's size and time (copy2 keeps them) and compiles afresh where they differ
+    for cached in ROOT.glob("aero2sim/**/__pycache__/*.nb[ic]"):
+        target = copy / cached.relative_to(ROOT)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(cached, target)
     bin_dir = tmp_path / "bin"  # `aero2` of this checkout, whatever is installed
     bin_dir.mkdir()
     shim = bin_dir / "aero2"

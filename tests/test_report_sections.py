@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import pytest
+from _calibration_data import write_pd_log
 from _report_data import detection_doc, feature_table
 
 from aero2sim.params import HardwareParams
 from pipeline.cli import main
 from pipeline.report.index import build_report
 from pipeline.rigfile import write_rig_file
-
-sys.path.insert(0, str(Path(__file__).parent))
 
 
 @pytest.mark.slow
@@ -58,16 +55,13 @@ def test_a_plain_parameter_file_shows_what_differs_from_the_defaults(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_rig_calibrated_from_a_simulated_log_shows_its_fits_and_the_response(tmp_path, capsys):
-    from test_calibrate_cli import _write_pd_log
-
-    log = _write_pd_log(tmp_path / "rig-a.csv", seed=1, duration=10.0)
-    rig = tmp_path / "rig.yaml"
-    assert main(["-q", "calibrate", str(log), "--out", str(rig), "--free", "Kpp,Kyy,Ksp", "--long-horizon", "0"]) == 0
+def test_a_rig_calibrated_from_a_simulated_log_shows_its_fits_and_the_response(simulated_rig, tmp_path):
+    cal = simulated_rig  # `aero2 calibrate` of a 14 s simulated log (pitch flipped), shared with test_calibrate_cli
+    assert cal.code == 0, cal.err
     feats = tmp_path / "f.csv"
     feature_table().to_csv(feats)
     out = tmp_path / "r.html"
-    argv = ["report", str(feats), "--out", str(out), "--params", str(rig), "--calibration-log", str(log)]
+    argv = ["report", str(feats), "--out", str(out), "--params", str(cal.rig), "--calibration-log", str(cal.log)]
     assert main(argv) == 0
     html = out.read_text()
     assert "written by aero2 calibrate" in html and 'id="rig-fits"' in html
@@ -75,7 +69,7 @@ def test_a_rig_calibrated_from_a_simulated_log_shows_its_fits_and_the_response(t
         assert f'<td class="txt">{name}</td>' in html
     assert "kept the prior" in html  # what the calibration did not fit, with its reason
     assert html.count('alt="rig file fit') == 3  # recorded fits; free run and 1 s ahead, measured vs model
-    assert f"Measured vs model: {log}, its held-out part, 5.0 s on" in html  # where the fit did not see the data
+    assert f"Measured vs model: {cal.log}, its held-out part, 7.0 s on" in html  # where the fit did not see the data
 
 
 def test_a_damaged_calibration_section_is_one_line(tmp_path, capsys):
@@ -91,9 +85,7 @@ def test_a_damaged_calibration_section_is_one_line(tmp_path, capsys):
 
 
 def test_a_calibration_log_too_short_to_draw_is_said_and_the_page_still_written(tmp_path):
-    from test_calibrate_cli import _write_pd_log
-
-    log = _write_pd_log(tmp_path / "rig-a.csv", seed=1, duration=1.0)  # the 1 s-ahead prediction needs 1.2 s
+    log = write_pd_log(tmp_path / "rig-a.csv", seed=1, duration=1.0)  # the 1 s-ahead prediction needs 1.2 s
     rig = write_rig_file(HardwareParams().replace(Kpp=0.004), tmp_path / "rig.yaml")
     html = build_report(feature_table(), rig=rig, calibration_log=log).html
     assert 'id="rig-params"' in html and "not drawn" in html and "at least 1.2 s needed" in html

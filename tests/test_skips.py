@@ -13,15 +13,27 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _files_asking_for_real_logs() -> list[str]:
+    """The test files that name a real-log fixture: a test can only ask for one by its name (collecting
+    only these, not all ~60 modules, saves their imports; ``_only_real_logs`` keeps their real-log tests)."""
+    return [
+        str(p.relative_to(ROOT))
+        for p in sorted((ROOT / "tests").glob("test_*.py"))
+        if re.search(r"\breal_logs?\b", p.read_text(encoding="utf-8"))
+    ]
+
+
 @pytest.mark.slow
 def test_real_log_tests_skip_with_the_reason(tmp_path):
+    files = _files_asking_for_real_logs()
+    assert "tests/test_calibrate_real.py" in files and "tests/test_real_logs.py" in files
     env = {
         **os.environ,
         "AERO2_REAL_LOGS": str(tmp_path / "absent"),
         "PYTHONPATH": f"{ROOT / 'tests'}{os.pathsep}{ROOT}",
     }
     proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "-p", "_only_real_logs", "-p", "no:cacheprovider", "-rs", "tests"],
+        [sys.executable, "-m", "pytest", "-p", "_only_real_logs", "-p", "no:cacheprovider", "-rs", *files],
         cwd=ROOT,
         env=env,
         capture_output=True,
