@@ -171,21 +171,43 @@ class DesignedRun:
     blade_zero: tuple = (0, 0)
     fault_class: str = "healthy"
 
-    def activity(self, t0: float, t1: float) -> float:
+    def activity(self, t0: float, t1: float, t=None, voltage=None) -> float:
         """Share of the stretch [t0, t1] s in which the run's fault acts: a loss of effectiveness's mean
         activation (:func:`~aero2sim.faults.loe_profile`), a sensor fault's share after its onset, 1 for broken
-        blades (there from the start), 0 for a healthy run."""
+        blades (there from the start), 0 for a healthy run.
+
+        With the simulated log's sample times ``t`` (T,) [s from its start] and motor ``voltage`` (T, 2) [V],
+        a rotor fault counts only where a faulty motor is driven (``|u| >=`` :data:`DRIVEN_VOLTS`): a loss of
+        effectiveness scales the thrust ``(1 - gamma) F(u)``, and broken blades change the thrust, drag and
+        imbalance of a turning rotor; a motor held at 0 V (no reference, no gust: the balanced body needs no
+        thrust) has no thrust to lose and its rotor stands still -- the log is the healthy one, bit for bit.
+        """
         sc = self.scenario
-        t = np.linspace(t0, t1, max(2, int((t1 - t0) * 50)))
+        rotor = max(sc.gamma) > 0 or max(sc.blades) > 0
+        if rotor and t is not None and voltage is not None:
+            t = np.asarray(t, float)
+            sel = (t >= t0) & (t < t1)
+            if not sel.any():
+                return 0.0
+            if max(sc.gamma) > 0:
+                act = loe_profile(t[sel], sc.onset, sc.profile, sc.ramp, sc.period, sc.duty)
+                faulty = np.asarray(sc.gamma) > 0
+            else:
+                act = np.ones(int(sel.sum()))
+                faulty = np.asarray(sc.blades) > 0
+            driven = (np.abs(np.asarray(voltage, float)[sel][:, faulty]) >= DRIVEN_VOLTS).any(1)
+            return float(np.mean(act * driven))
         if max(sc.gamma) > 0:
+            t = np.linspace(t0, t1, max(2, int((t1 - t0) * 50)))
             return float(loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty).mean())
         if max(sc.blades) > 0:
             return 1.0
         if sc.sensor_faults:
+            t = np.linspace(t0, t1, max(2, int((t1 - t0) * 50)))
             return float(np.mean(t >= min(f.onset for f in sc.sensor_faults)))
         return 0.0
 
-    def separable(self, t0: float, t1: float) -> bool:
+    def separable(self, t0: float, t1: float, active: float | None = None) -> bool:
         """Whether the stretch's fault can be told from the rig's variation (``docs/classifier.md``, *Identifiability*).
 
         Healthy: always. Acting less than half the stretch: no. A loss of effectiveness: if the stretch holds
@@ -193,12 +215,13 @@ class DesignedRun:
         :func:`separable_gamma` of the run's variation. Blades on one motor: yes (the motor0/motor1 ratios
         of drag, inertia and imbalance cancel the variation). Blades on both: yes if a rotor's 1P imbalance
         exceeds the largest residual one, or both rotors' drag retention lies below the healthy range
-        ``1 - v``. A sensor fault: yes.
+        ``1 - v``. A sensor fault: yes. ``active``: the stretch's :meth:`activity` where already computed
+        (from the log's voltages).
         """
         sc = self.scenario
         if self.fault_class == "healthy" or (max(sc.gamma) <= 0 and max(sc.blades) <= 0 and not sc.sensor_faults):
             return True
-        if self.activity(t0, t1) < 0.5:
+        if (self.activity(t0, t1) if active is None else active) < 0.5:
             return False
         v = sc.variation
         if max(sc.gamma) > 0 and max(sc.blades) == 0:
@@ -217,6 +240,9 @@ class DesignedRun:
         return True
 
 
+#: Smallest motor voltage [V] at which a loss of effectiveness acts on the log (:meth:`DesignedRun.activity`):
+#: 1 % of the 24 V range, where the thrust is ~0.1 % of full (thrust ~ speed^2 ~ u^2 at low speed).
+DRIVEN_VOLTS = 0.25
 #: Healthy stretch [s] a row needs before a loss of effectiveness' onset for the before/after comparison on the
 #: same rig (which cancels the rig's variation) to count as separable.
 BASELINE_SECONDS = 2.0

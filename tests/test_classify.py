@@ -116,6 +116,24 @@ def test_novelty_flags_what_training_never_saw(model, table):
     assert novel.mean() < 0.05  # training rows are (almost all) not novel
 
 
+def test_novelty_lets_more_sensor_evidence_through_but_not_a_negative_one(table):
+    names = ["pitch_kin_step", "balance_w_thrust0"]
+    X = table[names].to_numpy(float, copy=True)
+    X[:, 0] = np.linspace(0.0, 0.05, len(X))  # healthy 0, the training's sensor faults up to 0.05
+    plain = NoveltyCheck().fit(X, names)
+    check = NoveltyCheck().fit(X, names, evidence=["pitch_kin_step"])
+    far = X[:3].copy()
+    far[:, 0] = 0.9  # a sensor far more inconsistent than any in training
+    assert plain.check(far)[0].all() and "pitch_kin_step" in plain.check(far)[1][0]
+    assert not check.check(far)[0].any()  # the same evidence, more of it: not another rig
+    assert np.allclose(check.scores(far), check.scores(np.where(far > check.hi_, check.hi_, far)))
+    neg = X[:3].copy()
+    neg[:, 0] = -0.9
+    assert check.check(neg)[0].all()  # below the range: still novel
+    back = NoveltyCheck.from_state(check.to_state())
+    assert not back.check(far)[0].any()
+
+
 def test_model_file_round_trip_and_refusals(table, saved_motor_model, tmp_path):
     model, path = saved_motor_model
     back = load_model(path)

@@ -176,3 +176,27 @@ def test_state_only_fault_on_an_uncalibrated_rig_the_estimator_finds_healthy_is_
 
     monkeypatch.setattr(pred, "_estimator_verdict", lambda *a: {"verdict": "healthy", "reason": ""})
     assert pred.predict_runs([run], ["plain"], model, params=HardwareParams())[0].verdict.location == "motor1"
+
+
+def test_a_motor_the_log_never_drove_is_said_to_be_unjudgeable(sim_logs, monkeypatch):
+    """A loss of effectiveness scales the thrust ``(1 - gamma) F(u)``: at 0 V there is none to lose, and predict says so."""
+    import numpy as np
+
+    from pipeline.classify import predict as pred
+    from pipeline.classify.model import DiagnosisModel, Verdict
+    from pipeline.logs import read_run
+
+    run = read_run(sim_logs[0])
+    assert pred.not_driven(run) == []  # a designed run works both rotors
+    n = len(run.data)
+    run.data["voltage1"] = np.where(np.arange(n) < 0.02 * n, 3.0, 0.01)  # 2 % of the log driven: not enough
+    assert pred.not_driven(run) == [1]
+    probs = {"location": {"none": 0.9, "motor0": 0.05, "motor1": 0.05, "both": 0.0}, "kind": {}}
+    monkeypatch.setattr(
+        DiagnosisModel, "predict_frame", lambda self, t, s: [Verdict("none", "none", None, probs, s)] * len(t)
+    )
+    monkeypatch.setattr(pred, "_estimator_verdict", lambda *a: {"verdict": "healthy", "reason": ""})
+    model = train_model(synthetic_table(40), sets=("motor",), settings=TINY, fingerprint=False)
+    (p,) = pred.predict_runs([run], ["idle"], model)
+    assert p.to_dict()["not_driven"] == ["motor1"]
+    assert "motor1 was not driven" in p.summary() and "cannot show" in p.summary()

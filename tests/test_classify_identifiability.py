@@ -31,6 +31,25 @@ def test_activity_follows_the_fault_profile():
     assert healthy.activity(0.0, 30.0) == 0.0 and healthy.separable(0.0, 30.0)
 
 
+def test_a_loss_of_effectiveness_acts_only_where_its_motor_is_driven():
+    t = np.arange(0.0, 30.0, 0.002)
+    v = np.zeros((t.size, 2))
+    run = _loe(onset=0.0)  # motor0 faulty from the start
+    assert run.activity(0.0, 30.0, t, v) == 0.0 and not run.separable(0.0, 30.0, run.activity(0.0, 30.0, t, v))
+    v[t >= 15.0, 0] = 3.0  # motor0 driven in the second half only
+    assert abs(run.activity(0.0, 30.0, t, v) - 0.5) < 0.01 and run.activity(15.0, 30.0, t, v) == 1.0
+    v[:, 0], v[:, 1] = 0.0, 5.0  # only the healthy motor driven: the fault still cannot act
+    assert run.activity(0.0, 30.0, t, v) == 0.0
+    # broken blades on a rotor that never turns: nothing to see either
+    blades = DesignedRun(Scenario(duration=30.0, blades=(0, 2)), "lqi", (0, 0), "propeller")
+    assert blades.activity(0.0, 30.0) == 1.0 and blades.activity(0.0, 30.0, t, np.zeros((t.size, 2))) == 0.0
+    assert blades.activity(0.0, 30.0, t, v) == 1.0  # motor1 driven throughout
+    # the table labels follow the logged voltages
+    idx = pd.MultiIndex.from_tuples([("r", "all")], names=["run", "segment"])
+    out = with_activity(pd.DataFrame({"t_start": [0.0], "t_stop": [30.0]}, index=idx), {"r": run}, {"r": (t, v)})
+    assert out["label_active"].tolist() == [0.0] and out["label_separable"].tolist() == [False]
+
+
 def test_separable_gamma_grows_with_the_rigs_variation_and_rules_follow_it():
     g10, g15 = separable_gamma(0.10), separable_gamma(0.15)
     assert separable_gamma(0.0) == 0.0 and 0.15 < g10 < g15 < 0.6

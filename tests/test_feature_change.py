@@ -11,7 +11,7 @@ from aero2sim.faults import SensorFault
 from aero2sim.params import HardwareParams
 from aero2sim.scenarios import Scenario
 from aero2sim.simulation import simulate
-from pipeline.features.change import largest_rise
+from pipeline.features.change import largest_rise, weighted_rise
 from pipeline.features.segments import BalanceSignals, logged_rotor_inertia
 from pipeline.run import runs_from_simulation
 
@@ -32,6 +32,29 @@ def test_largest_rise_measures_a_step_and_cancels_the_level():
     assert largest_rise(0.5 - 0.2 * (t >= 10.0), FS) == pytest.approx(0.0, abs=0.2)  # falls only: small or negative
     assert np.isnan(largest_rise(base[: int(3 * FS)], FS))  # shorter than two 2 s sides
     assert np.isnan(largest_rise(np.zeros(0), FS))
+
+
+def test_weighted_rise_counts_only_what_the_estimator_believed():
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 20, 1 / FS)
+    g = 0.4 + 0.3 * (t >= 12.0) + 0.01 * rng.standard_normal(t.size)
+    sd = np.full(t.size, 0.05)
+    z = weighted_rise(g, sd, FS)
+    # equal weights: the unweighted step's statistic d sqrt(n_a n_b / n) over the SD, n counted in samples
+    na, nb = (t >= 12.0).sum(), (t < 12.0).sum()
+    assert z == pytest.approx(0.3 * np.sqrt(na * nb / t.size) / 0.05, rel=0.05)
+    assert weighted_rise(g, 2 * sd, FS) == pytest.approx(z / 2, rel=1e-9)  # twice the doubt, half the evidence
+    # the same rise made of samples the estimator did not believe (an axis held: its SD 1) barely counts
+    doubt = np.where(t >= 12.0, 1.0, 0.05)
+    assert weighted_rise(g, doubt, FS) < 0.1 * z
+    # a believed rise beside a disbelieved jump: the jump does not win
+    jump = g + 0.6 * ((t >= 4.0) & (t < 8.0))
+    sd_jump = np.where((t >= 4.0) & (t < 8.0), 5.0, 0.05)
+    assert weighted_rise(jump, sd_jump, FS) == pytest.approx(z, rel=0.1)
+    assert np.isnan(weighted_rise(g[: int(3 * FS)], sd[: int(3 * FS)], FS))
+    assert np.isnan(weighted_rise(g, np.full(t.size, np.inf), FS))  # no weight anywhere
+    with pytest.raises(ValueError, match="shape"):
+        weighted_rise(g, sd[:10], FS)
 
 
 def _signals(run):

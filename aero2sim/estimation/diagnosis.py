@@ -42,6 +42,9 @@ class Diagnosis:
     gamma_model : ndarray (runs, T, 2) or None
         Unclipped estimates against the model itself (the estimator without
         its baseline window), with ``diagnose(..., against_model=True)``.
+    gamma_std : ndarray (runs, T, 2) or None
+        The estimator's own standard deviation of ``gamma_raw`` (its belief; large where
+        the data carried little about the thrust, e.g. while an axis was held).
     """
 
     t: np.ndarray
@@ -52,6 +55,7 @@ class Diagnosis:
     warmup: float = 0.0
     baseline: np.ndarray | None = None
     gamma_model: np.ndarray | None = None
+    gamma_std: np.ndarray | None = None
 
     @property
     def detected_signal(self) -> np.ndarray:
@@ -147,4 +151,5 @@ def diagnose(u, y, t=None, *, estimator=None, detector=None, against_model: bool
         warmup=warmup,
         baseline=res.baseline,
         gamma_model=res.gamma_model,
+        gamma_std=res.gamma_std,
     )

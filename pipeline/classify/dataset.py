@@ -40,13 +40,16 @@ def _chunk(job) -> pd.DataFrame:
     design, names, window, model, params, estimator = job
     runs = simulate_design(design, model=model, params=params)
     table = feature_table(runs, names, window=window, columns=COLUMNS, model=model, params=params, estimator=estimator)
-    return with_activity(table, dict(zip(names, design)))
+    drive = {n: (r.t - r.t[0], r.array(["voltage0", "voltage1"])) for n, r in zip(names, runs)}
+    return with_activity(table, dict(zip(names, design)), drive)
 
 
-def with_activity(table: pd.DataFrame, design: dict) -> pd.DataFrame:
+def with_activity(table: pd.DataFrame, design: dict, drive: dict | None = None) -> pd.DataFrame:
     """``table`` with ``label_active`` (share of each row's stretch in which its run's fault acts,
     :meth:`~aero2sim.design.DesignedRun.activity`) and ``label_separable`` (whether the rig's variation leaves
-    that fault separable, :meth:`~aero2sim.design.DesignedRun.separable`); ``design``: row name -> designed run."""
+    that fault separable, :meth:`~aero2sim.design.DesignedRun.separable`); ``design``: row name -> designed run;
+    ``drive``: row name -> (sample times [s from the start], motor voltages (T, 2) [V]) of its simulated log, so
+    that a loss of effectiveness on a motor held at 0 V does not count as acting."""
     idx = table.index
     runs = idx.get_level_values(0) if isinstance(idx, pd.MultiIndex) else idx
     whole = np.array([design[r].scenario.duration for r in runs], float)  # a table of whole logs has no spans
@@ -54,8 +57,10 @@ def with_activity(table: pd.DataFrame, design: dict) -> pd.DataFrame:
     t1 = table["t_stop"].to_numpy(float) if "t_stop" in table else whole
     spans = list(zip(runs, t0, t1))
     table = table.copy()
-    table["label_active"] = [design[r].activity(a, b) for r, a, b in spans]
-    table["label_separable"] = [design[r].separable(a, b) for r, a, b in spans]
+    drive = drive or {}
+    active = [design[r].activity(a, b, *drive.get(r, (None, None))) for r, a, b in spans]
+    table["label_active"] = active
+    table["label_separable"] = [design[r].separable(a, b, act) for (r, a, b), act in zip(spans, active)]
     return table
 
 

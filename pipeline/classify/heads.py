@@ -32,6 +32,7 @@ from sklearn.ensemble import RandomForestClassifier, RandomForestRegressor
 from sklearn.isotonic import IsotonicRegression
 from sklearn.model_selection import StratifiedGroupKFold
 
+from ..features.segments import CONSISTENCY_NAMES
 from .novelty import NoveltyCheck
 from .schema import DERIVED, feature_matrix
 
@@ -226,7 +227,7 @@ class SetModel:
             if any(f"severity_{k}" not in self.heads_ for k in SEVERITY_KINDS):
                 self.heads_["severity"] = self.settings.regressor().fit(X, Y)
         stored = self._stored()  # the derived ones are functions of these: checking them again only adds noise
-        self.novelty_ = NoveltyCheck().fit(X[:, stored], [self.features[j] for j in stored])
+        self.novelty_ = NoveltyCheck().fit(X[:, stored], [self.features[j] for j in stored], evidence=CONSISTENCY_NAMES)
         return self
 
     def predict(self, table: pd.DataFrame) -> dict:

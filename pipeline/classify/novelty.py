@@ -13,6 +13,13 @@ features are checked against the training rows in two ways:
   quantile is novel (features are scaled by median and IQR; a NaN takes the median).
 
 A novel row is answered ``unknown`` (:mod:`pipeline.classify.model`).
+
+**Evidence features** (``evidence`` in :meth:`NoveltyCheck.fit`) are exempt above their range: the
+sensor-consistency statistics (:data:`~pipeline.features.segments.CONSISTENCY_NAMES`) are 0 on a healthy
+log of any rig by construction (a dead zone of the sensors' own resolution), and grow with a sensor's
+disagreement with its redundant partner. A value above anything in training is more of the evidence the
+training's sensor faults show, not another rig: it is kept as is for the trees (which extrapolate flat)
+and clipped to the training range for the joint check. Below its range (negative) it is still novel.
 """
 
 from __future__ import annotations
@@ -31,8 +38,9 @@ JOINT_QUANTILE = 0.002
 class NoveltyCheck:
     """Range and joint (isolation forest) checks of feature rows against training rows."""
 
-    def fit(self, X: np.ndarray, names, seed: int = 0) -> NoveltyCheck:
-        """Learn the training rows ``X`` (rows x features, NaN allowed) with feature ``names``."""
+    def fit(self, X: np.ndarray, names, seed: int = 0, evidence=()) -> NoveltyCheck:
+        """Learn the training rows ``X`` (rows x features, NaN allowed) with feature ``names``; ``evidence``: the
+        names exempt above their range (see the module's docstring)."""
         X = np.asarray(X, float)
         self.names_ = list(names)
         finite = np.isfinite(X)
@@ -42,6 +50,7 @@ class NoveltyCheck:
         q1, q3, med = q(0.25), q(0.75), q(0.5)
         iqr = np.where(q3 - q1 > 0, q3 - q1, np.maximum(np.abs(med), 1e-12))
         self.lo_, self.hi_ = lo - RANGE_MARGIN * iqr, hi + RANGE_MARGIN * iqr
+        self.clip_ = np.array([n in set(evidence) for n in self.names_], bool)
         self.center_, self.scale_ = np.nan_to_num(med), iqr
         Z = self._scaled(X)
         self.forest_ = IsolationForest(n_estimators=60, max_samples=min(128, len(Z)), random_state=seed).fit(Z)
@@ -49,7 +58,9 @@ class NoveltyCheck:
         return self
 
     def _scaled(self, X: np.ndarray) -> np.ndarray:
-        Z = (np.asarray(X, float) - self.center_) / self.scale_
+        X = np.asarray(X, float)
+        X = np.where(self.clip_ & (X > self.hi_), self.hi_, X)  # evidence features: at most their training range
+        Z = (X - self.center_) / self.scale_
         return np.where(np.isfinite(Z), Z, 0.0)
 
     def scores(self, X: np.ndarray) -> np.ndarray:
@@ -69,7 +80,8 @@ class NoveltyCheck:
                 why[r] = f"{self.names_[lost[0]]} could not be computed, which never happened in training"
                 continue
             with np.errstate(invalid="ignore"):
-                excess = np.nan_to_num(np.maximum(self.lo_ - x, x - self.hi_) / self.scale_, nan=-np.inf)
+                above = np.where(self.clip_, -np.inf, x - self.hi_)
+                excess = np.nan_to_num(np.maximum(self.lo_ - x, above) / self.scale_, nan=-np.inf)
             j = int(np.argmax(excess)) if excess.size else 0
             if excess.size and excess[j] > 0:  # the feature furthest outside its range, in IQRs, is the reason
                 side = "below" if x[j] < self.lo_[j] else "above"
@@ -91,6 +103,7 @@ class NoveltyCheck:
             "always_finite": self.always_finite_,
             "lo": self.lo_,
             "hi": self.hi_,
+            "clip": self.clip_,
             "center": self.center_,
             "scale": self.scale_,
             "forest": self.forest_,
@@ -102,6 +115,7 @@ class NoveltyCheck:
         self = cls()
         self.names_, self.always_finite_ = list(d["names"]), np.asarray(d["always_finite"], bool)
         self.lo_, self.hi_ = np.asarray(d["lo"], float), np.asarray(d["hi"], float)
+        self.clip_ = np.asarray(d.get("clip", np.zeros(len(self.names_), bool)), bool)
         self.center_, self.scale_ = np.asarray(d["center"], float), np.asarray(d["scale"], float)
         self.forest_, self.threshold_ = d["forest"], float(d["threshold"])
         return self

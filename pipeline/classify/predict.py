@@ -9,6 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
+from aero2sim.design import DRIVEN_VOLTS
+
 from ..errors import InputError
 from ..features.table import feature_table, log_names
 from ..run import Run
@@ -16,7 +20,7 @@ from .dataset import DEFAULT_WINDOW
 from .model import DiagnosisModel, Verdict
 from .schema import COLUMNS, missing_signals, signal_set_of
 
-__all__ = ["LogPrediction", "predict_runs", "predict_logs", "verdict_word"]
+__all__ = ["LogPrediction", "predict_runs", "predict_logs", "verdict_word", "not_driven", "IDLE_SHARE"]
 
 
 def verdict_word(v: Verdict) -> str:
@@ -46,6 +50,8 @@ class LogPrediction:
         What reading the log and estimating found worth saying.
     diagnosis : dict
         The model-based diagnosis' ``verdict`` and ``reason`` (``aero2 diagnose``) on the same log.
+    not_driven : list of int
+        Motors the log never drove (:func:`not_driven`): a loss of their effectiveness cannot show in it.
     """
 
     name: str
@@ -55,6 +61,7 @@ class LogPrediction:
     model: dict
     warnings: list = field(default_factory=list)
     diagnosis: dict = field(default_factory=dict)
+    not_driven: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         """The ``aero2 predict --json`` object of this log."""
@@ -83,6 +90,7 @@ class LogPrediction:
             ],
             "model": self.model,
             "diagnosis": dict(self.diagnosis),
+            "not_driven": [f"motor{m}" for m in self.not_driven],
             "warnings": list(self.warnings),
         }
 
@@ -147,12 +155,37 @@ class LogPrediction:
             text = (
                 f"{self.name}: fault -- " + "; ".join(parts) + f". Probability of this location: {p[v.location]:.0%}."
             )
+        if self.not_driven and v.location in ("none", "motor0", "motor1"):
+            idle = " and ".join(f"motor{m}" for m in self.not_driven)
+            text += (
+                f" {idle} {'was' if len(self.not_driven) == 1 else 'were'} not driven (under "
+                f"{DRIVEN_VOLTS:g} V almost all the log): a loss of effectiveness there cannot show -- fly a "
+                f"reference that works both rotors to judge {'it' if len(self.not_driven) == 1 else 'them'}."
+            )
         faulty_windows = sum(1 for _, _, w in self.windows if w.location not in ("none", "unknown"))
         if self.windows:
             text += f" {faulty_windows} of {len(self.windows)} windows of the log show a rotor fault."
         if self.missing_signals:
             text += f" Missing signals: {', '.join(self.missing_signals)}."
         return f"{text} {seen}"
+
+
+#: Share of a log's samples under :data:`DRIVEN_VOLTS` that makes a motor "not driven".
+IDLE_SHARE = 0.95
+
+
+def not_driven(run: Run) -> list[int]:
+    """Motors whose logged voltage stays under :data:`~aero2sim.design.DRIVEN_VOLTS` (0.25 V) on at least
+    :data:`IDLE_SHARE` of the samples: the thrust is
+    ``(1 - gamma) F(u)``, so a motor held at (about) 0 V -- no reference and no gust, the balanced body needs no
+    thrust -- shows no loss of effectiveness whatever its gamma."""
+    out = []
+    for m in range(2):
+        if run.has(f"voltage{m}"):
+            u = np.abs(run.data[f"voltage{m}"].to_numpy(dtype=float))
+            if u.size and np.mean(u < DRIVEN_VOLTS) >= IDLE_SHARE:
+                out.append(m)
+    return out
 
 
 def predict_runs(runs, names, model: DiagnosisModel, *, params=None, estimator_model: str = "hardware"):
@@ -186,6 +219,7 @@ def predict_runs(runs, names, model: DiagnosisModel, *, params=None, estimator_m
         warnings = list(run.warnings) + list(table.attrs.get("warnings", {}).get(str(name), []))
         pred = LogPrediction(str(name), verdicts[0], windows, missing_signals(run.signals), info, warnings)
         pred.diagnosis = diagnosis
+        pred.not_driven = not_driven(run)
         out.append(pred)
     return out
 

@@ -52,6 +52,8 @@ _STATE_FEATURES = [
     "gamma1_p90",
     "gamma0_rise",
     "gamma1_rise",
+    "gamma0_rise_z",
+    "gamma1_rise_z",
     "detected0",
     "detected1",
     "voltage0_saturated",

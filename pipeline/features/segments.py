@@ -19,7 +19,7 @@ from ..run import Run
 from ..signals import IMU_SIGNALS, REQUIRED_SIGNALS, signal
 from ._filters import zero_phase
 from .balance import SATURATED, BalanceSignals
-from .change import largest_rise
+from .change import largest_rise, weighted_rise
 from .consistency import KINEMATIC_PAIRS, kinematic_residual, residual_features, step_either_way
 from .spectral import MIN_MOTION, free_oscillation, peak_frequency
 from .time_response import STEP_METRICS, step_metrics, summarise_steps
@@ -191,7 +191,7 @@ def _estimator(run: Run, model: str, params, warnings: list | None, rotor_inerti
     det = diag.detection
     # when each motor was first detected [s from the log's start] (inf: never)
     first = np.where(det.detected[0], np.nan_to_num(det.detection_time[0] - diag.t[0], nan=0.0), np.inf)
-    return diag.gamma_hat[0], first, diag.t - diag.t[0] >= diag.warmup, diag.warmup, rd.undriven
+    return diag.gamma_hat[0], first, diag.t - diag.t[0] >= diag.warmup, diag.warmup, rd.undriven, diag.gamma_std[0]
 
 
 def _settled(t: np.ndarray, after: np.ndarray, warmup: float, what: str, notes: list | None) -> np.ndarray:
@@ -378,7 +378,7 @@ def segment_features(
         if cons is not None:
             out.update(cons.features(sl))
         if est is not None:
-            gamma_hat, det_time, warm, warmup, undriven = est
+            gamma_hat, det_time, warm, warmup, undriven, gamma_std = est
             keep = _settled(t[sl], warm[sl], warmup, "the estimator's warm-up", warnings)
             for m in range(2):
                 if m in undriven:
@@ -387,6 +387,7 @@ def segment_features(
                 out[f"gamma{m}_median"] = float(np.median(g))
                 out[f"gamma{m}_p90"] = float(np.percentile(g, 90))
                 out[f"gamma{m}_rise"] = largest_rise(g, fs)
+                out[f"gamma{m}_rise_z"] = weighted_rise(g, gamma_std[sl, m][keep], fs)
                 # the detector's decision by the end of the stretch
                 out[f"detected{m}"] = float(bool(det_time[m] <= t[sl][-1]))
         rows.append({k: out[k] for k in names})

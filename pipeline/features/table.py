@@ -19,7 +19,8 @@ Groups (``docs/features.md`` has every formula and why):
 * **estimator**: the augmented-state Kalman estimate of each rotor's loss of
   effectiveness (:func:`pipeline.diagnosis.diagnose_run`, each rotor's lag from the logged speed and
   current where they are logged): median, 90th percentile and largest rise
-  (:func:`pipeline.features.change.largest_rise`) after the warm-up, and the detector's decision.
+  (:func:`pipeline.features.change.largest_rise`; and in units of the estimator's own SD,
+  :func:`~pipeline.features.change.weighted_rise`) after the warm-up, and the detector's decision.
 
 A feature whose signal a log lacks is NaN (a plain Quanser log has no motor or IMU
 topics); :func:`feature_table` says what was missing. Labels (when the run carries
@@ -63,7 +64,7 @@ __all__ = [
 log = logging.getLogger("pipeline")
 
 #: Bumped whenever a feature's definition changes (stored in the table's metadata).
-FEATURE_VERSION = 5
+FEATURE_VERSION = 6
 #: Columns of a windowed table that say which stretch a row is [s from the log's start].
 SEGMENT_COLUMNS = ("t_start", "t_stop")
 #: Signal groups whose absence a table lists per run (``attrs["missing"]``): name -> the signals they need.
@@ -83,7 +84,7 @@ def feature_names() -> list[str]:
     for m in range(2):
         names += [f"rotor{m}_1p_accel", f"rotor{m}_2p_accel", f"rotor{m}_1p_gyro"]
     for m in range(2):
-        names += [f"gamma{m}_median", f"gamma{m}_p90", f"detected{m}", f"gamma{m}_rise"]
+        names += [f"gamma{m}_median", f"gamma{m}_p90", f"detected{m}", f"gamma{m}_rise", f"gamma{m}_rise_z"]
     for m in range(2):
         names += [f"rotor{m}_imbalance", f"rotor{m}_imbalance_blade"]
     for src in BALANCE_SOURCES:
