@@ -179,7 +179,7 @@ def test_state_only_fault_on_an_uncalibrated_rig_the_estimator_finds_healthy_is_
 
 
 def test_a_motor_the_log_never_drove_is_said_to_be_unjudgeable(sim_logs, monkeypatch):
-    """A loss of effectiveness scales the thrust ``(1 - gamma) F(u)``: at 0 V there is none to lose, and predict says so."""
+    """A loss of effectiveness scales the thrust ``(1 - gamma) F(u)``: at 0 V there is none to lose; predict says so."""
     import numpy as np
 
     from pipeline.classify import predict as pred
