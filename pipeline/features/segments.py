@@ -138,7 +138,7 @@ class _Vibration:
                 out[name] = float(np.sqrt(np.sum(np.square(amps))))
         c, s, turned = (r[sl] for r in self.reg[m])
         coef = {a: fit_coefficient(c, s, turned, self.imu[a][sl]) for a in _ACCEL if a in self.imu}
-        U = rotor_imbalance(coef, m, p.body_mass / p.structural_gain)
+        U = rotor_imbalance(coef, m, p)
         if np.isfinite(U):
             out[f"rotor{m}_imbalance"] = float(abs(U))
             out[f"rotor{m}_imbalance_blade"] = float(imbalance_blade(U, p.n_blades))

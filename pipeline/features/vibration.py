@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from aero2sim.params import HardwareParams
+
 from ._filters import zero_phase
 
 __all__ = [
     "ROTOR_PLANES",
+    "plane_factors",
     "unwrap_rotor_angle",
     "order_spectrum",
     "order_amplitude",
@@ -103,9 +106,37 @@ def order_amplitude(angle: np.ndarray, x: np.ndarray, order: float = 1.0, width:
 
 
 #: IMU axes in the plane each rotor's 1P force turns in, and each axis' factor ``f`` in ``c_axis = f k U``
-#: (:func:`synchronous_coefficient`): rotor 0 turns in the body x-y plane (``a_x + i a_y = k F_0``, so
-#: ``a_y = Re(-i k F_0)``), rotor 1 in the z-x plane (``a_z + i a_x = k F_1``) (``docs/model.md`` §4).
+#: for the force alone (:func:`synchronous_coefficient`): rotor 0 turns in the body x-y plane
+#: (``a_x + i a_y = k F_0``, so ``a_y = Re(-i k F_0)``), rotor 1 in the z-x plane (``a_z + i a_x = k F_1``)
+#: (``docs/model.md`` §8). :func:`plane_factors` adds the body's rotation that the force's torque drives.
 ROTOR_PLANES = ({"accel_x": 1.0, "accel_y": -1j}, {"accel_z": 1.0, "accel_x": -1j})
+
+
+def plane_factors(m: int, p: HardwareParams) -> dict[str, complex]:
+    """Each in-plane axis' factor ``f`` in ``c_axis = f (k / M) U`` for rotor ``m``: the force plus the body's rotation.
+
+    The 1P force ``X = U Omega^2 e^{i phi}`` also twists the body about the pivot (rotor 0: pitch torque
+    ``h_hub Re X0``, yaw torque ``Dt Im X0``; rotor 1: pitch torque ``-Dt Re X1``). At 1P (8-25 Hz, far above
+    the body's own modes and the controller's bandwidth) the body answers as a bare inertia,
+    ``alpha = tau / J``, and an IMU at ``r = imu_offset`` from the pivot reads ``alpha x r`` on top of
+    ``k X / M``. Rotor 1's pitch torque puts ``Dt r_z / J_p Re X1`` on ``a_x`` -- the axis that should read
+    ``Im X1`` -- which turned rotor 1's ``a_x`` estimate by ``atan(M Dt r_z / (k J_p))`` = 21 deg on the default
+    rig (half a blade pitch). At level pitch, with ``kappa = M / k``::
+
+        rotor 0:  f_x = 1 - kappa h_hub r_z / J_p + i kappa Dt r_y / J_y     f_y = -i (1 + kappa Dt r_x / J_y)
+        rotor 1:  f_x = -i + kappa Dt r_z / J_p                                 f_z = 1 - kappa Dt r_x / J_p
+
+    The hub moment of the thrust asymmetry and the pitch-angle terms (``sin(pitch)``) are left out
+    (``docs/model.md`` §8 gives their size).
+    """
+    kappa = p.body_mass / p.structural_gain
+    rx, ry, rz = (float(v) for v in p.imu_offset)
+    if m == 0:
+        return {
+            "accel_x": complex(1.0 - kappa * p.hub_height * rz / p.Jp, kappa * p.Dt * ry / p.Jy),
+            "accel_y": -1j * (1.0 + kappa * p.Dt * rx / p.Jy),
+        }
+    return {"accel_z": complex(1.0 - kappa * p.Dt * rx / p.Jp), "accel_x": complex(kappa * p.Dt * rz / p.Jp, -1.0)}
 
 
 def synchronous_regressors(angle: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -169,14 +200,17 @@ def synchronous_coefficient(
     return fit_coefficient(c, s, turned, zero_phase(x, "highpass", highpass, fs))
 
 
-def rotor_imbalance(coefficients: dict, m: int, scale: float) -> complex:
+def rotor_imbalance(coefficients: dict, m: int, p: HardwareParams) -> complex:
     """Rotor ``m``'s imbalance ``U`` [kg m] from the in-plane axes' coefficients (:func:`synchronous_coefficient`).
 
-    ``coefficients`` maps IMU axis name -> complex coefficient (NaN or absent where not logged);
-    ``scale`` = body mass / structural gain [kg]. Each in-plane axis gives ``U`` on its own
-    (:data:`ROTOR_PLANES`); the estimate is their mean. NaN if no in-plane axis was logged.
+    ``coefficients`` maps IMU axis name -> complex coefficient (NaN or absent where not logged); ``p``
+    gives the body mass, structural gain, IMU position and inertias of :func:`plane_factors`. Each
+    in-plane axis gives ``U`` on its own (``c_axis / f_axis * M / k``); the estimate is their mean.
+    NaN if no in-plane axis was logged.
     """
-    est = [coefficients[k] / f for k, f in ROTOR_PLANES[m].items() if np.isfinite(coefficients.get(k, np.nan))]
+    scale = p.body_mass / p.structural_gain
+    factors = plane_factors(m, p)
+    est = [coefficients[k] / f for k, f in factors.items() if np.isfinite(coefficients.get(k, np.nan))]
     return complex(np.mean(est) * scale) if est else complex(np.nan, np.nan)
 
 
