@@ -10,8 +10,9 @@ anything in training.
 
 Consistency rules (``docs/classifier.md``): the location decides which motors are faulty; a
 faulty motor's kind is ``propeller`` or ``actuator`` (the likelier, where the kind head says
-``none`` or ``sensor``); a propeller fault has at least one broken blade (the likeliest count
->= 1), an actuator fault none; a healthy motor has neither blades nor gamma. The location is
+``none`` or ``sensor``); a propeller fault has at least one broken blade (the physics' count of
+:func:`physics_counts` where it is >= 1, else the severity head's, at least 1), an actuator fault
+none; a healthy motor has neither blades nor gamma. The location is
 ``none`` unless the probability of a fault reaches the fault threshold (by default set from the
 grouped cross-validation of training: the 98 % quantile of the healthy training logs'
 out-of-fold fault probability, within [0.5, 0.8]; see :meth:`DiagnosisModel._auto_threshold`).
@@ -250,6 +251,7 @@ class DiagnosisModel:
         raw = m.predict(table)
         loc = expand_classes(raw["location"], LOCATIONS)
         kind = expand_classes(raw["kind"], KINDS)
+        counts = physics_counts(table, signal_set)
         out = []
         for r in range(len(table)):
             probs = {
@@ -261,7 +263,7 @@ class DiagnosisModel:
                 for k in SEVERITY_KINDS
             }
             idx = [table[f"rotor{k}_imbalance_blade"].iat[r] if signal_set == "full" else np.nan for k in range(2)]
-            v = self._decide(probs, sev, idx, signal_set)
+            v = self._decide(probs, sev, idx, signal_set, counts[r])
             p_fault = 1.0 - probs["location"]["none"]
             name_at = float(self.info.get("name_threshold", self.threshold_))
             if v.location != "none" and p_fault < name_at and not raw["novel"][r]:
@@ -282,9 +284,9 @@ class DiagnosisModel:
             out.append(v)
         return out
 
-    def _decide(self, probs: dict, severity: dict, blade_idx, signal_set: str) -> Verdict:
+    def _decide(self, probs: dict, severity: dict, blade_idx, signal_set: str, counts=(np.nan, np.nan)) -> Verdict:
         """The consistency rules of the module docstring (``severity``: kind -> (blade counts, gammas) per motor,
-        from that kind's severity head)."""
+        from that kind's severity head; ``counts``: the physics' blade count per motor, :func:`physics_counts`)."""
         p_loc = probs["location"]
         if 1.0 - p_loc["none"] < self.threshold_:
             location = "none"
@@ -303,11 +305,23 @@ class DiagnosisModel:
                 sev[f"motor{m}"] = MotorSeverity()
                 continue
             blades = int(np.clip(np.rint(blade_count[m]), 1, 8)) if kind == "propeller" else 0
+            if blades and np.isfinite(counts[m]) and counts[m] >= 1:  # the physics counts where it sees a break
+                blades = int(counts[m])
             index = None
             if blades == 1 and np.isfinite(blade_idx[m]) and blade_idx[m] >= 0:
                 index = int(blade_idx[m])
             sev[f"motor{m}"] = MotorSeverity(blades, float(gamma[m]), index)
         return Verdict(location, kind, sev, probs, signal_set)
+
+
+def physics_counts(table: pd.DataFrame, signal_set: str) -> np.ndarray:
+    """Broken blades per motor (rows, 2) implied by the drags (and, for ``full``, the imbalances) of each row
+    (:func:`pipeline.features.blade_count.implied_blades`; ``docs/classifier.md``, *Blade count*); NaN for
+    ``state`` or where the drag is missing. A propeller fault's count is this where it is at least 1."""
+    name = {"full": "blades_implied", "motor": "blades_drag"}.get(signal_set)
+    if name is None or not {"motor0_drag", "motor1_drag"} <= set(table.columns):
+        return np.full((len(table), 2), np.nan)
+    return np.stack([DERIVED[f"{name}{m}"](table) for m in range(2)], 1)
 
 
 def _is_whole(table: pd.DataFrame) -> pd.Series:
