@@ -19,7 +19,8 @@ Groups (``docs/features.md`` has every formula and why):
 * **estimator**: the augmented-state Kalman estimate of each rotor's loss of
   effectiveness (:func:`pipeline.diagnosis.diagnose_run`, each rotor's lag from the logged speed and
   current where they are logged): median, 90th percentile and largest rise
-  (:func:`pipeline.features.change.largest_rise`) after the warm-up, and the detector's decision.
+  (:func:`pipeline.features.change.largest_rise`; and in units of the estimator's own SD,
+  :func:`~pipeline.features.change.weighted_rise`) after the warm-up, and the detector's decision.
 
 A feature whose signal a log lacks is NaN (a plain Quanser log has no motor or IMU
 topics); :func:`feature_table` says what was missing. Labels (when the run carries
@@ -83,7 +84,7 @@ def feature_names() -> list[str]:
     for m in range(2):
         names += [f"rotor{m}_1p_accel", f"rotor{m}_2p_accel", f"rotor{m}_1p_gyro"]
     for m in range(2):
-        names += [f"gamma{m}_median", f"gamma{m}_p90", f"detected{m}", f"gamma{m}_rise"]
+        names += [f"gamma{m}_median", f"gamma{m}_p90", f"detected{m}", f"gamma{m}_rise", f"gamma{m}_rise_z"]
     for m in range(2):
         names += [f"rotor{m}_imbalance", f"rotor{m}_imbalance_blade"]
     for src in BALANCE_SOURCES:
