@@ -64,7 +64,7 @@ __all__ = [
 log = logging.getLogger("pipeline")
 
 #: Bumped whenever a feature's definition changes (stored in the table's metadata).
-FEATURE_VERSION = 6
+FEATURE_VERSION = 7
 #: Columns of a windowed table that say which stretch a row is [s from the log's start].
 SEGMENT_COLUMNS = ("t_start", "t_stop")
 #: Signal groups whose absence a table lists per run (``attrs["missing"]``): name -> the signals they need.
