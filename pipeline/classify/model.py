@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
+from ..features.blade_count import implied_blades
 from ..features.table import FEATURE_VERSION, feature_names
 from .heads import SEVERITY_KINDS, SetModel, TreeSettings, expand_classes
 from .schema import DERIVED, KINDS, LOCATIONS, SET_FEATURES, SET_SIGNALS, SIGNAL_SETS
@@ -316,12 +317,18 @@ class DiagnosisModel:
 
 def physics_counts(table: pd.DataFrame, signal_set: str) -> np.ndarray:
     """Broken blades per motor (rows, 2) implied by the drags (and, for ``full``, the imbalances) of each row
-    (:func:`pipeline.features.blade_count.implied_blades`; ``docs/classifier.md``, *Blade count*); NaN for
-    ``state`` or where the drag is missing. A propeller fault's count is this where it is at least 1."""
-    name = {"full": "blades_implied", "motor": "blades_drag"}.get(signal_set)
-    if name is None or not {"motor0_drag", "motor1_drag"} <= set(table.columns):
+    (:func:`pipeline.features.blade_count.implied_blades`; ``docs/classifier.md``, *Blade index and blade
+    count*); NaN for ``state`` or where the drag is missing. A propeller fault's count is this where it is at
+    least 1. Not a forest input: as one it raised the held-out location accuracy 0.762 -> 0.810 but named 2 of
+    the 200 healthy check runs, whose healthy drag fits differ by 22-26 % between the motors (a 2-blade spread
+    break to the drag)."""
+    if signal_set not in ("full", "motor") or not {"motor0_drag", "motor1_drag"} <= set(table.columns):
         return np.full((len(table), 2), np.nan)
-    return np.stack([DERIVED[f"{name}{m}"](table) for m in range(2)], 1)
+    drag = table[["motor0_drag", "motor1_drag"]].to_numpy(dtype=float)
+    imb = np.full(drag.shape, np.nan)
+    if signal_set == "full" and {"rotor0_imbalance", "rotor1_imbalance"} <= set(table.columns):
+        imb = table[["rotor0_imbalance", "rotor1_imbalance"]].to_numpy(dtype=float)
+    return implied_blades(drag, imb)
 
 
 def _is_whole(table: pd.DataFrame) -> pd.Series:

@@ -18,7 +18,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..features.blade_count import implied_blades
 from ..signals import COMMAND_SIGNALS, STATE_SIGNALS
 
 __all__ = [
@@ -101,24 +100,6 @@ def _difference(f, g):
     return lambda t: f(t) - g(t)
 
 
-def _implied_blades(m: int, imbalance: bool):
-    """Rotor ``m``'s broken-blade count implied by both drags (and, with ``imbalance``, both rotors' 1P
-    imbalances): :func:`pipeline.features.blade_count.implied_blades`. Not a forest input (as one, it raised the
-    held-out location accuracy 0.762 -> 0.810 but named 2 of the 200 healthy check runs, whose drag fits differ
-    by 20 % between the motors); the rules use it for a propeller fault's count (``model.physics_counts``)."""
-
-    def f(t: pd.DataFrame) -> np.ndarray:
-        drag = t[["motor0_drag", "motor1_drag"]].to_numpy(dtype=float)
-        imb = (
-            t[["rotor0_imbalance", "rotor1_imbalance"]].to_numpy(dtype=float)
-            if imbalance
-            else np.full(drag.shape, np.nan)
-        )
-        return implied_blades(drag, imb)[:, m]
-
-    return f
-
-
 #: Features computed from the table's columns when a model reads them (not stored in a feature table):
 #: the two motors compared, which cancels what the rig's variation does to both alike -- ``km``, ``Rm``,
 #: ``Jr`` and the propeller drag are one constant per rig (``aero2sim.scenarios.VARIED_FIELDS``), so a
@@ -137,8 +118,6 @@ DERIVED = {
     "imbalance_ratio": _log_ratio("rotor0_imbalance", "rotor1_imbalance"),
     **{f"gain_{src}{m}": _rotor_gain(src, m) for src in ("v", "w") for m in range(2)},
     **{f"gain_{src}_ratio": _difference(_rotor_gain(src, 0), _rotor_gain(src, 1)) for src in ("v", "w")},
-    **{f"blades_drag{m}": _implied_blades(m, False) for m in range(2)},
-    **{f"blades_implied{m}": _implied_blades(m, True) for m in range(2)},
 }
 _STATE_DERIVED = ["gamma_median_diff", "gamma_rise_diff", "thrust_v_ratio", "gain_v0", "gain_v1", "gain_v_ratio"]
 _MOTOR_DERIVED = _STATE_DERIVED + ["thrust_w_ratio", "gain_w0", "gain_w1", "gain_w_ratio"]

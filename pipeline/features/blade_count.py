@@ -110,7 +110,8 @@ def implied_blades(
     imb = np.atleast_2d(np.asarray(imbalance, dtype=float))
     n, log_eta, amp = candidate_table(p)
     counts = np.arange(int(n.max()) + 1)
-    member = n[None, :] == counts[:, None]  # (9, K): which candidates have each count
+    member = (n[:, None] == counts[None, :]).astype(float)  # (K, 9): which candidates have each count
+    weight = member / member.sum(axis=0)  # the mean over a count's candidates
     logc = np.linspace(-5 * sigma_rig, 5 * sigma_rig, 101)  # (C,)
     log_prior = -0.5 * (logc / sigma_rig) ** 2
     out = np.full(drag.shape, np.nan)
@@ -123,7 +124,9 @@ def implied_blades(
             if np.isfinite(imb[r, m]):
                 ll = ll - 0.5 * _rician_cost(imb[r, m], amp, sigma_imbalance)[None, :]
             # each count's candidates averaged (a uniform prior over pattern and fraction given the count)
-            per_count.append(logsumexp(np.where(member[None], ll[:, None, :], -np.inf), axis=2) - np.log(member.sum(1)))
+            top = ll.max(axis=1, keepdims=True)
+            mean = (np.exp(ll - top) @ weight) + 1e-300
+            per_count.append(np.log(mean) + top)
         for m in range(2):
             other = logsumexp(per_count[1 - m], axis=1)  # (C,)
             post = logsumexp(log_prior[:, None] + per_count[m] + other[:, None], axis=0)  # (9,)
