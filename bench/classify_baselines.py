@@ -46,7 +46,7 @@ import pandas as pd
 
 from aero2sim.design import heldout_design, train_design
 from pipeline.classify import DEFAULT_WINDOW, evaluate, train_model
-from pipeline.classify.dataset import run_names, with_activity
+from pipeline.classify.dataset import run_drive, run_names, with_activity
 from pipeline.classify.schema import COLUMNS, LOCATIONS, SET_SIGNALS
 from pipeline.features import feature_table
 from pipeline.features.targets import label_columns
@@ -125,7 +125,7 @@ def our_table(runs, names, design) -> pd.DataFrame:
     :func:`pipeline.classify.dataset.simulate_table` builds it from the same runs (one process)."""
     table = feature_table(runs, names, window=DEFAULT_WINDOW, columns=COLUMNS, model="hardware", estimator=True)
     attrs = dict(table.attrs, window=float(DEFAULT_WINDOW))
-    table = with_activity(table, dict(zip(names, design)))
+    table = with_activity(table, dict(zip(names, design)), run_drive(runs, names))
     table.attrs = attrs
     return table
 

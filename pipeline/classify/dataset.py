@@ -20,7 +20,7 @@ from ..features.table import FEATURE_VERSION, feature_table
 from ..simulation import simulate_design
 from .schema import COLUMNS
 
-__all__ = ["DEFAULT_WINDOW", "simulate_table", "run_names", "with_activity"]
+__all__ = ["DEFAULT_WINDOW", "simulate_table", "run_names", "with_activity", "run_drive"]
 
 #: Window of the training rows [s]: each run gives its whole log and its 10 s windows.
 DEFAULT_WINDOW = 10.0
@@ -40,8 +40,13 @@ def _chunk(job) -> pd.DataFrame:
     design, names, window, model, params, estimator = job
     runs = simulate_design(design, model=model, params=params)
     table = feature_table(runs, names, window=window, columns=COLUMNS, model=model, params=params, estimator=estimator)
-    drive = {n: (r.t - r.t[0], r.array(["voltage0", "voltage1"])) for n, r in zip(names, runs)}
-    return with_activity(table, dict(zip(names, design)), drive)
+    return with_activity(table, dict(zip(names, design)), run_drive(runs, names))
+
+
+def run_drive(runs, names) -> dict:
+    """Row name -> (sample times [s from the log's start], motor voltages (T, 2) [V]) of each simulated run: what
+    :func:`with_activity` needs to tell a driven motor from an idle one."""
+    return {n: (r.t - r.t[0], r.array(["voltage0", "voltage1"])) for n, r in zip(names, runs)}
 
 
 def with_activity(table: pd.DataFrame, design: dict, drive: dict | None = None) -> pd.DataFrame:
