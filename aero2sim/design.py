@@ -183,29 +183,26 @@ class DesignedRun:
         thrust) has no thrust to lose and its rotor stands still -- the log is the healthy one, bit for bit.
         """
         sc = self.scenario
-        rotor = max(sc.gamma) > 0 or max(sc.blades) > 0
-        if rotor and t is not None and voltage is not None:
+        logged = (max(sc.gamma) > 0 or max(sc.blades) > 0) and t is not None and voltage is not None
+        if logged:  # a rotor fault, judged on the log's own samples
             t = np.asarray(t, float)
             sel = (t >= t0) & (t < t1)
             if not sel.any():
                 return 0.0
-            if max(sc.gamma) > 0:
-                act = loe_profile(t[sel], sc.onset, sc.profile, sc.ramp, sc.period, sc.duty)
-                faulty = np.asarray(sc.gamma) > 0
-            else:
-                act = np.ones(int(sel.sum()))
-                faulty = np.asarray(sc.blades) > 0
-            driven = (np.abs(np.asarray(voltage, float)[sel][:, faulty]) >= DRIVEN_VOLTS).any(1)
-            return float(np.mean(act * driven))
+            t = t[sel]
+        else:
+            t = np.linspace(t0, t1, max(2, int((t1 - t0) * 50)))
         if max(sc.gamma) > 0:
-            t = np.linspace(t0, t1, max(2, int((t1 - t0) * 50)))
-            return float(loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty).mean())
-        if max(sc.blades) > 0:
-            return 1.0
-        if sc.sensor_faults:
-            t = np.linspace(t0, t1, max(2, int((t1 - t0) * 50)))
+            act, faulty = loe_profile(t, sc.onset, sc.profile, sc.ramp, sc.period, sc.duty), np.asarray(sc.gamma) > 0
+        elif max(sc.blades) > 0:
+            act, faulty = np.ones(t.size), np.asarray(sc.blades) > 0
+        elif sc.sensor_faults:
             return float(np.mean(t >= min(f.onset for f in sc.sensor_faults)))
-        return 0.0
+        else:
+            return 0.0
+        if logged:
+            act = act * (np.abs(np.asarray(voltage, float)[sel][:, faulty]) >= DRIVEN_VOLTS).any(1)
+        return float(np.mean(act))
 
     def separable(self, t0: float, t1: float, active: float | None = None) -> bool:
         """Whether the stretch's fault can be told from the rig's variation (``docs/classifier.md``, *Identifiability*).

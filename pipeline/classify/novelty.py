@@ -50,7 +50,8 @@ class NoveltyCheck:
         q1, q3, med = q(0.25), q(0.75), q(0.5)
         iqr = np.where(q3 - q1 > 0, q3 - q1, np.maximum(np.abs(med), 1e-12))
         self.lo_, self.hi_ = lo - RANGE_MARGIN * iqr, hi + RANGE_MARGIN * iqr
-        self.clip_ = np.array([n in set(evidence) for n in self.names_], bool)
+        evidence = set(evidence)
+        self.clip_ = np.array([n in evidence for n in self.names_], bool)
         self.center_, self.scale_ = np.nan_to_num(med), iqr
         Z = self._scaled(X)
         self.forest_ = IsolationForest(n_estimators=60, max_samples=min(128, len(Z)), random_state=seed).fit(Z)

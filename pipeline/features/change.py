@@ -23,6 +23,16 @@ MIN_SIDE = 2.0
 SD_FLOOR = 1e-3
 
 
+def _blocks(size: int, fs: float, min_side: float) -> tuple[int, int, int] | None:
+    """``(b, n, m)`` of the split search over ``size`` samples at ``fs`` [Hz]: samples per block (down to
+    :data:`STEP_RATE`), whole blocks, and the fewest blocks a side holds (``min_side`` [s]); None where the
+    samples do not fill two sides."""
+    b = max(1, int(round(fs / STEP_RATE)))
+    n = size // b
+    m = max(1, int(np.ceil(min_side * fs / b)))
+    return None if n < 2 * m else (b, n, m)
+
+
 def largest_rise(g: np.ndarray, fs: float, min_side: float = MIN_SIDE) -> float:
     """The mean of ``g`` after the most likely upward step minus its mean before [unit of ``g``].
 
@@ -34,14 +44,11 @@ def largest_rise(g: np.ndarray, fs: float, min_side: float = MIN_SIDE) -> float:
     two sides.
     """
     g = np.asarray(g, dtype=float)
-    b = max(1, int(round(fs / STEP_RATE)))
-    n = g.size // b
-    if n == 0:
+    blocks = _blocks(g.size, fs, min_side)
+    if blocks is None:
         return float("nan")
+    b, n, m = blocks
     x = g[: n * b].reshape(n, b).mean(1)
-    m = max(1, int(np.ceil(min_side * fs / b)))
-    if n < 2 * m:
-        return float("nan")
     c = np.concatenate(([0.0], np.cumsum(x)))
     k = np.arange(m, n - m + 1)
     d = (c[n] - c[k]) / (n - k) - c[k] / k
@@ -69,11 +76,10 @@ def weighted_rise(g: np.ndarray, sd: np.ndarray, fs: float, min_side: float = MI
         raise ValueError(f"sd must have the shape of g {g.shape}; got {w.shape}")
     w = np.where(np.isfinite(w) & np.isfinite(g), w, 0.0)
     gw = np.where(w > 0, g, 0.0) * w
-    b = max(1, int(round(fs / STEP_RATE)))
-    n = g.size // b
-    m = max(1, int(np.ceil(min_side * fs / b)))
-    if n < 2 * m:
+    blocks = _blocks(g.size, fs, min_side)
+    if blocks is None:
         return float("nan")
+    b, n, m = blocks
     W = np.concatenate(([0.0], np.cumsum(w[: n * b].reshape(n, b).sum(1))))
     S = np.concatenate(([0.0], np.cumsum(gw[: n * b].reshape(n, b).sum(1))))
     k = np.arange(m, n - m + 1)

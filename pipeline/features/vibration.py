@@ -131,12 +131,14 @@ def plane_factors(m: int, p: HardwareParams) -> dict[str, complex]:
     """
     kappa = p.body_mass / p.structural_gain
     rx, ry, rz = (float(v) for v in p.imu_offset)
-    if m == 0:
-        return {
-            "accel_x": complex(1.0 - kappa * p.hub_height * rz / p.Jp, kappa * p.Dt * ry / p.Jy),
-            "accel_y": -1j * (1.0 + kappa * p.Dt * rx / p.Jy),
+    if m == 0:  # the body's rotation on top of the force's factors (ROTOR_PLANES)
+        turn = {
+            "accel_x": complex(-kappa * p.hub_height * rz / p.Jp, kappa * p.Dt * ry / p.Jy),
+            "accel_y": -1j * (kappa * p.Dt * rx / p.Jy),
         }
-    return {"accel_z": complex(1.0 - kappa * p.Dt * rx / p.Jp), "accel_x": complex(kappa * p.Dt * rz / p.Jp, -1.0)}
+    else:
+        turn = {"accel_z": complex(-kappa * p.Dt * rx / p.Jp), "accel_x": complex(kappa * p.Dt * rz / p.Jp)}
+    return {k: f + turn[k] for k, f in ROTOR_PLANES[m].items()}
 
 
 def synchronous_regressors(angle: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
